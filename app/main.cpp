@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "app/commands.hpp"
 #include "core/config.hpp"
 #include "core/errors.hpp"
 #include "core/run.hpp"
@@ -286,6 +288,7 @@ int main(int argc, char** argv) {
       "(docs/output.md). Finished runs are flushed in batches: after Ctrl-C, SIGTERM or kill -9 the file holds every\n"
       "finished batch, and --resume completes it with the same statistics as an uninterrupted study.\n"
       "Exit codes: 0 done (failed runs are recorded, not fatal), 1 I/O error, 2 bad input, 130/143 stopped by a signal.");
+  std::vector<ppsim::cli::Command> extra;  // app/cmd_*.cpp add theirs here
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -300,6 +303,8 @@ int main(int argc, char** argv) {
       return runCommand(config, out_h5, out_csv, quiet);
     }
     if (*mcc) return mcCommand(mc);
+    for (const ppsim::cli::Command& c : extra)
+      if (*c.sub) return c.action();
   } catch (const ppsim::ConfigError& e) {
     std::cerr << "ppsim: " << e.what() << "\n";
     return 2;

@@ -1,0 +1,16 @@
+// The CLI's subcommands beyond `run` and `mc`: each lives in its own app/cmd_<name>.cpp and registers
+// itself on the CLI11 app; main() calls the action of the one that was parsed and maps exceptions to
+// exit codes (ConfigError and bad input: 2, anything else: 1).
+#pragma once
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace ppsim::cli {
+
+struct Command {
+  CLI::App* sub = nullptr;      // the parsed subcommand
+  std::function<int()> action;  // runs it after parsing; returns the exit code
+};
+
+}  // namespace ppsim::cli
