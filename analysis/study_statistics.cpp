@@ -1,5 +1,7 @@
 #include "analysis/study_statistics.hpp"
 
+#include "core/phases.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -50,7 +52,9 @@ std::vector<ColumnSummary> summarizeTable(hid_t file, const std::string& group, 
   const std::vector<std::string> names = h5::readStrings(file, group + "/names");
   std::vector<std::string> units(names.size(), "s");
   if (h5::exists(file, group + "/units")) units = h5::readStrings(file, group + "/units");
-  const std::string values_path = h5::exists(file, group + "/values") ? group + "/values" : group + "/time";
+  std::string values_path = group + "/time";
+  for (const char* v : {"/values", "/duration"})
+    if (h5::exists(file, group + v)) values_path = group + v;
   std::vector<hsize_t> dims;
   const std::vector<double> v = h5::readDoubles(file, values_path, &dims);
   const std::size_t N = dims.empty() ? 0 : dims[0], C = dims.size() > 1 ? dims[1] : 0;
@@ -67,6 +71,29 @@ std::vector<ColumnSummary> summarizeTable(hid_t file, const std::string& group, 
     out[c] = {names[c], units[c], summarize(col, b)};
   }
   return out;
+}
+
+// /phases/duration [N,F] from /keytimes/time and the /phases definitions, every run (NaN where an event
+// did not fire, or the run has not run).
+void writePhaseDurations(hid_t file) {
+  if (!h5::exists(file, "phases/names")) return;
+  std::vector<Phase> phases;
+  {
+    const auto names = h5::readStrings(file, "phases/names"), start = h5::readStrings(file, "phases/start"),
+               start_pick = h5::readStrings(file, "phases/start_pick"), end = h5::readStrings(file, "phases/end"),
+               end_pick = h5::readStrings(file, "phases/end_pick");
+    for (std::size_t k = 0; k < names.size(); ++k)
+      phases.push_back({names[k], splitEvents(start[k]), splitEvents(end[k]), start_pick[k] == "last", end_pick[k] == "last"});
+  }
+  const std::vector<std::string> events = h5::readStrings(file, "keytimes/names");
+  std::vector<hsize_t> dims;
+  const std::vector<double> t = h5::readDoubles(file, "keytimes/time", &dims);
+  const std::size_t N = dims.empty() ? 0 : dims[0], E = dims.size() > 1 ? dims[1] : 0, F = phases.size();
+  const std::vector<std::string> used(events.begin(), events.begin() + static_cast<std::ptrdiff_t>(std::min(E, events.size())));
+  std::vector<double> d(N * F);
+  for (std::size_t r = 0; r < N; ++r)
+    for (std::size_t k = 0; k < F; ++k) d[r * F + k] = phaseDuration(phases[k], used, t.data() + r * E);
+  if (N > 0 && F > 0) h5::writeRows(file, "phases/duration", h5::Type::F64, 0, N, d.data());
 }
 
 // The dataset paths below a kept run, relative to it ("bodies/platform/position"), quaternions left out.
@@ -163,7 +190,9 @@ StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstr
     else
       ++st.not_run;
   }
+  writePhaseDurations(file);
   st.keytimes = summarizeTable(file, "keytimes", status, bootstrap);
+  st.phases = summarizeTable(file, "phases", status, bootstrap);
   st.outputs = summarizeTable(file, "outputs", status, bootstrap);
   if (h5::exists(file, "statistics")) h5::removeLink(file, "statistics");
   h5::Handle stats = h5::makeGroup(file, "statistics");
@@ -179,6 +208,10 @@ StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstr
   {
     h5::Handle g = h5::makeGroup(stats.id(), "keytimes");
     for (const ColumnSummary& c : st.keytimes) writeSummary(g.id(), c.name, c.unit, c.summary);
+  }
+  if (h5::exists(file, "phases")) {
+    h5::Handle g = h5::makeGroup(stats.id(), "phases");
+    for (const ColumnSummary& c : st.phases) writeSummary(g.id(), c.name, c.unit, c.summary);
   }
   {
     h5::Handle g = h5::makeGroup(stats.id(), "outputs");

@@ -19,7 +19,7 @@ struct ColumnSummary {
 
 struct StudyStatistics {
   std::size_t runs = 0, ok = 0, failed = 0, not_run = 0;
-  std::vector<ColumnSummary> keytimes, outputs;
+  std::vector<ColumnSummary> keytimes, outputs, phases;
   std::size_t envelope_runs = 0, envelope_signals = 0;
 };
 

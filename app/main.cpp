@@ -53,6 +53,22 @@ void printRunSummary(const StagedModel& sm, const LoadedModel& lm, const RunOutc
       std::printf("%s\n", ev.end ? "   [ends the run]" : "");
     }
   }
+  if (!sm.phases.empty()) {
+    std::vector<std::string> names;
+    std::vector<double> times;
+    for (const KeyTime& kt : res.key_times) names.push_back(kt.name), times.push_back(kt.time);
+    std::printf("  %-24s %12s   %s\n", "phase", "duration [s]", "from -> to");
+    for (const Phase& p : sm.phases) {
+      const double d = phaseDuration(p, names, times.data());
+      const auto side = [](const std::vector<std::string>& ev, bool last) {
+        return ev.size() == 1 ? ev[0] : std::string(last ? "last of " : "first of ") + joinEvents(ev);
+      };
+      if (std::isfinite(d))
+        std::printf("  %-24s %12.6f   %s -> %s\n", p.name.c_str(), d, side(p.start, p.start_last).c_str(), side(p.end, p.end_last).c_str());
+      else
+        std::printf("  %-24s %12s\n", p.name.c_str(), "not reached");
+    }
+  }
   if (traj.rows() > 0) {
     const std::size_t last = traj.rows() - 1;
     std::printf("  %-20s %12s %12s %12s %12s %12s %12s\n", "final state", "x [m]", "y [m]", "z [m]", "vx [m/s]", "vy [m/s]",
@@ -89,7 +105,7 @@ int runCommand(const std::string& config, const std::string& out_h5, const std::
   rec.wall_time = res.wall_time;
   rec.steps = res.steps;
   rec.key_times = res.key_times;
-  if (!out_h5.empty()) writeRunHdf5(out_h5, lm, traj, rec);
+  if (!out_h5.empty()) writeRunHdf5(out_h5, lm, traj, rec, sm.phases);
   if (!out_csv.empty()) writeRunCsv(out_csv, traj);
   if (!quiet) {
     std::printf("ppsim run %s: %s\n", config.c_str(), rec.status.c_str());

@@ -1,5 +1,6 @@
 add_library(ppsim_core
   aero.cpp
+  config_phases.cpp
   config.cpp
   config_events.cpp
   config_stages.cpp

@@ -28,7 +28,7 @@ namespace {
 
 // The keys each table accepts; docs/config.md lists them in this order (configKeys() lets a test check).
 const std::vector<std::string> kTopKeys{"simulation", "environment", "initial", "virtual_body", "body",  "line",
-                                        "load",       "parachute",   "deployment", "contact", "event", "stage"};
+                                        "load",       "parachute",   "deployment", "contact", "event", "stage", "phase"};
 const std::vector<std::string> kSimulationKeys{"end_time", "step",   "output_interval", "integrator",
                                                "solver",   "rtol",   "atol",            "max_step"};
 const std::vector<std::string> kEnvironmentKeys{"gravity",         "gravity_model", "gravitational_parameter", "planet_radius",
@@ -55,7 +55,7 @@ const std::vector<std::string>& modelSectionKeys() {
   static const std::vector<std::string> keys = [] {
     std::vector<std::string> out;
     for (const auto& k : kTopKeys)
-      if (k != "simulation" && k != "environment" && k != "initial" && k != "stage") out.push_back(k);
+      if (k != "simulation" && k != "environment" && k != "initial" && k != "stage" && k != "phase") out.push_back(k);
     return out;
   }();
   return keys;
@@ -84,6 +84,7 @@ const std::vector<std::string>& configKeys() {
     add("load", kLoadKeys);
     add("event", eventKeys());
     out.push_back("stage.name");
+    for (const char* k : {"name", "start", "end", "start_pick", "end_pick"}) out.push_back(std::string("phase.") + k);
     add("contact", contactKeys());
     add("parachute", kParachuteKeys);
     add("parachute.reef", kReefKeys);

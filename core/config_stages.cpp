@@ -5,11 +5,25 @@
 
 #include "core/config_reader.hpp"
 #include "core/config_table.hpp"
+#include "core/phases.hpp"
 #include "core/stages.hpp"
 
 namespace ppsim {
 
 using namespace cfg;
+
+namespace {
+
+// Every stage's event names, each once, in stage and config order.
+std::vector<std::string> eventNames(const StagedModel& sm) {
+  std::vector<std::string> out;
+  for (const LoadedModel& lm : sm.stages)
+    for (const Event& e : lm.model.events)
+      if (std::find(out.begin(), out.end(), e.name) == out.end()) out.push_back(e.name);
+  return out;
+}
+
+}  // namespace
 
 StagedModel loadStagedModelString(const std::string& text, const std::string& name) {
   toml::table root;
@@ -29,9 +43,10 @@ StagedModel loadStagedModelTable(const toml::table& root, const std::string& tex
   if (!st) {
     sm.names.push_back("main");
     sm.stages.push_back(loadModelTable(root, text, name));
+    sm.phases = loadPhases(root, name, eventNames(sm));
     return sm;
   }
-  std::vector<std::string> top_keys{"simulation", "environment", "initial", "stage"};
+  std::vector<std::string> top_keys{"simulation", "environment", "initial", "stage", "phase"};
   const Reader top(name, root, "", top_keys);  // parts belong inside the stages
   const auto stages = top.tables("stage");
   if (stages.empty()) top.fail("stage", "at least one [[stage]]", "an empty array");
@@ -68,6 +83,7 @@ StagedModel loadStagedModelTable(const toml::table& root, const std::string& tex
     }
     sm.stages.push_back(std::move(lm));
   }
+  sm.phases = loadPhases(root, name, eventNames(sm));
   return sm;
 }
 

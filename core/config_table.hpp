@@ -7,6 +7,7 @@
 #include <toml++/toml.h>
 
 #include "core/config.hpp"
+#include "core/phases.hpp"
 
 namespace ppsim {
 
@@ -18,6 +19,10 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
 struct StagedModel;
 // As loadStagedModelString (core/stages.hpp), from a parsed document: a plain model file is one stage.
 StagedModel loadStagedModelTable(const toml::table& root, const std::string& text, const std::string& name);
+
+// The [[phase]] tables of a model file's root (docs/config.md, "Phases"). Each event name must be one of
+// `events` (every stage's events); ConfigError with file:line:col, key and what was expected otherwise.
+std::vector<Phase> loadPhases(const toml::table& root, const std::string& file, const std::vector<std::string>& events);
 
 // The top-level keys that describe a model's parts (virtual_body, body, line, …): what a [[stage]] holds.
 const std::vector<std::string>& modelSectionKeys();

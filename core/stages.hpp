@@ -4,6 +4,7 @@
 // instant become the initial conditions of the next stage's tree (by body name), so the motion is
 // continuous across the switch. Bodies new in a stage appear at a body of the previous one.
 #pragma once
+#include "core/phases.hpp"
 #include <string>
 #include <vector>
 
@@ -35,6 +36,7 @@ State mapStageState(const Model& from, const std::vector<BodyState>& from_states
 struct StagedModel {
   std::vector<std::string> names;   // stage names
   std::vector<LoadedModel> stages;  // stage 0 first; each complete (settings shared)
+  std::vector<Phase> phases;        // [[phase]]: durations between key times (core/phases.hpp)
   std::string path, text;
 };
 

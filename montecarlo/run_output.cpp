@@ -96,7 +96,8 @@ void writePackedGroup(hid_t group, const std::vector<h5::PackedDataset>& dataset
   for (const auto& d : datasets) h5::writePacked(group, d);
 }
 
-void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec) {
+void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,
+                  const std::vector<Phase>& phases) {
   h5::AtomicFile file(path);
   {
     h5::Handle meta = h5::makeGroup(file.id(), "meta");
@@ -136,6 +137,17 @@ void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajecto
     h5::writeDoubles(kt.id(), "time", {1, nh}, time.data(), "s");
     h5::writeDoubles(kt.id(), "position", {1, nh, 3}, pos.data(), "m");
     h5::writeDoubles(kt.id(), "velocity", {1, nh, 3}, vel.data(), "m/s");
+    if (!phases.empty()) {
+      std::vector<std::string> pn;
+      std::vector<double> d;
+      for (const Phase& p : phases) {
+        pn.push_back(p.name);
+        d.push_back(phaseDuration(p, names, time.data()));
+      }
+      h5::Handle ph = h5::makeGroup(file.id(), "phases");
+      h5::writeStrings(ph.id(), "names", pn);
+      h5::writeDoubles(ph.id(), "duration", {1, static_cast<hsize_t>(pn.size())}, d.data(), "s");
+    }
   }
   h5::Handle run = h5::makeGroup(file.id(), "trajectories/0");
   writeTrajectoryGroup(run.id(), lm.model, traj, false);

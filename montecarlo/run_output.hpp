@@ -1,5 +1,6 @@
 // Writing the result of one deterministic run (`ppsim run`): HDF5 (layout in docs/output.md) and CSV.
 #pragma once
+#include "core/phases.hpp"
 #include <string>
 #include <vector>
 
@@ -21,7 +22,9 @@ struct RunRecord {
 // Writes /meta, /status, /keytimes (one row: every [[event]] of the model, NaN if it did not fire) and
 // /trajectories/0 (per body: position, velocity, quaternion, attitude,
 // angular_velocity; per line: length, tension; energy). Atomic: the file appears whole or not at all.
-void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec);
+// phases: the model file's [[phase]] tables; their durations go to /phases (docs/output.md).
+void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,
+                  const std::vector<Phase>& phases = {});
 // The signals of one trajectory under `group` (t; bodies/<body>/position …; lines/<line>/length, tension;
 // energy/…), as docs/output.md lists them; `compress`: chunked, shuffled and deflated (the study's runs).
 void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& traj, bool compress);

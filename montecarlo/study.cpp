@@ -55,6 +55,7 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
     throw ConfigError(dispersion_name + ": the nominal run (every parameter at its nominal value) does not load: " + e.what());
   }
   def.view = makeOutputView(nominal);
+  def.phases = nominal.phases;
   def.nominal_output_interval = def.view.settings.output_interval;
   def.output_names = {"t_end"};
   def.output_units = {"s"};

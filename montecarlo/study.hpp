@@ -26,6 +26,7 @@ struct StudyDefinition {
   // The parts of the nominal model, all stages together (core/stages.hpp makeOutputView): which bodies,
   // lines and events a run has.
   LoadedModel view;
+  std::vector<Phase> phases;  // the model file's [[phase]] tables (core/phases.hpp)
   // The scalar outputs of every run (/outputs), from the nominal model: t_end; per line its peak tension and
   // the time of the peak; per body its final position and speed; per event that watches a body, that
   // body's speed when it fired (the impact speed of a landing).

@@ -133,6 +133,27 @@ std::unique_ptr<StudyFile> StudyFile::create(const std::string& path, const Stud
       h5::writeStringAttribute(p.id(), "meaning",
                                "the mass centre of the event's body at the firing, global; NaN if it has none");
     }
+    if (!def.phases.empty()) {
+      // The definitions only; the durations are derived from /keytimes with /statistics.
+      std::vector<std::string> names, start, start_pick, end, end_pick;
+      for (const Phase& p : def.phases) {
+        names.push_back(p.name);
+        start.push_back(joinEvents(p.start));
+        start_pick.push_back(p.start_last ? "last" : "first");
+        end.push_back(joinEvents(p.end));
+        end_pick.push_back(p.end_last ? "last" : "first");
+      }
+      h5::Handle g = h5::makeGroup(f.id(), "phases");
+      h5::writeStringAttribute(g.id(), "meaning",
+                               "duration = t(end) - t(start); with several events, the first or last firing (start_pick, "
+                               "end_pick); NaN where an event did not fire");
+      h5::writeStrings(g.id(), "names", names);
+      h5::writeStrings(g.id(), "start", start);
+      h5::writeStrings(g.id(), "start_pick", start_pick);
+      h5::writeStrings(g.id(), "end", end);
+      h5::writeStrings(g.id(), "end_pick", end_pick);
+      h5::createTable(g.id(), "duration", h5::Type::F64, N, names.size(), "s");
+    }
     {
       // The groups of the kept runs exist from the start, so that writing a run's trajectory changes only
       // its own group: a kill in the middle of a batch cannot touch what earlier batches wrote.

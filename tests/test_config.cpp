@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "core/config.hpp"
+#include "core/stages.hpp"
 #include "core/data.hpp"
 #include "core/errors.hpp"
 #include "core/kinematics.hpp"
@@ -69,6 +70,12 @@ const std::vector<BadCase>& badCases() {
       // Wind parts.
       {"gust_zero_duration", "0.0,", "environment.wind.gust[0].duration", "a positive number [s]", "0",
        "gust = [ { start = 0.5, duration = 1.0, amplitude = [0.0, 0.0, 3.0] } ]"},
+      // Phases.
+      {"phase_unknown_event", "\"stpo\"", "phase[0].end", "the name of an [[event]] of the model (\"release\", \"stop\")",
+       "\"stpo\" (did you mean 'stop'?)", "end = \"stop\""},
+      {"phase_bad_pick", "\"earliest\"", "phase[0].start_pick", "one of \"first\" | \"last\"", "\"earliest\"", "start_pick = \"last\""},
+      {"phase_duplicate_name", "\"fall\"", "phase[1].name", "a name no other [[phase]] has", "\"fall\", used twice", "name = \"rise\""},
+      {"phase_empty_end", "[]", "phase[0].end", "an event name, or an array of event names", "an empty array", "end = [\"stop\"]"},
       // Events.
       {"event_cut_unknown_line", "\"risr\"", "event[0].cut[0]", "the name of a [[line]] (\"riser\")", "\"risr\" (did you mean 'riser'?)",
        "cut = [\"riser\"]"},
@@ -338,9 +345,9 @@ TEST_P(BadConfig, ThrowsALocatedMessage) {
   const Defect d = findDefect(readFile(path), c.at);
   const std::string head = path + ":" + std::to_string(d.line) + ":" + std::to_string(d.column) + ": " + c.key + ": ";
   if (c.found.empty()) {  // a TOML syntax error has no expected/found of ours
-    EXPECT_THAT([&] { (void)loadModelFile(path); }, ThrowsMessage<ConfigError>(HasSubstr(head + c.expected)));
+    EXPECT_THAT([&] { (void)loadStagedModelFile(path); }, ThrowsMessage<ConfigError>(HasSubstr(head + c.expected)));
   } else {
-    EXPECT_THAT([&] { (void)loadModelFile(path); },
+    EXPECT_THAT([&] { (void)loadStagedModelFile(path); },
                 ThrowsMessage<ConfigError>(AllOf(HasSubstr(head + "expected " + c.expected), HasSubstr(", found " + c.found))));
   }
 }
@@ -357,7 +364,7 @@ TEST_P(BadConfig, LoadsOnceTheDefectIsFixed) {
     fixed += (defect ? c.fix : l) + "\n";
   }
   ASSERT_EQ(marked, 1);
-  EXPECT_NO_THROW((void)loadModelString(fixed, path)) << fixed;
+  EXPECT_NO_THROW((void)loadStagedModelString(fixed, path)) << fixed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Files, BadConfig, ::testing::ValuesIn(badCases()),

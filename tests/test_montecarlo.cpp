@@ -366,6 +366,26 @@ TEST(Study, KeyTimesOfRealEventsFollowTheirClosedFormsRunByRun) {
   ASSERT_NE(it, onames.end());
   h5::Handle gs = h5::openGroup(file.id(), "statistics/outputs/three_metres_down.speed");
   EXPECT_NEAR(h5::readDoubles(gs.id(), "mean")[0], std::sqrt(6.0 * g), 1e-6);
+  // The phases: differences of the key times, per run, with the first of two starts; NaN where not reached.
+  EXPECT_EQ(h5::readStrings(file.id(), "phases/names"), (std::vector<std::string>{"taut_after_three_metres", "to_heavy_load"}));
+  EXPECT_EQ(h5::readStrings(file.id(), "phases/start"), (std::vector<std::string>{"three_metres_down", "cord_taut,three_metres_down"}));
+  const auto d = h5::readDoubles(file.id(), "phases/duration", &dims);
+  ASSERT_EQ(dims, (std::vector<hsize_t>{33, 2}));
+  std::vector<double> d0;
+  for (std::size_t i = 0; i < 33; ++i) {
+    EXPECT_EQ(d[2 * i], t[3 * i] - t[3 * i + 1]) << "run " << i;
+    const double first = std::min(t[3 * i], t[3 * i + 1]);
+    if (std::isfinite(t[3 * i + 2]))
+      EXPECT_EQ(d[2 * i + 1], t[3 * i + 2] - first) << "run " << i;
+    else
+      EXPECT_TRUE(std::isnan(d[2 * i + 1])) << "run " << i;
+    d0.push_back(d[2 * i]);
+  }
+  h5::Handle gp = h5::openGroup(file.id(), "statistics/phases/to_heavy_load");
+  EXPECT_EQ(h5::readDoubles(gp.id(), "n")[0], static_cast<double>(n_heavy));
+  h5::Handle gp0 = h5::openGroup(file.id(), "statistics/phases/taut_after_three_metres");
+  EXPECT_DOUBLE_EQ(h5::readDoubles(gp0.id(), "mean")[0], std::accumulate(d0.begin(), d0.end(), 0.0) / 33.0);
+  EXPECT_EQ(h5::readStringAttribute(h5::openDataset(gp0.id(), "mean").id(), "units"), "s");
   // A replayed run reports the same key times, bit for bit.
   for (std::size_t i : {0u, 8u, 32u}) {
     const RunResult r = executeRun(def, i, drawRunInputs(def, i), {});
