@@ -14,9 +14,10 @@ option(PPSIM_BUILD_BENCH "Build the Google Benchmark kernels" ON)
 option(PPSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wswitch)
-# GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC bug 105329).
+# GCC 12 reports false -Wrestrict and -Wstringop-overflow positives inside std::string concatenation
+# (GCC bugs 105329, 105651), the latter once a precompiled header changes what it inlines.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options(-Wno-restrict)
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow)
 endif()
 if(PPSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

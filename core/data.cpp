@@ -21,7 +21,7 @@ DynamicsData::DynamicsData(int n)
     : lambda(Eigen::MatrixXd::Zero(3 * n, 3 * n)), mu(Eigen::VectorXd::Zero(3 * n)), llt(3 * n),
       Ia(n, Matrix6d::Zero()), pa(n, Vector6d::Zero()), U(n, Matrix63d::Zero()), Dinv(n, Matrix3d::Zero()),
       u(n, Vector3d::Zero()), A_J(n, Vector6d::Zero()), A(n, Vector6d::Zero()),
-      M(n, Matrix6d::Zero()), M_J(n, Matrix6d::Zero()), bias(n, Vector6d::Zero()),
+      M_J(n, Matrix6d::Zero()), bias(n, Vector6d::Zero()),
       qdd(Eigen::VectorXd::Zero(3 * n)) {}
 
 BodyData::BodyData(const Model& m) {

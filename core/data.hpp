@@ -65,8 +65,7 @@ struct DynamicsData {
   std::vector<Vector3d> u;                   // τ − S_Jᵀ pa
   std::vector<Vector6d> A_J;                 // spatial acceleration at J_i
   std::vector<Vector6d> A;                   // spatial acceleration (ω̇, v̇ of origin)
-  std::vector<Matrix6d> M;                   // rigid inertia of the bodies on i, about the origin
-  std::vector<Matrix6d> M_J;                 // the same about J_i
+  std::vector<Matrix6d> M_J;                 // rigid + apparent inertia of the bodies on i, about J_i = p_i − r_h
   std::vector<Vector6d> bias;                // their velocity-product inertia wrench, about the origin
   Eigen::VectorXd qdd;                       // result, dim 3n
   DynamicsData(int n);

@@ -197,10 +197,10 @@ void computeBodyInertias(const Model& model, Data& data) {
   for (int i = 0; i < model.numVirtualBodies(); ++i) {
     const Matrix3d& R = k.R[i];
     const Vector3d& w = k.w[i];
-    // M = Σ Tᵀ Mt T + diag(J + J_a, 0) = [[Jr + TL, TR], [TRᵀ, Mt]], about the origin and about J_i (offsets
-    // r_c + r_h).
+    // M_J = Σ Tᵀ Mt T + diag(J + J_a, 0) = [[Jr + TL, TR], [TRᵀ, Mt]] about the joint point J_i (offsets
+    // r_c + r_h), what the articulated recursion needs; the bias wrench about the origin.
     Matrix3d Jr = Matrix3d::Zero(), Mt = Matrix3d::Zero();
-    Matrix3d TL = Matrix3d::Zero(), TR = Matrix3d::Zero(), TL_J = Matrix3d::Zero(), TR_J = Matrix3d::Zero();
+    Matrix3d TL_J = Matrix3d::Zero(), TR_J = Matrix3d::Zero();
     Vector3d n = Vector3d::Zero(), f = Vector3d::Zero();  // velocity-product inertia wrench about the origin
     for (int b : model.bodies_on[i]) {
       const RealBody& rb = model.bodies[b];
@@ -217,7 +217,6 @@ void computeBodyInertias(const Model& model, Data& data) {
       Matrix3d Ma;
       const bool added = !isZero(added_mass);
       if (added) Ma = rotateTensor(R, added_mass);
-      addPointInertia(TL, TR, rc, m, added ? &Ma : nullptr);
       addPointInertia(TL_J, TR_J, rc + k.r_h[i], m, added ? &Ma : nullptr);
       Mt.diagonal().array() += m;
       if (added) Mt += Ma;
@@ -227,7 +226,6 @@ void computeBodyInertias(const Model& model, Data& data) {
       n += rc.cross(fc);
       f += fc;
     }
-    setInertiaBlocks(dy.M[i], Jr + TL, TR, Mt);
     setInertiaBlocks(dy.M_J[i], Jr + TL_J, TR_J, Mt);
     dy.bias[i].head<3>() = n;
     dy.bias[i].tail<3>() = f;
@@ -421,7 +419,9 @@ Eigen::VectorXd computeInverseDynamics(const Model& model, Data& data, const Eig
     Vector6d a = k.c[i];
     if (par >= 0) a += shiftMotion(dy.A[par], k.r_a[i] + k.r_h[i]);
     dy.A[i] = a + k.S[i] * qdd.segment<3>(3 * i);
-    f[i] = dy.M[i] * dy.A[i] + dy.bias[i] - data.forces.wrench[i];
+    Matrix6d M = Matrix6d::Zero();  // the inertia about the origin: M_J moved from J_i = p_i − r_h to p_i
+    addShiftedInertia(M, dy.M_J[i], -k.r_h[i]);
+    f[i] = M * dy.A[i] + dy.bias[i] - data.forces.wrench[i];
   }
   Eigen::VectorXd tau(3 * n);
   for (int i = n - 1; i >= 0; --i) {

@@ -21,8 +21,9 @@ inline constexpr double kSingularCos = 1e-3;
 // canopy is); no other kinematic quantity depends on it, so evaluate() runs it right after them.
 void updateBodyProperties(const Model& model, Data& data, const State& state);
 
-// Fills data.dyn.M and data.dyn.bias: the rigid + apparent inertia of the real bodies on each virtual
-// body about its origin (6 × 6, global, angular first) and their velocity-product inertia wrench.
+// Fills data.dyn.M_J and data.dyn.bias: the rigid + apparent inertia of the real bodies on each virtual
+// body about its joint point J_i = p_i − r_h (6 × 6, global, angular first) and their velocity-product
+// inertia wrench about its origin p_i.
 void computeBodyInertias(const Model& model, Data& data);
 
 // Eqs. (9)-(12): λ = Σ α_Pᵀ(mI + M_a)α_P + βᵀ(J + J_a)β and μ, with unit rows for locked components.

@@ -70,6 +70,13 @@ Simulator::Simulator(const Model& model, const SimulationSettings& settings, con
   x_.segment(nq, nq) = initial.qd;
   x_[2 * nq] = 0.0;
   t0_ = initial.t;
+  // Every event fires at most once: its key time's slot and name are made here, so a firing allocates nothing.
+  key_times_.reserve(model.events.size());
+  for (const Event& ev : model.events) pending_names_.push_back(ev.name);
+  g_prev_.assign(model.events.size(), std::nan(""));
+  state_.discrete.event_time.resize(model.events.size(), std::nan(""));  // kept: what fired before (a stage)
+  state_.discrete.line_cut.resize(model.lines.size(), 0);
+  scratch_.discrete = state_.discrete;
   dense_ = Eigen::VectorXd::Zero(x_.size());
   x_start_ = f_start_ = f_end_ = dense_;
   if (settings.integrator == "dopri5") {
@@ -185,7 +192,8 @@ double Simulator::locate(int e, double ga, double gb) {
 
 void Simulator::fire(int e) {
   const Event& ev = model_.events[static_cast<std::size_t>(e)];
-  KeyTime kt{ev.name, state_.t, -1, Vector3d::Constant(std::nan("")), Vector3d::Constant(std::nan(""))};
+  KeyTime kt{std::move(pending_names_[static_cast<std::size_t>(e)]), state_.t, -1, Vector3d::Constant(std::nan("")),
+             Vector3d::Constant(std::nan(""))};
   evaluate(model_, data_, state_, settings_.solver);  // the state at the instant, for the record and the actions
   if (ev.body >= 0) {
     const RealBody& b = model_.bodies[static_cast<std::size_t>(ev.body)];
@@ -194,7 +202,7 @@ void Simulator::fire(int e) {
     kt.position = pk.p;
     kt.velocity = pk.v;
   }
-  key_times_.push_back(kt);
+  key_times_.push_back(std::move(kt));
   applyEvent(model_, data_, state_, e);
   scratch_.discrete = state_.discrete;
   if (changesDynamics(ev)) {

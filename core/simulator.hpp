@@ -112,6 +112,7 @@ class Simulator final : public OdeFunction {
   double wall_limit_ = std::numeric_limits<double>::infinity();
   std::chrono::steady_clock::time_point wall_start_;
   std::vector<KeyTime> key_times_;
+  std::vector<std::string> pending_names_;  // per event: its name, moved into its key time when it fires
   double t0_ = 0.0;
 };
 

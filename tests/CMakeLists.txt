@@ -1,18 +1,31 @@
 include(GoogleTest)
 
+# With the precompiled header below, GCC 12 inlines std::string concatenation (`"c" + std::to_string(i)`) further and reports
+# false -Warray-bounds positives inside it (GCC bug 105651); the tests' own code only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-array-bounds)
+endif()
+
 # The validation data nobody here wrote lives beside the repository: ../shared/validation.
 get_filename_component(PPSIM_VALIDATION_DIR "${PROJECT_SOURCE_DIR}/../shared/validation" ABSOLUTE)
 
 add_library(ppsim_test_support STATIC support/models.cpp support/newton_euler.cpp support/builders.cpp)
-target_link_libraries(ppsim_test_support PUBLIC ppsim::core GTest::gtest)
+# OpenMP for all: the tests of montecarlo/ compile with it, and one precompiled header needs one set of flags.
+target_link_libraries(ppsim_test_support PUBLIC ppsim::core GTest::gtest OpenMP::OpenMP_CXX)
 target_compile_definitions(ppsim_test_support PUBLIC
   PPSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PPSIM_VALIDATION_DIR="${PPSIM_VALIDATION_DIR}"
   PPSIM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
+# One precompiled header for every test: GoogleTest, GoogleMock, Eigen and toml++ cost 5-8 s of parsing in
+# each test file otherwise (a third of a clean build).
+target_precompile_headers(ppsim_test_support PRIVATE <gtest/gtest.h> <gmock/gmock.h> <Eigen/Dense> <toml++/toml.h>
+                          <string> <vector> <cmath>)
+
 function(ppsim_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE ppsim_test_support GTest::gtest_main)
+  target_precompile_headers(${name} REUSE_FROM ppsim_test_support)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
@@ -42,13 +55,8 @@ if(TARGET test_cli)
   add_dependencies(test_cli ppsim)
 endif()
 
-# The hot path must not allocate: the core rebuilt with Eigen's malloc guard.
-get_target_property(PPSIM_CORE_SOURCES ppsim_core SOURCES)
-list(TRANSFORM PPSIM_CORE_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/core/)
-add_library(ppsim_core_nomalloc STATIC ${PPSIM_CORE_SOURCES})
-target_include_directories(ppsim_core_nomalloc PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ppsim_core_nomalloc PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus)
-target_compile_definitions(ppsim_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC PPSIM_VERSION="${PROJECT_VERSION}")
-add_executable(test_no_malloc test_no_malloc.cpp support/models.cpp support/builders.cpp)
-target_link_libraries(test_no_malloc PRIVATE ppsim_core_nomalloc GTest::gtest_main)
+# The hot path must not allocate: every heap allocation in the test's brackets is counted
+# (support/alloc_counter replaces operator new and malloc in this binary only).
+add_executable(test_no_malloc test_no_malloc.cpp support/alloc_counter.cpp support/models.cpp support/builders.cpp)
+target_link_libraries(test_no_malloc PRIVATE ppsim::core GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)

@@ -1,15 +1,41 @@
 // STYLE.md §4: after a warm-up, evaluate() and a full integrator step allocate nothing.
-// This binary links a copy of the core built with EIGEN_RUNTIME_NO_MALLOC.
+// Every heap allocation inside a bracket is counted (tests/support/alloc_counter: operator new and, outside
+// sanitizer builds, malloc itself), and Eigen's guard is off there too (the core is built with
+// EIGEN_RUNTIME_NO_MALLOC; it asserts in builds without NDEBUG).
 #include <gtest/gtest.h>
+
+#include <memory>
+#include <vector>
 
 #include "core/deployment.hpp"
 #include "core/dynamics.hpp"
 #include "core/parachute.hpp"
 #include "core/simulator.hpp"
+#include "tests/support/alloc_counter.hpp"
 #include "tests/support/builders.hpp"
 #include "tests/support/models.hpp"
 
 using namespace ppsim;
+
+// The counter itself sees what it must see, or every test below would pass for nothing.
+TEST(NoMalloc, TheCounterSeesAllocations) {
+  {
+    test::AllocationCounter guard;
+    auto v = std::make_unique<std::vector<double>>(100);
+    EXPECT_GE(guard.count(), 2u) << "operator new (the vector and its buffer)";
+  }
+  if (test::AllocationCounter::countsMalloc()) {
+    void* volatile p = nullptr;  // volatile: the compiler may not drop the allocation
+    {
+      test::AllocationCounter guard;
+      p = std::malloc(64);  // what Eigen's aligned_malloc calls
+      EXPECT_EQ(guard.count(), 1u);
+    }
+    std::free(p);
+  }
+  test::AllocationCounter guard;
+  EXPECT_EQ(guard.count(), 0u);
+}
 
 TEST(NoMalloc, EvaluateAndStepDoNotAllocate) {
   const Model m = test::makeFig14bTree();
@@ -17,17 +43,21 @@ TEST(NoMalloc, EvaluateAndStepDoNotAllocate) {
   Data d(m);
   for (Solver solver : {Solver::Articulated, Solver::Reference}) {
     evaluate(m, d, s, solver);  // warm-up
-    Eigen::internal::set_is_malloc_allowed(false);
-    evaluate(m, d, s, solver);
-    Eigen::internal::set_is_malloc_allowed(true);
+    {
+      test::AllocationCounter guard;
+      evaluate(m, d, s, solver);
+      EXPECT_EQ(guard.count(), 0u) << "heap allocations in the bracket";
+    }
   }
   SimulationSettings set;
   set.step = 1e-4;
   Simulator sim(m, set, s);
   sim.step();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int k = 0; k < 10; ++k) sim.step();
-  Eigen::internal::set_is_malloc_allowed(true);
+  {
+    test::AllocationCounter guard;
+    for (int k = 0; k < 10; ++k) sim.step();
+    EXPECT_EQ(guard.count(), 0u) << "heap allocations in the bracket";
+  }
   EXPECT_GT(sim.state().t, 0.0);
 }
 
@@ -57,9 +87,11 @@ TEST(NoMalloc, ContactsAndLineTablesDoNotAllocate) {
   double pushing = 0.0;
   for (double f : d.forces.contact_force) pushing += f;
   EXPECT_GT(pushing, 0.0) << "the spheres must overlap, or the contact path is not exercised";
-  Eigen::internal::set_is_malloc_allowed(false);
-  evaluate(m, d, s);
-  Eigen::internal::set_is_malloc_allowed(true);
+  {
+    test::AllocationCounter guard;
+    evaluate(m, d, s);
+    EXPECT_EQ(guard.count(), 0u) << "heap allocations in the bracket";
+  }
 }
 
 TEST(NoMalloc, ParachuteEvaluateAndStepDoNotAllocate) {
@@ -104,9 +136,11 @@ TEST(NoMalloc, ParachuteEvaluateAndStepDoNotAllocate) {
     set.integrator = integrator;
     Simulator sim(m, set, s);
     sim.step();
-    Eigen::internal::set_is_malloc_allowed(false);
-    for (int k = 0; k < 12; ++k) sim.step();
-    Eigen::internal::set_is_malloc_allowed(true);
+    {
+      test::AllocationCounter guard;
+      for (int k = 0; k < 12; ++k) sim.step();
+      EXPECT_EQ(guard.count(), 0u) << "heap allocations in the bracket";
+    }
     EXPECT_EQ(findCanopyState(m, sim.state(), 0).segment, 1) << integrator;  // started and disreefed
   }
 }
@@ -157,9 +191,11 @@ TEST(NoMalloc, DeploymentEvaluateAndStepDoNotAllocate) {
     set.step = 1e-4;
     Simulator sim(m, set, s);
     sim.step();
-    Eigen::internal::set_is_malloc_allowed(false);
-    for (int k = 0; k < 30; ++k) sim.step();
-    Eigen::internal::set_is_malloc_allowed(true);
+    {
+      test::AllocationCounter guard;
+      for (int k = 0; k < 30; ++k) sim.step();
+      EXPECT_EQ(guard.count(), 0u) << "heap allocations in the bracket";
+    }
     EXPECT_NE(findCanopyPhase(m, sim.state(), 0), CanopyPhase::Packed);  // the stretch happened inside
   }
 }
