@@ -13,4 +13,7 @@ struct Command {
   std::function<int()> action;  // runs it after parsing; returns the exit code
 };
 
+Command addCompareCommand(CLI::App& app);  // app/cmd_compare.cpp
+Command addCheckCommand(CLI::App& app);    // app/cmd_check.cpp
+
 }  // namespace ppsim::cli
