@@ -52,3 +52,10 @@ target_compile_definitions(ppsim_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC PP
 add_executable(test_no_malloc test_no_malloc.cpp support/models.cpp support/builders.cpp)
 target_link_libraries(test_no_malloc PRIVATE ppsim_core_nomalloc GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
+
+# `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
+foreach(t compare check)
+  ppsim_add_test(test_${t} test_${t}.cpp)
+  target_link_libraries(test_${t} PRIVATE ppsim::analysis Boost::headers GTest::gmock)
+  add_dependencies(test_${t} ppsim)
+endforeach()

@@ -1,0 +1,110 @@
+// A study file made directly, with exactly what `ppsim compare` and `ppsim check` read (/meta, /status/code,
+// /keytimes/names and time, optionally /phases and /outputs) and a real /statistics written by
+// analysis::writeStudyStatistics, so a test controls every value.
+#pragma once
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "analysis/study_statistics.hpp"
+#include "montecarlo/h5.hpp"
+
+namespace ppsim::test {
+
+struct SyntheticPhase {
+  std::string name, start, start_pick = "first", end, end_pick = "first";  // start/end: event names joined by ","
+  std::vector<double> duration;                                           // per run
+};
+
+struct SyntheticStudy {
+  std::vector<std::string> events;
+  std::vector<std::vector<double>> times;  // per event, per run (NaN: not reached)
+  std::vector<std::uint8_t> status;        // per run: 1 ok, 2 failed (empty: all ok)
+  std::vector<SyntheticPhase> phases;
+  std::vector<std::string> outputs, output_units;
+  std::vector<std::vector<double>> output_values;  // per output, per run
+  bool statistics = true;                          // false: an interrupted study
+  std::size_t filler_doubles = 0;                  // a dataset of this many doubles, to make the file big
+  std::string seed = "7";
+
+  std::size_t runs() const { return times.empty() ? 0 : times.front().size(); }
+  void addEvent(const std::string& name, const std::vector<double>& t) {
+    events.push_back(name);
+    times.push_back(t);
+  }
+};
+
+inline void writeSyntheticStudy(const std::string& path, const SyntheticStudy& s) {
+  const std::size_t N = s.runs(), E = s.events.size();
+  h5::Handle fapl = h5::makeFileAccess(), fcpl = h5::makeFileCreate();
+  h5::Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()), H5Fclose);
+  if (f.id() < 0) throw std::runtime_error("cannot create " + path);
+  {
+    h5::Handle meta = h5::makeGroup(f.id(), "meta");
+    h5::writeStringAttribute(meta.id(), "ppsim_version", "test");
+    h5::writeStringAttribute(meta.id(), "kind", "dispersion study");
+    h5::writeStringAttribute(meta.id(), "config_path", "synthetic.toml");
+    h5::writeStringAttribute(meta.id(), "dispersion_path", "synthetic.disp.toml");
+    h5::writeStringAttribute(meta.id(), "seed_text", s.seed);
+    h5::writeStringAttribute(meta.id(), "runs_text", std::to_string(N));
+    h5::writeStringAttribute(meta.id(), "created_utc", "2000-01-01T00:00:00Z");
+    h5::writeStringAttribute(meta.id(), "complete", s.statistics ? "true" : "false");
+  }
+  {
+    h5::Handle g = h5::makeGroup(f.id(), "status");
+    std::vector<std::uint8_t> code = s.status.empty() ? std::vector<std::uint8_t>(N, 1) : s.status;
+    h5::createTable(g.id(), "code", h5::Type::U8, N, 0, "1");
+    h5::writeRows(g.id(), "code", h5::Type::U8, 0, N, code.data());
+  }
+  {
+    h5::Handle g = h5::makeGroup(f.id(), "keytimes");
+    h5::writeStrings(g.id(), "names", s.events);
+    std::vector<double> t(N * E);
+    for (std::size_t r = 0; r < N; ++r)
+      for (std::size_t e = 0; e < E; ++e) t[r * E + e] = s.times[e][r];
+    h5::writeDoubles(g.id(), "time", {N, E}, t.data(), "s");
+  }
+  if (!s.phases.empty()) {
+    h5::Handle g = h5::makeGroup(f.id(), "phases");
+    std::vector<std::string> names, start, start_pick, end, end_pick;
+    for (const SyntheticPhase& p : s.phases) {
+      names.push_back(p.name);
+      start.push_back(p.start);
+      start_pick.push_back(p.start_pick);
+      end.push_back(p.end);
+      end_pick.push_back(p.end_pick);
+    }
+    h5::writeStrings(g.id(), "names", names);
+    h5::writeStrings(g.id(), "start", start);
+    h5::writeStrings(g.id(), "start_pick", start_pick);
+    h5::writeStrings(g.id(), "end", end);
+    h5::writeStrings(g.id(), "end_pick", end_pick);
+    const std::size_t F = s.phases.size();
+    std::vector<double> d(N * F);
+    for (std::size_t r = 0; r < N; ++r)
+      for (std::size_t p = 0; p < F; ++p) d[r * F + p] = s.phases[p].duration[r];
+    h5::writeDoubles(g.id(), "duration", {N, F}, d.data(), "s");
+  }
+  if (!s.outputs.empty()) {
+    h5::Handle g = h5::makeGroup(f.id(), "outputs");
+    h5::writeStrings(g.id(), "names", s.outputs);
+    h5::writeStrings(g.id(), "units", s.output_units);
+    const std::size_t M = s.outputs.size();
+    std::vector<double> v(N * M);
+    for (std::size_t r = 0; r < N; ++r)
+      for (std::size_t m = 0; m < M; ++m) v[r * M + m] = s.output_values[m][r];
+    h5::writeDoubles(g.id(), "values", {N, M}, v.data(), "per column: see the units dataset beside this one");
+  }
+  if (s.filler_doubles > 0) {
+    h5::Handle g = h5::makeGroup(f.id(), "trajectories_filler");
+    std::vector<double> x(s.filler_doubles);
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(i);
+    h5::writeDoubles(g.id(), "x", {x.size()}, x.data(), "1");
+  }
+  if (s.statistics) analysis::writeStudyStatistics(f.id());
+  H5Fflush(f.id(), H5F_SCOPE_GLOBAL);
+}
+
+}  // namespace ppsim::test
