@@ -235,7 +235,7 @@ Comparison compareStudy(const StudyView& study, const TestData& tests) {
   for (const std::string& e : unknown)
     c.warnings.push_back(tests.path + " (line" + (unknown_lines[e].size() > 1 ? "s " : " ") + joinLines(unknown_lines[e]) +
                          "): event " + cfg::inQuotes(e) + " is not a key time of the study: skipped");
-  for (const PhaseDefinition& p : study.phases) {
+  for (const Phase& p : study.phases) {
     const StudyQuantity* q = study.find(QuantityKind::Phase, p.name);
     if (!q) continue;
     std::vector<std::pair<std::string, double>> values;
@@ -246,10 +246,10 @@ Comparison compareStudy(const StudyView& study, const TestData& tests) {
       for (const std::vector<std::string>* events : {&p.start, &p.end})
         for (const std::string& e : *events)
           if (!times.count(e) && std::find(missing.begin(), missing.end(), e) == missing.end()) missing.push_back(e);
-      const double dur = phaseDuration(p, [&](const std::string& e) {
-        const auto it = times.find(e);
-        return it == times.end() ? kNaN : it->second;
-      });
+      std::vector<std::string> names;
+      std::vector<double> t;
+      for (const auto& [e, te] : times) names.push_back(e), t.push_back(te);
+      const double dur = phaseDuration(p, names, t.data());  // core/phases.hpp: the study's own rule
       if (std::isfinite(dur))
         values.emplace_back(d, dur);
       else

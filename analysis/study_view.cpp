@@ -12,26 +12,7 @@ namespace ppsim::analysis {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::uint8_t kOk = 1;
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
-}
-
-std::vector<std::string> splitNames(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= s.size()) {
-    std::size_t end = s.find(',', start);
-    if (end == std::string::npos) end = s.size();
-    if (std::string n = trim(s.substr(start, end - start)); !n.empty()) out.push_back(n);
-    start = end + 1;
-  }
-  return out;
-}
 
 std::string stringAttribute(hid_t obj, const std::string& name) {
   if (!h5::hasAttribute(obj, name)) return "";
@@ -69,21 +50,6 @@ std::string StudyQuantity::label() const {
     case QuantityKind::Output: return "output:" + name;
   }
   return name;
-}
-
-double phaseDuration(const PhaseDefinition& p, const std::function<double(const std::string&)>& time_of) {
-  // duration = t(end) − t(start) (the /phases definition of the study file).
-  const auto pick = [&](const std::vector<std::string>& events, bool last) {
-    if (events.empty()) return kNaN;
-    double t = last ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
-    for (const std::string& e : events) {
-      const double te = time_of(e);
-      if (!std::isfinite(te)) return kNaN;
-      t = last ? std::max(t, te) : std::min(t, te);
-    }
-    return t;
-  };
-  return pick(p.end, p.end_last) - pick(p.start, p.start_last);
 }
 
 const StudyQuantity* StudyView::find(QuantityKind kind, const std::string& name) const {
@@ -130,10 +96,10 @@ StudyView readStudyView(const std::string& path) {
     const std::vector<std::string> start = column("start"), end = column("end"), start_pick = column("start_pick"),
                                    end_pick = column("end_pick");
     for (std::size_t i = 0; i < names.size(); ++i) {
-      PhaseDefinition p;
+      Phase p;
       p.name = names[i];
-      if (i < start.size()) p.start = splitNames(start[i]);
-      if (i < end.size()) p.end = splitNames(end[i]);
+      if (i < start.size()) p.start = splitEvents(start[i]);
+      if (i < end.size()) p.end = splitEvents(end[i]);
       p.start_last = i < start_pick.size() && start_pick[i] == "last";
       p.end_last = i < end_pick.size() && end_pick[i] == "last";
       sv.phases.push_back(std::move(p));

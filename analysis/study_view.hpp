@@ -3,9 +3,10 @@
 // /phases, docs/compare_check.md). Read-only: nothing here writes.
 #pragma once
 #include <cstddef>
-#include <functional>
 #include <string>
 #include <vector>
+
+#include "core/phases.hpp"  // header-only: the one rule of a phase's duration (t(end) − t(start))
 
 namespace ppsim::analysis {
 
@@ -21,16 +22,6 @@ struct StudyQuantity {
   std::string label() const;
 };
 
-// One [[phase]] of the model: duration = t(end) − t(start), each the first (or last) firing among its
-// events; NaN when any named event did not fire.
-struct PhaseDefinition {
-  std::string name;
-  std::vector<std::string> start, end;
-  bool start_last = false, end_last = false;
-};
-// time_of(event) returns the event's time, NaN when it did not fire (or the drop has no such row).
-double phaseDuration(const PhaseDefinition& p, const std::function<double(const std::string&)>& time_of);
-
 struct StudyInfo {
   std::string path, ppsim_version, config_path, dispersion_path, seed, runs_text, created_utc;
   std::size_t runs = 0, ok = 0;
@@ -39,7 +30,7 @@ struct StudyInfo {
 struct StudyView {
   StudyInfo info;
   std::vector<StudyQuantity> quantities;  // key times (file order), then phases (file order), then outputs
-  std::vector<PhaseDefinition> phases;
+  std::vector<Phase> phases;  // the /phases definitions (none when the study has no /phases)
   const StudyQuantity* find(QuantityKind kind, const std::string& name) const;
 };
 

@@ -373,8 +373,7 @@ std::string normalStudy(const std::string& name, std::uint64_t seed, double shif
   test::SyntheticStudy s;
   s.addEvent("pilot_stretch", normal.sample(200, 0.30 + shift, 0.01));
   s.addEvent("main_stretch", normal.sample(200, 2.50, 0.05));
-  s.phases.push_back({"deploy", "pilot_stretch", "first", "main_stretch", "first", {}});
-  for (std::size_t r = 0; r < 200; ++r) s.phases[0].duration.push_back(s.times[1][r] - s.times[0][r]);
+  s.phases.push_back({"deploy", "pilot_stretch", "first", "main_stretch", "first"});
   s.outputs = {"riser.peak_tension"};
   s.output_units = {"N"};
   s.output_values = {normal.sample(200, 1.5e5, 4e3)};

@@ -206,14 +206,27 @@ TEST(CompareStats, TheEnvelopesEqualTheStudysStatistics) {
 // --- Phases of a drop ---
 
 TEST(ComparePhases, ADropsDurationUsesTheFirstOrLastFiringOfItsEvents) {
-  PhaseDefinition lead_lag{"cluster_lead_lag", {"m1", "m2", "m3"}, {"m1", "m2", "m3"}, false, true};
-  const std::map<std::string, double> t{{"m1", 3.2}, {"m2", 3.0}, {"m3", 3.5}, {"open", 1.0}};
-  const auto time_of = [&](const std::string& e) { return t.count(e) ? t.at(e) : kNaN; };
-  EXPECT_DOUBLE_EQ(phaseDuration(lead_lag, time_of), 3.5 - 3.0);  // last − first
-  PhaseDefinition deploy{"main_deployment", {"open"}, {"m1", "m2", "m3"}, false, false};
-  EXPECT_DOUBLE_EQ(phaseDuration(deploy, time_of), 3.0 - 1.0);
-  deploy.end.push_back("m4");  // an event the drop lacks
-  EXPECT_TRUE(std::isnan(phaseDuration(deploy, time_of)));
+  // The cluster's lead–lag (start: the first of m1…m3 to fire, end: the last) and a deployment ending at the
+  // first of them, of one drop, against a study whose durations are known.
+  StudyView sv;
+  sv.info.path = "study.h5";
+  for (const char* e : {"open", "m1", "m2", "m3", "m4"}) sv.quantities.push_back(keyTime(e, {1.0, 2.0}));
+  sv.phases.push_back({"lead_lag", {"m1", "m2", "m3"}, {"m1", "m2", "m3"}, false, true});
+  sv.phases.push_back({"deploy", {"open"}, {"m1", "m2", "m3"}, false, false});
+  sv.phases.push_back({"deploy4", {"open"}, {"m1", "m2", "m3", "m4"}, false, false});
+  for (const Phase& p : sv.phases) {
+    StudyQuantity q = keyTime(p.name, {0.1, 0.2, 0.3});
+    q.kind = QuantityKind::Phase;
+    sv.quantities.push_back(q);
+  }
+  const Comparison c = compareStudy(sv, tests({{"T1", "m1", 3.2}, {"T1", "m2", 3.0}, {"T1", "m3", 3.5}, {"T1", "open", 1.0}}));
+  std::map<std::string, double> got;
+  for (const ComparisonRow& r : c.rows) got[c.quantities[r.quantity].label] = r.test_value;
+  EXPECT_DOUBLE_EQ(got.at("phase:lead_lag"), 3.5 - 3.0);  // last − first
+  EXPECT_DOUBLE_EQ(got.at("phase:deploy"), 3.0 - 1.0);    // the first main to stretch
+  EXPECT_EQ(got.count("phase:deploy4"), 0u);              // the drop has no m4
+  ASSERT_EQ(c.notes.size(), 1u);
+  EXPECT_EQ(c.notes[0], "phase deploy4: not compared for T1 (no m4)");
 }
 
 TEST(ComparePhases, AStudysPhasesAreComparedWithEachDropsDurations) {
@@ -221,8 +234,8 @@ TEST(ComparePhases, AStudysPhasesAreComparedWithEachDropsDurations) {
   s.addEvent("open", {1.0, 1.1, 0.9, 1.0});
   s.addEvent("m1", {3.0, 3.2, 3.1, 3.0});
   s.addEvent("m2", {3.1, 3.0, 3.3, 3.2});
-  s.phases.push_back({"deploy", "open", "first", "m1,m2", "first", {2.0, 1.9, 2.2, 2.0}});
-  s.phases.push_back({"lead_lag", "m1,m2", "first", "m1,m2", "last", {0.1, 0.2, 0.2, 0.2}});
+  s.phases.push_back({"deploy", "open", "first", "m1,m2", "first"});     // 2.0, 1.9, 2.2, 2.0
+  s.phases.push_back({"lead_lag", "m1,m2", "first", "m1,m2", "last"});   // 0.1, 0.2, 0.2, 0.2
   const std::string path = tempPath("s.h5");
   test::writeSyntheticStudy(path, s);
   const StudyView sv = readStudyView(path);
@@ -237,8 +250,9 @@ TEST(ComparePhases, AStudysPhasesAreComparedWithEachDropsDurations) {
   EXPECT_EQ(got.count("phase:deploy/T2"), 0u);  // T2 has no m1, m2
   ASSERT_EQ(c.notes.size(), 2u);
   EXPECT_THAT(c.notes[0], HasSubstr("phase deploy: not compared for T2 (no m1, m2)"));
-  // The phase's envelope is over the study's /phases/duration.
-  EXPECT_DOUBLE_EQ(c.quantities[c.rows.back().quantity].envelope.max, 0.2);
+  // The phase's envelope is over the study's /phases/duration (derived from its key times).
+  EXPECT_NEAR(c.quantities[c.rows.back().quantity].envelope.max, 0.2, 1e-12);
+  EXPECT_NEAR(c.quantities[c.rows.back().quantity].envelope.min, 0.1, 1e-12);
 }
 
 TEST(ComparePhases, AStudyWithoutPhasesHasNone) {
@@ -551,17 +565,23 @@ TEST(CompareCli, ARealStudyThroughMcCompareAndCheck) {
   CliResult r = runPpsim("mc " + kSrc + "/tests/configs/mc/bungee_events.toml --dispersions " + kSrc +
                          "/tests/configs/mc/bungee.disp.toml --runs 24 --seed 9 --threads 1 --keep-trajectories 2 -q --out " + study);
   ASSERT_EQ(r.code, 0) << r.err;
-  r = runPpsim("compare " + study + " " + csv("t.csv", "D1,cord_taut,1.0\nD2,cord_taut,1.01\nD1,heavy_load,1.15\n"));
+  r = runPpsim("compare " + study + " " +
+                csv("t.csv", "D1,cord_taut,1.0\nD2,cord_taut,1.01\nD1,heavy_load,1.15\nD1,three_metres_down,0.78\n"));
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   OpenFile f(study);
   const std::vector<std::string> q = h5::readStrings(f.id(), "comparison/quantity");
-  ASSERT_EQ(q.size(), 3u);
-  const std::vector<double> mean = h5::readDoubles(f.id(), "comparison/mean"), sd = h5::readDoubles(f.id(), "comparison/std"),
-                            qhi = h5::readDoubles(f.id(), "comparison/q_hi");
+  // Three key times (D1 and D2 for cord_taut) and the model's two phases for D1.
+  EXPECT_EQ(q, (std::vector<std::string>{"cord_taut", "cord_taut", "three_metres_down", "heavy_load", "phase:taut_after_three_metres",
+                                         "phase:to_heavy_load"}));
+  const std::vector<double> tv = h5::readDoubles(f.id(), "comparison/test_value"), mean = h5::readDoubles(f.id(), "comparison/mean"),
+                            sd = h5::readDoubles(f.id(), "comparison/std"), qhi = h5::readDoubles(f.id(), "comparison/q_hi");
+  EXPECT_NEAR(tv[4], 1.0 - 0.78, 1e-15);
+  EXPECT_NEAR(tv[5], 1.15 - 0.78, 1e-15);  // from the first of cord_taut and three_metres_down
   for (std::size_t i = 0; i < q.size(); ++i) {
-    EXPECT_EQ(mean[i], h5::readDoubles(f.id(), "statistics/keytimes/" + q[i] + "/mean")[0]);
-    EXPECT_EQ(sd[i], h5::readDoubles(f.id(), "statistics/keytimes/" + q[i] + "/std")[0]);
-    EXPECT_EQ(qhi[i], h5::readDoubles(f.id(), "statistics/keytimes/" + q[i] + "/quantiles")[4]);
+    const std::string g = q[i].rfind("phase:", 0) == 0 ? "statistics/phases/" + q[i].substr(6) : "statistics/keytimes/" + q[i];
+    EXPECT_EQ(mean[i], h5::readDoubles(f.id(), g + "/mean")[0]) << g;
+    EXPECT_EQ(sd[i], h5::readDoubles(f.id(), g + "/std")[0]) << g;
+    EXPECT_EQ(qhi[i], h5::readDoubles(f.id(), g + "/quantiles")[4]) << g;
   }
   r = runPpsim("check " + study + " --baseline " + baseline + " --write-baseline");
   ASSERT_EQ(r.code, 0) << r.out << r.err;

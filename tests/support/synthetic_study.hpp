@@ -1,6 +1,6 @@
 // A study file made directly, with exactly what `ppsim compare` and `ppsim check` read (/meta, /status/code,
-// /keytimes/names and time, optionally /phases and /outputs) and a real /statistics written by
-// analysis::writeStudyStatistics, so a test controls every value.
+// /keytimes/names and time, optionally /phases and /outputs) and a real /statistics (and /phases/duration)
+// written by analysis::writeStudyStatistics, so a test controls every value.
 #pragma once
 #include <cstdint>
 #include <limits>
@@ -13,9 +13,10 @@
 
 namespace ppsim::test {
 
+// The definition only, as `ppsim mc` writes it: /phases/duration is computed from /keytimes/time with
+// /statistics (analysis::writeStudyStatistics).
 struct SyntheticPhase {
   std::string name, start, start_pick = "first", end, end_pick = "first";  // start/end: event names joined by ","
-  std::vector<double> duration;                                           // per run
 };
 
 struct SyntheticStudy {
@@ -81,11 +82,7 @@ inline void writeSyntheticStudy(const std::string& path, const SyntheticStudy& s
     h5::writeStrings(g.id(), "start_pick", start_pick);
     h5::writeStrings(g.id(), "end", end);
     h5::writeStrings(g.id(), "end_pick", end_pick);
-    const std::size_t F = s.phases.size();
-    std::vector<double> d(N * F);
-    for (std::size_t r = 0; r < N; ++r)
-      for (std::size_t p = 0; p < F; ++p) d[r * F + p] = s.phases[p].duration[r];
-    h5::writeDoubles(g.id(), "duration", {N, F}, d.data(), "s");
+    h5::createTable(g.id(), "duration", h5::Type::F64, N, s.phases.size(), "s");
   }
   if (!s.outputs.empty()) {
     h5::Handle g = h5::makeGroup(f.id(), "outputs");
