@@ -556,6 +556,8 @@ TEST(CompareCli, AKilledCompareLeavesTheOldStudyOrTheNewOneNeverAMixture) {
     }
   }
   std::printf("  [ kills ] %d kills over %.0f ms: %d left the old /comparison, %d the new one\n", attempts, 1e3 * whole, unchanged, replaced);
+  std::filesystem::remove(study);  // 40 MB
+  std::filesystem::remove(study + ".partial");
 }
 
 TEST(CompareCli, ARealStudyThroughMcCompareAndCheck) {
