@@ -1,0 +1,1 @@
+"""The envelope report of a ppsim dispersion study (docs/report.md)."""

@@ -1,0 +1,268 @@
+"""Reads a study file of `ppsim mc` (docs/output.md, "Output of ppsim mc") into numpy arrays."""
+import math
+import os
+
+import numpy as np
+
+from .errors import BadInput
+
+try:
+    import tomllib  # Python >= 3.11
+except ImportError:  # pragma: no cover
+    tomllib = None
+
+QUANTILE_LEVELS = np.array([0.00135, 0.025, 0.5, 0.975, 0.99865])
+
+
+def _str(v):
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "replace")
+    if isinstance(v, np.ndarray) and v.shape == ():
+        return _str(v[()])
+    return str(v)
+
+
+def _strings(ds):
+    return [_str(x) for x in ds[()].tolist()] if ds.shape != () else [_str(ds[()])]
+
+
+def _attr(obj, name, default=""):
+    return _str(obj.attrs[name]) if name in obj.attrs else default
+
+
+def _units(group, n):
+    if "units" in group:
+        u = _strings(group["units"])
+        return u + [""] * (n - len(u))
+    return [""] * n
+
+
+class Study:
+    """Everything the report needs, read at once; the file stays open for the envelopes and trajectories."""
+
+    def __init__(self, path):
+        import h5py
+
+        self.path = path
+        if not os.path.exists(path):
+            raise BadInput(f"{path}: no such file")
+        if os.path.isdir(path):
+            raise BadInput(f"{path}: expected a study file (HDF5), found a directory")
+        try:
+            ok = h5py.is_hdf5(path)
+        except OSError:
+            ok = False
+        if not ok:
+            raise BadInput(f"{path}: expected a study file of ppsim mc, found a file that is not HDF5")
+        try:
+            self.f = h5py.File(path, "r")
+        except OSError as e:
+            raise BadInput(f"{path}: HDF5 cannot open it ({e})")
+        f = self.f
+        if "meta" not in f or _attr(f["meta"], "kind") != "dispersion study" or "status/code" not in f:
+            what = "the output of ppsim run (one run)" if "trajectories/0" in f and "meta" in f else "another kind of HDF5 file"
+            raise BadInput(f"{path}: expected a dispersion study (made by ppsim mc), found {what}")
+        try:
+            self._read()
+        except (KeyError, ValueError, TypeError, IndexError) as e:
+            raise BadInput(f"{path}: a damaged or unknown study file layout ({type(e).__name__}: {e})")
+
+    def close(self):
+        self.f.close()
+
+    def _read(self):
+        f = self.f
+        self.meta = {k: _str(v) for k, v in f["meta"].attrs.items()}
+        self.code = np.asarray(f["status/code"][()], dtype=int).reshape(-1)
+        N = self.code.size
+        self.N = N
+        self.reason = _strings(f["status/reason"]) if "status/reason" in f else [""] * N
+        self.ok = self.code == 1
+        self.ok_runs = np.flatnonzero(self.ok)
+        self.n_ok = int(self.ok.sum())
+        self.n_failed = int((self.code == 2).sum())
+        self.n_not_run = N - self.n_ok - self.n_failed
+        self.complete = self.meta.get("complete", "") == "true"
+        self.nominal_run = self.meta.get("nominal_run", "") == "true"
+
+        def table(group):
+            if group not in f or "names" not in f[group]:
+                return [], [], np.zeros((N, 0))
+            g = f[group]
+            names = _strings(g["names"])
+            units = _units(g, len(names))
+            if "values" in g:
+                v = np.asarray(g["values"][()], dtype=float).reshape(N, -1)[:, : len(names)]
+            else:
+                v = np.full((N, len(names)), math.nan)
+            return names, units, v
+
+        self.input_names, self.input_units, self.inputs = table("inputs")
+        P = len(self.input_names)
+        g = f["inputs"] if "inputs" in f else {}
+        self.input_distributions = _strings(g["distributions"]) if "distributions" in g else [""] * P
+        self.input_config_values = (np.asarray(g["config_values"][()], dtype=float).reshape(-1)
+                                    if "config_values" in g else np.full(P, math.nan))
+        self.output_names, self.output_units, self.outputs = table("outputs")
+
+        self.event_names = _strings(f["keytimes/names"]) if "keytimes/names" in f else []
+        E = len(self.event_names)
+        if E and "keytimes/time" in f:
+            self.key_time = np.asarray(f["keytimes/time"][()], dtype=float).reshape(N, -1)[:, :E]
+        else:
+            self.key_time = np.full((N, E), math.nan)
+        if E and "keytimes/position" in f:
+            self.key_position = np.asarray(f["keytimes/position"][()], dtype=float).reshape(N, -1, 3)[:, :E]
+        else:
+            self.key_position = np.full((N, E, 3), math.nan)
+
+        # /phases (the lead's layout contract): definitions, and per-run durations once the statistics exist.
+        self.phases = []
+        self.phase_duration = np.zeros((N, 0))
+        if "phases/names" in f:
+            ph = f["phases"]
+            names = _strings(ph["names"])
+            col = lambda k, d: _strings(ph[k]) if k in ph else [d] * len(names)  # noqa: E731
+            starts, ends = col("start", ""), col("end", "")
+            sp, ep = col("start_pick", "first"), col("end_pick", "first")
+            for i, n in enumerate(names):
+                self.phases.append({"name": n, "start": [s for s in starts[i].split(",") if s],
+                                    "end": [s for s in ends[i].split(",") if s], "start_pick": sp[i], "end_pick": ep[i]})
+            if "duration" in ph and ph["duration"].size == N * len(names):
+                self.phase_duration = np.asarray(ph["duration"][()], dtype=float).reshape(N, len(names))
+            else:
+                self.phase_duration = self._phase_durations_from_keytimes()
+
+        self.has_statistics = "statistics" in f
+        st = f["statistics"] if self.has_statistics else None
+        self.quantile_levels = (np.asarray(st["quantile_levels"][()], dtype=float)
+                                if st is not None and "quantile_levels" in st else QUANTILE_LEVELS)
+        self.stats_keytimes = self._read_stats("statistics/keytimes", self.event_names)
+        self.stats_phases = self._read_stats("statistics/phases", [p["name"] for p in self.phases])
+        self.stats_outputs = self._read_stats("statistics/outputs", self.output_names)
+        self.has_envelopes = "statistics/envelopes/t" in f
+        self.kept_runs = []
+        if "trajectories" in f:
+            for k in f["trajectories"].keys():
+                if k.isdigit() and int(k) < N and "t" in f["trajectories"][k]:
+                    self.kept_runs.append(int(k))
+        self.kept_runs.sort()
+        self.kept_ok_runs = [r for r in self.kept_runs if self.ok[r]]
+        self.comparison = self._read_comparison()
+        self.config = None
+        if tomllib is not None and self.meta.get("config_text"):
+            try:
+                self.config = tomllib.loads(self.meta["config_text"])
+            except Exception:  # an unreadable config only loses the body masses
+                self.config = None
+
+    def _phase_durations_from_keytimes(self):
+        from .testdata import phase_duration
+
+        idx = {e: i for i, e in enumerate(self.event_names)}
+        out = np.full((self.N, len(self.phases)), math.nan)
+        for r in range(self.N):
+            tf = lambda e: self.key_time[r, idx[e]] if e in idx else math.nan  # noqa: E731
+            for j, ph in enumerate(self.phases):
+                out[r, j] = phase_duration(ph, tf)
+        return out
+
+    def _read_stats(self, group, names):
+        out = {}
+        if group not in self.f:
+            return out
+        g = self.f[group]
+        for n in names:
+            if n not in g:
+                continue
+            s = g[n]
+            d = {}
+            for k in ("n", "mean", "std", "min", "max", "se_mean", "se_std"):
+                d[k] = float(s[k][()]) if k in s else math.nan
+            d["quantiles"] = np.asarray(s["quantiles"][()], dtype=float) if "quantiles" in s else np.full(5, math.nan)
+            d["quantile_ci"] = (np.asarray(s["quantile_ci"][()], dtype=float) if "quantile_ci" in s
+                                else np.full((5, 2), math.nan))
+            out[n] = d
+        return out
+
+    def _read_comparison(self):
+        if "comparison" not in self.f:
+            return None
+        g = self.f["comparison"]
+        c = {"attrs": {k: _str(v) for k, v in g.attrs.items()}, "columns": {}, "units": {}}
+        for k in g.keys():
+            ds = g[k]
+            if not hasattr(ds, "shape"):
+                continue
+            if ds.dtype.kind in "OSU":
+                c["columns"][k] = _strings(ds)
+            else:
+                c["columns"][k] = np.asarray(ds[()]).reshape(-1)
+            c["units"][k] = _attr(ds, "units")
+        return c
+
+    # --- derived -------------------------------------------------------------------------------------
+    def ok_column(self, values):
+        return np.asarray(values, dtype=float)[self.ok]
+
+    def body_masses(self):
+        """{body: mass [kg]} from the model config in /meta config_text (every stage), when readable."""
+        out = {}
+        cfg = self.config
+        if not isinstance(cfg, dict):
+            return out
+
+        def bodies(tbl):
+            for b in tbl.get("body", []) if isinstance(tbl.get("body", []), list) else []:
+                if isinstance(b, dict) and isinstance(b.get("name"), str) and isinstance(b.get("mass"), (int, float)):
+                    out[b["name"]] = max(out.get(b["name"], 0.0), float(b["mass"]))
+
+        bodies(cfg)
+        for st in cfg.get("stage", []) if isinstance(cfg.get("stage", []), list) else []:
+            if isinstance(st, dict):
+                bodies(st)
+        return out
+
+    def body_order(self):
+        """Body names in the order the model config gives them (top-level, then stage by stage)."""
+        out = []
+        cfg = self.config if isinstance(self.config, dict) else {}
+        tables = [cfg] + [st for st in cfg.get("stage", []) if isinstance(st, dict)] if isinstance(cfg.get("stage", []), list) else [cfg]
+        for tbl in tables:
+            for b in tbl.get("body", []) if isinstance(tbl.get("body", []), list) else []:
+                if isinstance(b, dict) and isinstance(b.get("name"), str) and b["name"] not in out:
+                    out.append(b["name"])
+        return out
+
+    def envelope_bodies(self):
+        if not self.has_envelopes or "statistics/envelopes/bodies" not in self.f:
+            return []
+        return list(self.f["statistics/envelopes/bodies"].keys())
+
+    def trajectory_bodies(self):
+        if not self.kept_runs:
+            return []
+        g = self.f[f"trajectories/{self.kept_runs[0]}"]
+        return list(g["bodies"].keys()) if "bodies" in g else []
+
+    def line_names(self):
+        """Lines with a peak-tension output column."""
+        return [n[: -len(".peak_tension")] for n in self.output_names if n.endswith(".peak_tension")]
+
+    def output(self, name):
+        if name in self.output_names:
+            return self.outputs[:, self.output_names.index(name)]
+        return None
+
+    def landing_event(self):
+        """The event whose name says landing (or touchdown / ground) and that has a position in some ok run."""
+        for e in self.event_names:
+            low = e.lower()
+            if "land" in low or "touchdown" in low or "ground" in low or "impact" in low:
+                j = self.event_names.index(e)
+                if np.isfinite(self.key_position[self.ok, j, 0]).any():
+                    return e
+        return None
+
+    def run_label(self, r):
+        return "nominal run 0" if r == 0 and self.nominal_run else f"run {r}"
