@@ -1,2 +1,4 @@
-add_executable(ppsim main.cpp)
+add_executable(ppsim main.cpp cmd_report.cpp)
 target_link_libraries(ppsim PRIVATE ppsim::core ppsim::montecarlo ppsim::analysis CLI11::CLI11)
+# ppsim report runs the plotting script of the source tree (override at run time: PPSIM_REPORT_SCRIPT).
+target_compile_definitions(ppsim PRIVATE PPSIM_REPORT_SCRIPT_DEFAULT="${PROJECT_SOURCE_DIR}/analysis/report/make_report.py")

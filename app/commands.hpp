@@ -13,4 +13,7 @@ struct Command {
   std::function<int()> action;  // runs it after parsing; returns the exit code
 };
 
+// `ppsim report`: the envelope report of a dispersion study (app/cmd_report.cpp, docs/report.md).
+Command addReportCommand(CLI::App& app);
+
 }  // namespace ppsim::cli

@@ -289,6 +289,7 @@ int main(int argc, char** argv) {
       "finished batch, and --resume completes it with the same statistics as an uninterrupted study.\n"
       "Exit codes: 0 done (failed runs are recorded, not fatal), 1 I/O error, 2 bad input, 130/143 stopped by a signal.");
   std::vector<ppsim::cli::Command> extra;  // app/cmd_*.cpp add theirs here
+  extra.push_back(ppsim::cli::addReportCommand(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,90 @@
+// `ppsim report STUDY.h5 -o DIR [--tests CSV] [--cargo BODY]`: the envelope report of a dispersion study
+// (docs/report.md). The figures and the page are drawn by analysis/report/make_report.py, run with
+// Debian's /usr/bin/python3 (h5py, numpy, matplotlib); this command finds the script, runs it without a
+// shell and passes its exit code through (0 done, 2 bad input, 1 anything else).
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+
+extern char** environ;
+
+namespace ppsim::cli {
+
+namespace {
+
+struct ReportArgs {
+  std::string study, out, tests, cargo;
+};
+
+std::string envOr(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::string(v) : fallback;
+}
+
+int runReport(const ReportArgs& a) {
+  const std::string script = envOr("PPSIM_REPORT_SCRIPT", PPSIM_REPORT_SCRIPT_DEFAULT);
+  const std::string python = envOr("PPSIM_REPORT_PYTHON", "/usr/bin/python3");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(script, ec)) {
+    std::fprintf(stderr, "ppsim report: cannot find the report script %s (set PPSIM_REPORT_SCRIPT to analysis/report/make_report.py)\n",
+                 script.c_str());
+    return 1;
+  }
+  std::vector<std::string> args{python, script, a.study, "-o", a.out};
+  if (!a.tests.empty()) args.insert(args.end(), {"--tests", a.tests});
+  if (!a.cargo.empty()) args.insert(args.end(), {"--cargo", a.cargo});
+  std::vector<char*> argv;
+  for (std::string& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::printf("ppsim report %s -> %s\n", a.study.c_str(), a.out.c_str());
+  std::fflush(stdout);
+  pid_t pid = 0;
+  const int err = posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (err != 0) {
+    std::fprintf(stderr, "ppsim report: cannot run %s: %s (the report needs Debian's python3 with h5py, numpy and matplotlib: "
+                         "scripts/setup installs them)\n",
+                 python.c_str(), std::strerror(err));
+    return 1;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      std::fprintf(stderr, "ppsim report: waiting for %s: %s\n", python.c_str(), std::strerror(errno));
+      return 1;
+    }
+  }
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+  if (rc == 0) std::printf("  report: %s\n", (std::filesystem::path(a.out) / "report.html").string().c_str());
+  return rc;
+}
+
+}  // namespace
+
+Command addReportCommand(CLI::App& app) {
+  auto a = std::make_shared<ReportArgs>();
+  CLI::App* sub = app.add_subcommand("report", "Write the envelope report of a dispersion study: DIR/report.html with PNG figures");
+  sub->add_option("study", a->study, "The study file of ppsim mc (docs/output.md)")->required();
+  sub->add_option("-o,--out", a->out, "The report's directory (made if missing; report.html and fig*.png are replaced)")->required();
+  sub->add_option("--tests", a->tests, "Drop-test data to overlay: CSV drop_id,event,time_s (data/hcads/README.md)");
+  sub->add_option("--cargo", a->cargo, "The body whose attitude and landing point are shown (default: the heaviest body)");
+  sub->footer(
+      "Figures: trajectories with envelopes, cargo attitude, phase durations and key times against the test data,\n"
+      "key-time histograms and CDFs, peak line forces, landing scatter with 1/2/3-sigma ellipses, Spearman and\n"
+      "partial rank correlations of inputs and key times, convergence of mean and sigma (docs/report.md).\n"
+      "Drawn by analysis/report/make_report.py with /usr/bin/python3 (override: PPSIM_REPORT_SCRIPT,\n"
+      "PPSIM_REPORT_PYTHON). Exit codes: 0 done, 2 bad input (no such file, not a study, bad test data), 1 other errors.");
+  return {sub, [a] { return runReport(*a); }};
+}
+
+}  // namespace ppsim::cli
