@@ -213,23 +213,26 @@ def fig_trajectories(ctx):
     style = {b: body_style(i) for i, b in enumerate(bodies)}
     nominal = {b: ctx.nominal(f"bodies/{b}/position") for b in bodies}
     have_nominal = any(v is not None for v in nominal.values())
-    # (a) overview: side view, its first seconds, top view.
+    # (a) overview: side view, its first seconds when bodies appear later (a stage switch), top view.
     t_all = max(envs[b][0][-1] for b in bodies)
+    t0 = min(envs[b][0][0] for b in bodies)
     appear = max(envs[b][0][np.argmax(envs[b][1])] for b in bodies)
-    t_zoom = min(t_all, max(3.0 * appear, 0.1 * t_all))
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5.6))
-    ax_side, ax_zoom, ax_top = axes
+    zoom = appear > t0 + 1e-9 and appear < 0.5 * t_all
+    t_zoom = min(t_all, max(3.0 * appear, 0.1 * t_all)) if zoom else t_all
+    fig, axes = plt.subplots(1, 3 if zoom else 2, figsize=(15 if zoom else 11, 5.6))
+    ax_side, ax_top = axes[0], axes[-1]
+    ax_zoom = axes[1] if zoom else None
+    from matplotlib.collections import LineCollection
+
     for b in bodies:
         t, keep, mean, q = envs[b]
         st = style[b]
         S = paths[b]
         if S is not None:
-            from matplotlib.collections import LineCollection
-
             S = S[:60]
-            z = t <= t_zoom
-            for ax, a, c, sel in ((ax_side, 0, 1, slice(None)), (ax_top, 0, 2, slice(None)), (ax_zoom, 0, 1, z)):
-                ax.add_collection(LineCollection([np.column_stack([S[k, sel, a], S[k, sel, c]]) for k in range(S.shape[0])],
+            views = [(ax_side, 1, slice(None)), (ax_top, 2, slice(None))] + ([(ax_zoom, 1, t <= t_zoom)] if zoom else [])
+            for ax, c, sel in views:
+                ax.add_collection(LineCollection([np.column_stack([S[k, sel, 0], S[k, sel, c]]) for k in range(S.shape[0])],
                                                  colors=st["color"], linewidths=0.4, alpha=0.15))
         if nominal[b] is not None:
             tn, p = nominal[b]
@@ -237,23 +240,25 @@ def fig_trajectories(ctx):
             tn, p = t, np.where(keep[:, None], mean, math.nan)
         ax_side.plot(p[:, 0], p[:, 1], lw=1.5, label=b, **st)
         ax_top.plot(p[:, 0], p[:, 2], lw=1.5, **st)
-        z = tn <= t_zoom
-        ax_zoom.plot(p[z, 0], p[z, 1], lw=1.5, **st)
+        if zoom:
+            z = tn <= t_zoom
+            ax_zoom.plot(p[z, 0], p[z, 1], lw=1.5, **st)
     what = s.run_label(0) if have_nominal else "the mean path"
     ax_side.set(xlabel="downrange X [m]", ylabel="altitude Y [m]", title=f"(a) side view: {what} (bold), kept runs (thin)")
-    ax_zoom.set(xlabel="downrange X [m]", ylabel="altitude Y [m]", title=f"(b) side view of the first {t_zoom:.3g} s")
-    ax_top.set(xlabel="downrange X [m]", ylabel="cross-range Z [m]", title="(c) top view")
+    if zoom:
+        ax_zoom.set(xlabel="downrange X [m]", ylabel="altitude Y [m]", title=f"(b) side view of the first {t_zoom:.3g} s")
+    ax_top.set(xlabel="downrange X [m]", ylabel="cross-range Z [m]", title=f"({'c' if zoom else 'b'}) top view")
     ax_top.set_aspect("equal", adjustable="datalim")
     fig.legend(loc="lower center", ncol=min(len(bodies), 8), frameon=False)
     rows = int(math.ceil(len(bodies) / 8))
     fig.tight_layout(rect=(0, 0.04 + 0.035 * rows, 1, 1))
     n1 = save(fig, ctx.outdir, "fig1a_paths.png")
+    views = (f"(a) side view X–Y, (b) its first {t_zoom:.3g} s, where the bodies of a later stage appear and separate, "
+             f"(c) top view X–Z" if zoom else "(a) side view X–Y, (b) top view X–Z")
     c1 = (f"Paths of the mass centre of each body (paper Figs. 15–16) in the global frame (X the release heading, Y up, "
           f"Z = X × Y), in m: bold {what + (' (the paths of the nominal inputs)' if have_nominal else '')}, thin up to 60 "
-          f"of the {K} kept ok runs. (a) side view X–Y, (b) its first {t_zoom:.3g} s, where the bodies of the "
-          f"deployment appear and separate, (c) top view X–Z (from above; the wind disperses the drift). A body "
-          f"exists only in the stages that have it; bodies whose paths coincide (canopies pulled out together) hide "
-          f"each other.")
+          f"of the {K} kept ok runs. {views} (from above; a wind disperses the drift). A body exists only in the stages "
+          f"that have it; bodies whose paths coincide (canopies pulled out together) hide each other.")
     # (b) per body: altitude and downrange against time with the envelopes.
     nb = min(len(bodies), MAX_PANELS // 2)
     fig, flat = grid(2 * nb, 4 if nb > 1 else 2, 2.6, 1.75, left=0.75, right=0.2, top=0.3, bottom=0.85, hspace=0.7,
@@ -407,7 +412,7 @@ def _strips(ctx, items, fname, title, what):
     ncols = 1 if n <= 6 else 2
     h = _strip_legend(fig=None, tests=ctx.tests)
     legend_rows = int(math.ceil(len(h) / 5))
-    fig, axes = grid(n, ncols, 5.9, 0.5, left=0.25, right=0.25, top=0.6, bottom=0.35 + 0.25 * legend_rows, hspace=0.6,
+    fig, axes = grid(n, ncols, 5.9, 0.5 if n > 3 else 0.8, left=0.25, right=0.25, top=0.6, bottom=0.35 + 0.25 * legend_rows, hspace=0.6,
                      wspace=0.5)
     for ax, (label, v, st, tv) in zip(axes, items[:n]):
         _strip(ax, v, st, tv, ctx.tests, f"{label} [s]   n = {st['n']}, mean {fmt(st['mean'])} s, σ {fmt(st['std'], 3)} s")

@@ -88,16 +88,15 @@ class DegenerateStudies(Base):
     def test_no_ok_run(self):
         self.report("none", [], absent=ALL, runs=3, ok=0)
 
-    def test_no_trajectories_no_phases(self):
-        self.report("bare", [4, 5, 6, 7, 8, 9], absent=[1, 2, 3], kept=0, phases=False)
 
     def test_no_events(self):
         # No key times: the landing falls back to the cargo's final position.
         html = self.report("noevents", [1, 2, 6, 7], absent=[3, 4, 5, 8, 9], events=(), phases=False)
         self.assertIn("payload.final_x", html)
 
-    def test_nan_column_and_no_inputs(self):
-        self.report("nan", [1, 2, 3, 4, 5, 6, 7, 9], absent=[8], nan_event=1, inputs=0)
+    def test_no_trajectories_no_phases_no_inputs_and_a_nan_column(self):
+        html = self.report("bare", [4, 5, 6, 7, 9], absent=[1, 2, 3, 8], kept=0, phases=False, nan_event=1, inputs=0)
+        self.assertIn("Never reached in an ok run: main_stretch", html)
 
     def test_stale_figures_are_removed(self):
         study = make_study(os.path.join(self.d, "s.h5"), events=("a", "b"), phases=False)
