@@ -52,3 +52,16 @@ target_compile_definitions(ppsim_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC PP
 add_executable(test_no_malloc test_no_malloc.cpp support/models.cpp support/builders.cpp)
 target_link_libraries(test_no_malloc PRIVATE ppsim_core_nomalloc GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
+
+# ppsim report (analysis/report/, run with Debian's python3): its statistics helpers, synthetic studies with
+# the cases real ones rarely have, and real studies of ppsim mc end to end.
+set(PPSIM_REPORT_TESTS ${PROJECT_SOURCE_DIR}/analysis/report/tests)
+add_test(NAME Report.PythonStatistics COMMAND /usr/bin/python3 -m unittest -v test_stats WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
+add_test(NAME Report.SyntheticFull COMMAND /usr/bin/python3 -m unittest -v test_synthetic.FullStudies
+         WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
+add_test(NAME Report.SyntheticDegenerate COMMAND /usr/bin/python3 -m unittest -v test_synthetic.DegenerateStudies
+         WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
+add_test(NAME Report.CommandLine COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_report.sh $<TARGET_FILE:ppsim> ${PROJECT_SOURCE_DIR}
+         ${CMAKE_CURRENT_BINARY_DIR}/report_cli)
+set_tests_properties(Report.PythonStatistics Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine
+                     PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# `ppsim report` end to end on real studies of `ppsim mc` (ctest: Report.CommandLine): the sling study (a
+# failed run, a key time some runs miss, no landing) and a small HCADS study (two stages, a landing) with
+# the shipped (illustrative) drop tests; then bad input. (No kept trajectories, no events, one ok run:
+# analysis/report/tests/test_synthetic.py.) Each report is checked by
+# analysis/report/tests/check_report.py: report.html, every <img> a valid PNG, the expected figures shown,
+# the others explained.
+# Usage: test_report.sh PPSIM SOURCE_DIR WORK_DIR
+set -euo pipefail
+ppsim=$1 src=$2 work=$3
+py=/usr/bin/python3
+check() { "$py" "$src/analysis/report/tests/check_report.py" "$@"; }
+fail() { echo "test_report.sh: FAILED: $*" >&2; exit 1; }
+rm -rf "$work"
+mkdir -p "$work"
+export PYTHONDONTWRITEBYTECODE=1
+
+# 1. The sling study: 8 runs, run 6 rejected by the loader, riser_20kN not reached in every run.
+"$ppsim" mc "$src/configs/examples/sling_swing.toml" --dispersions "$src/configs/examples/sling_swing.disp.toml" \
+  --runs 8 --seed 1 --out "$work/sling.h5" --threads 1 -q
+"$ppsim" report "$work/sling.h5" -o "$work/sling" > "$work/sling.out"
+grep -qF "report: $work/sling/report.html" "$work/sling.out" || fail "ppsim report did not say where the report is"
+check "$work/sling" --expect 1,2,4,5,6,7,8,9 --absent 3
+grep -q "triangle inequality" "$work/sling/report.html" || fail "the failed run's reason is not in the report"
+grep -q "final position of the cargo 'platform'" "$work/sling/report.html" || fail "no landing event: expected the final position"
+
+# 2. A small HCADS study (two stages, landing) against the shipped drop tests, which are illustrative.
+"$ppsim" mc "$src/configs/hcads.toml" --dispersions "$src/configs/hcads_dispersion.toml" --runs 4 --seed 1 \
+  --out "$work/hcads.h5" --threads 1 -q
+"$ppsim" report "$work/hcads.h5" -o "$work/hcads" --tests "$src/data/hcads/drop_tests.csv" > /dev/null
+if "$py" -c "import h5py, sys; sys.exit(0 if 'phases' in h5py.File(sys.argv[1], 'r') else 1)" "$work/hcads.h5"; then
+  check "$work/hcads" --expect 1,2,3,4,5,6,7,8,9 --illustrative
+else
+  check "$work/hcads" --expect 1,2,4,5,6,7,8,9 --absent 3 --illustrative
+fi
+grep -q "ILLUSTRATIVE, NOT MEASUREMENTS" "$work/hcads/report.html" || fail "no ILLUSTRATIVE banner"
+grep -q "event 'landing'" "$work/hcads/report.html" || fail "the landing scatter does not use the landing event"
+
+# 3. Bad input: exit code 2 and one line on stderr, no report directory.
+echo "not a study" > "$work/notes.txt"
+"$ppsim" run "$src/configs/examples/sling_swing.toml" --out "$work/one_run.h5" -q
+for bad in "$work/missing.h5" "$work/notes.txt" "$work/one_run.h5"; do
+  set +e
+  "$ppsim" report "$bad" -o "$work/bad" > /dev/null 2> "$work/bad.err"
+  rc=$?
+  set -e
+  [ "$rc" -eq 2 ] || fail "$bad: expected exit code 2, found $rc"
+  [ "$(wc -l < "$work/bad.err")" -eq 1 ] || fail "$bad: expected one line on stderr, found: $(cat "$work/bad.err")"
+  grep -q "Traceback" "$work/bad.err" && fail "$bad: a traceback"
+  [ ! -e "$work/bad" ] || fail "$bad: a report directory was made"
+done
+set +e
+"$ppsim" report "$work/sling.h5" -o "$work/bad" --tests "$work/notes.txt" > /dev/null 2> "$work/bad.err"
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "bad test data: expected exit code 2, found $rc"
+echo "test_report.sh: all reports ok"
