@@ -448,10 +448,14 @@ def fig_phases(ctx):
     name, more = _strips(ctx, items, "fig3_phases.png", "Phase durations", "phase")
     defs = "; ".join(f"{p['name']} = t({('|'.join(p['end']))}, {p['end_pick']}) − t({('|'.join(p['start']))}, "
                      f"{p['start_pick']})" for p in s.phases[:12])
+    drops = ""
+    if ctx.tests is not None and ctx.tests.origin.startswith("from ") and "/comparison" not in ctx.tests.origin:
+        drops = (" A drop's phase durations come from its own event times: an event at t = 0 in every run (the time "
+                 "origin) is at 0 in the drop too, and a start or end of several events uses those the drop has.")
     caption = (f"Phase durations [s] (paper Fig. 18), one strip per phase over the {runs_text(s.n_ok)} (n per phase: "
                f"the runs that completed it): grey dots the runs, bands the 2.5–97.5 % and 0.135–99.865 % quantiles "
                f"(linear interpolation), line the median, diamond the mean with ±3σ, bar min–max. Definitions: {defs}."
-               + more + (ctx.tests.caption() if ctx.tests else " No test data given (--tests)."))
+               + more + (ctx.tests.caption() + drops if ctx.tests else " No test data given (--tests)."))
     return [(name, caption)]
 
 

@@ -32,7 +32,9 @@ def parse(argv):
 def test_source(study, args):
     if args.tests:
         td = read_tests(args.tests)
-        td.add_phases(study.phases)
+        origins = [e for j, e in enumerate(study.event_names) if study.n_ok
+                   and np.all(study.key_time[study.ok, j] == 0.0)]
+        td.add_phases(study.phases, origins)
         values = {}
         for q in [e for e in study.event_names] + ["phase:" + p["name"] for p in study.phases]:
             v = td.values(q)

@@ -31,13 +31,23 @@ class TestData:
                 out.append((d, v))
         return out
 
-    def add_phases(self, phases):
-        """Each drop's phase durations from its own event times, by the study's /phases definitions;
-        a phase is left out of a drop that lacks one of its events."""
+    def add_phases(self, phases, origins=()):
+        """Each drop's phase durations from its own event times, by the study's /phases definitions.
+
+        Two readings of the drop-test format (data/hcads/README.md) apply: an event of `origins` (one at
+        t = 0 in every run of the study, e.g. ramp_clear) is at 0 in a drop too, whose times are measured
+        from it; and a start or end that lists several events uses those the drop has (its first or last),
+        as a drop records the cluster's line stretch once. A phase is left out of a drop that has none of
+        its start or end events."""
         for d in self.order:
             times = dict(self.drops[d])
+            for e in origins:
+                times.setdefault(e, 0.0)
             for ph in phases:
-                v = phase_duration(ph, lambda e: times.get(e, math.nan))
+                have = {k: [e for e in ph[k] if e in times] for k in ("start", "end")}
+                if not have["start"] or not have["end"]:
+                    continue
+                v = phase_duration(dict(ph, **have), lambda e: times[e])
                 if math.isfinite(v):
                     self.drops[d]["phase:" + ph["name"]] = v
 

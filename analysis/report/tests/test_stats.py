@@ -193,6 +193,20 @@ class TestData(unittest.TestCase):
         ph["end"] = ["b", "missing"]
         self.assertTrue(math.isnan(phase_duration(ph, tf)))
 
+    def test_phases_of_the_shipped_drops(self):
+        # ramp_clear, the time origin, is not in the file; the cluster's line stretch is main1_stretch only.
+        td = read_tests(os.path.join(SOURCE, "data", "hcads", "drop_tests.csv"))
+        phases = [{"name": "pilot_deployment", "start": ["ramp_clear"], "end": ["pilot_stretch"], "start_pick": "first",
+                   "end_pick": "first"},
+                  {"name": "main_deployment", "start": ["main_deploy_start"], "start_pick": "first",
+                   "end": [f"main{i}_stretch" for i in range(1, 5)], "end_pick": "first"},
+                  {"name": "lead_lag", "start": ["main1_full"], "end": ["main2_full"], "start_pick": "first",
+                   "end_pick": "last"}]
+        td.add_phases(phases, origins=["ramp_clear"])
+        self.assertEqual(td.values("phase:pilot_deployment"), [("T1", 0.27), ("T2", 0.30), ("T3", 0.31)])
+        self.assertAlmostEqual(td.values("phase:main_deployment")[0][1], 2.69 - 0.31, places=12)
+        self.assertEqual(td.values("phase:lead_lag"), [])
+
     def test_bad_files(self):
         with tempfile.TemporaryDirectory() as d:
             cases = {"nocol.csv": "# x\ndrop,event,time_s\nT1,a,1\n", "nonum.csv": "drop_id,event,time_s\nT1,a,soon\n",
