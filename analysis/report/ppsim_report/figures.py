@@ -626,7 +626,7 @@ def fig_peak_forces(ctx):
 
         ax.set_xscale("log")
         ax.xaxis.set_major_formatter(mt.FuncFormatter(lambda x, _: f"{x:g}"))
-        ax.xaxis.set_minor_formatter(mt.FuncFormatter(lambda x, _: f"{x:g}" if str(f"{x:g}")[0] in "25" else ""))
+        ax.xaxis.set_minor_formatter(mt.FuncFormatter(lambda x, _: f"{x:g}" if f"{x:.0e}"[0] in "25" else ""))
     ax.set_xlabel("peak tension [kN]" + (" (log scale)" if log else ""))
     ax.set_title("Peak line force (opening shock) per line")
     fig.tight_layout()

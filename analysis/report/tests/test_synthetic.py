@@ -42,7 +42,7 @@ class Base(unittest.TestCase):
         rc, so, se = run([study, "-o", out, *extra])
         self.assertEqual(rc, 0, se)
         self.assertNotIn("Traceback", se)
-        self.assertNotIn("warning", se)
+        self.assertNotIn("warning", se.lower())  # ours, and matplotlib's (a layout that did not fit)
         problems = check(out, expect, absent, kw.get("comparison", False) and kw.get("illustrative", True))
         self.assertEqual(problems, [])
         with open(os.path.join(out, "report.html"), encoding="utf-8") as f:
