@@ -1,4 +1,6 @@
-add_executable(ppsim main.cpp cmd_compare.cpp cmd_check.cpp)
+add_executable(ppsim main.cpp cmd_compare.cpp cmd_check.cpp cmd_report.cpp)
 target_link_libraries(ppsim PRIVATE ppsim::core ppsim::montecarlo ppsim::analysis CLI11::CLI11)
 # CLI11 is header-only and takes ~9 s to parse: once for all the subcommand files.
 target_precompile_headers(ppsim PRIVATE <CLI/CLI.hpp>)
+# ppsim report runs the plotting script of the source tree (override at run time: PPSIM_REPORT_SCRIPT).
+target_compile_definitions(ppsim PRIVATE PPSIM_REPORT_SCRIPT_DEFAULT="${PROJECT_SOURCE_DIR}/analysis/report/make_report.py")

@@ -15,5 +15,7 @@ struct Command {
 
 Command addCompareCommand(CLI::App& app);  // app/cmd_compare.cpp
 Command addCheckCommand(CLI::App& app);    // app/cmd_check.cpp
+// `ppsim report`: the envelope report of a dispersion study (app/cmd_report.cpp, docs/report.md).
+Command addReportCommand(CLI::App& app);
 
 }  // namespace ppsim::cli

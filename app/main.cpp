@@ -307,6 +307,7 @@ int main(int argc, char** argv) {
   std::vector<ppsim::cli::Command> extra;  // app/cmd_*.cpp add theirs here
   extra.push_back(ppsim::cli::addCompareCommand(app));
   extra.push_back(ppsim::cli::addCheckCommand(app));
+  extra.push_back(ppsim::cli::addReportCommand(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
