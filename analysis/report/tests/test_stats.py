@@ -180,7 +180,7 @@ class TestData(unittest.TestCase):
         td = read_tests(os.path.join(SOURCE, "data", "hcads", "drop_tests.csv"))
         self.assertTrue(td.illustrative)
         self.assertEqual(td.order, ["T1", "T2", "T3"])
-        self.assertEqual(len(td.events()), 7)
+        self.assertEqual(len(td.events()), 15)  # ramp_clear … the four main<i>_full (data/hcads/README.md)
         self.assertEqual(td.values("pilot_stretch"), [("T1", 0.27), ("T2", 0.30), ("T3", 0.31)])
 
     def test_phase_durations_of_a_drop(self):
@@ -194,18 +194,22 @@ class TestData(unittest.TestCase):
         self.assertTrue(math.isnan(phase_duration(ph, tf)))
 
     def test_phases_of_the_shipped_drops(self):
-        # ramp_clear, the time origin, is not in the file; the cluster's line stretch is main1_stretch only.
+        # The file has ramp_clear and the four mains; a phase ending at an event no drop has gets no values.
         td = read_tests(os.path.join(SOURCE, "data", "hcads", "drop_tests.csv"))
         phases = [{"name": "pilot_deployment", "start": ["ramp_clear"], "end": ["pilot_stretch"], "start_pick": "first",
                    "end_pick": "first"},
                   {"name": "main_deployment", "start": ["main_deploy_start"], "start_pick": "first",
                    "end": [f"main{i}_stretch" for i in range(1, 5)], "end_pick": "first"},
-                  {"name": "lead_lag", "start": ["main1_full"], "end": ["main2_full"], "start_pick": "first",
-                   "end_pick": "last"}]
+                  {"name": "lead_lag", "start": ["main1_full", "main3_full"], "end": ["main1_full", "main3_full"],
+                   "start_pick": "first", "end_pick": "last"},
+                  {"name": "descent", "start": ["main1_full"], "end": ["landing"], "start_pick": "first",
+                   "end_pick": "first"}]
         td.add_phases(phases, origins=["ramp_clear"])
         self.assertEqual(td.values("phase:pilot_deployment"), [("T1", 0.27), ("T2", 0.30), ("T3", 0.31)])
         self.assertAlmostEqual(td.values("phase:main_deployment")[0][1], 2.69 - 0.31, places=12)
-        self.assertEqual(td.values("phase:lead_lag"), [])
+        self.assertEqual([d for d, _ in td.values("phase:lead_lag")], ["T1", "T2", "T3"])
+        self.assertAlmostEqual(td.values("phase:lead_lag")[0][1], 8.65 - 8.63, places=12)
+        self.assertEqual(td.values("phase:descent"), [])
 
     def test_bad_files(self):
         with tempfile.TemporaryDirectory() as d:
