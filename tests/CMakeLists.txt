@@ -79,3 +79,8 @@ add_test(NAME Report.CommandLine COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_r
          ${CMAKE_CURRENT_BINARY_DIR}/report_cli)
 set_tests_properties(Report.PythonStatistics Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine
                      PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
+# The HCADS study end to end (issue 5): ppsim mc -> compare -> check -> report on 8 runs.
+add_test(NAME Hcads.StudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hcads_study.sh $<TARGET_FILE:ppsim>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hcads_study)
+set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
