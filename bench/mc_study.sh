@@ -46,5 +46,7 @@ echo "== ppsim mc, best of $reps (machine: $(nproc) cores, load $(cut -d' ' -f1-
 run_case bungee tests/configs/mc/bungee_events.toml tests/configs/mc/vertical.disp.toml 400 --keep-trajectories 20
 # The sling-suspended platform (4 virtual bodies, 5 lines, RK4 at 1e-4 s for 6 s): ~0.3 s per run.
 run_case sling configs/examples/sling_swing.toml configs/examples/sling_swing.disp.toml 40 --keep-trajectories 4 --trajectory-rate 20
+# The main job: the HCADS drop (two stages, ten parachutes, dopri5, ~56 s simulated): ~0.3 s per run.
+run_case hcads configs/hcads.toml configs/hcads_dispersion.toml 60 --keep-trajectories 20
 echo "== summary"
 cat "$out/summary.txt"
