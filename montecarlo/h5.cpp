@@ -197,6 +197,8 @@ std::vector<double> readDoubles(hid_t loc, const std::string& path, std::vector<
 
 std::vector<std::uint8_t> readU8(hid_t loc, const std::string& path) { return readAll<std::uint8_t>(loc, path, H5T_NATIVE_UINT8, nullptr); }
 
+std::vector<std::int64_t> readI64(hid_t loc, const std::string& path) { return readAll<std::int64_t>(loc, path, H5T_NATIVE_INT64, nullptr); }
+
 std::vector<std::string> readStrings(hid_t loc, const std::string& path) {
   Handle d = openDataset(loc, path);
   const hsize_t n = count(dimsOf(d.id()));
@@ -269,6 +271,11 @@ std::vector<std::string> listGroup(hid_t loc, const std::string& path) {
 
 void removeLink(hid_t loc, const std::string& path) {
   if (H5Ldelete(loc, path.c_str(), H5P_DEFAULT) < 0) throw std::runtime_error("HDF5: cannot remove " + path);
+}
+
+void copyObject(hid_t src, const std::string& from, hid_t dst, const std::string& to) {
+  if (H5Ocopy(src, from.c_str(), dst, to.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+    throw std::runtime_error("HDF5: cannot copy " + from + " to " + to);
 }
 
 void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows, hsize_t cols, const std::string& units,

@@ -47,6 +47,7 @@ Handle openDataset(hid_t loc, const std::string& path);
 std::vector<hsize_t> shapeOf(hid_t loc, const std::string& path);
 std::vector<double> readDoubles(hid_t loc, const std::string& path, std::vector<hsize_t>* dims = nullptr);
 std::vector<std::uint8_t> readU8(hid_t loc, const std::string& path);
+std::vector<std::int64_t> readI64(hid_t loc, const std::string& path);
 std::vector<std::string> readStrings(hid_t loc, const std::string& path);
 bool hasAttribute(hid_t obj, const std::string& name);
 std::string readStringAttribute(hid_t obj, const std::string& name);
@@ -58,6 +59,9 @@ bool isGroup(hid_t loc, const std::string& path);
 // Names of the links in a group, in name order.
 std::vector<std::string> listGroup(hid_t loc, const std::string& path);
 void removeLink(hid_t loc, const std::string& path);
+// Copies the object (a group with everything below it, or a dataset) at `from` below `src` to `to` below
+// `dst` (which must not exist yet): its data as stored, chunks still compressed, and its attributes.
+void copyObject(hid_t src, const std::string& from, hid_t dst, const std::string& to);
 
 // Element types of the tables below.
 enum class Type { F64, U8, I64, U64, String };
