@@ -30,6 +30,13 @@ find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Boost 1.70 REQUIRED)
 find_package(ZLIB REQUIRED)
+# MPI (OpenMPI or another) for `mpirun -np N ppsim mc …`: on by default when CMake finds it.
+find_package(MPI COMPONENTS CXX QUIET)
+option(PPSIM_WITH_MPI "Build ppsim mc with MPI (distributed studies)" ${MPI_CXX_FOUND})
+if(PPSIM_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "PPSIM_WITH_MPI is ON but no MPI for C++ was found (Debian: libopenmpi-dev openmpi-bin)")
+endif()
+message(STATUS "ppsim: MPI ${PPSIM_WITH_MPI}")
 
 add_subdirectory(core)
 add_subdirectory(analysis)

@@ -13,4 +13,7 @@ struct Command {
   std::function<int()> action;  // runs it after parsing; returns the exit code
 };
 
+// `ppsim merge SHARD.h5 … -o STUDY.h5` (app/cmd_merge.cpp): the shards of a study into one study file.
+Command addMergeCommand(CLI::App& app);
+
 }  // namespace ppsim::cli

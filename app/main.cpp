@@ -17,6 +17,7 @@
 #include "core/stages.hpp"
 #include "core/simulator.hpp"
 #include "montecarlo/driver.hpp"
+#include "montecarlo/mpi.hpp"
 #include "montecarlo/run_output.hpp"
 #include "montecarlo/study.hpp"
 
@@ -170,7 +171,7 @@ void printTable(const char* title, const std::vector<analysis::ColumnSummary>& c
 }
 
 struct McArgs {
-  std::string config, disp, out, keep = "100";
+  std::string config, disp, out, keep = "100", shard;
   std::uint64_t seed = 0;
   long runs = 0;
   int threads = 0;
@@ -179,7 +180,43 @@ struct McArgs {
   double batch_seconds = 1.0;
 };
 
+// "k/N" with 1 <= k <= N.
+void parseShard(const std::string& text, StudyOptions& opt) {
+  const std::size_t slash = text.find('/');
+  std::size_t k = 0, n = 0, used_k = 0, used_n = 0;
+  try {
+    if (slash != std::string::npos) {
+      k = std::stoul(text.substr(0, slash), &used_k);
+      n = std::stoul(text.substr(slash + 1), &used_n);
+    }
+  } catch (const std::exception&) {
+    used_k = 0;
+  }
+  if (slash == std::string::npos || used_k != slash || used_n != text.size() - slash - 1 || text[0] == '-' ||
+      text[slash + 1] == '-' || k < 1 || k > n)
+    throw ConfigError("--shard: expected k/N with 1 <= k <= N (k is 1-based, like SLURM_ARRAY_TASK_ID in --array=1-N), found \"" +
+                      text + "\"");
+  opt.shard = k;
+  opt.shards = n;
+}
+
+int mcStudy(const McArgs& a, bool quiet);
+
+// Under an MPI launcher every rank runs this; rank 0 reports, the others stay silent (bad input is the
+// same on every rank and rank 0 prints it).
 int mcCommand(const McArgs& a) {
+  ppsim::mpi::Session session;
+  if (ppsim::mpi::worldRank() == 0) return mcStudy(a, a.quiet);
+  try {
+    return mcStudy(a, true);
+  } catch (const ppsim::ConfigError&) {
+    return 2;
+  } catch (const std::exception&) {
+    return 1;
+  }
+}
+
+int mcStudy(const McArgs& a, bool quiet) {
   StudyOptions opt;
   opt.out = a.out;
   opt.resume = a.resume;
@@ -189,7 +226,8 @@ int mcCommand(const McArgs& a) {
   opt.wall_limit = a.wall_limit;
   opt.progress_seconds = a.progress_seconds;
   opt.flush_seconds = a.batch_seconds;
-  opt.progress = !a.quiet;
+  opt.progress = !quiet;
+  if (!a.shard.empty()) parseShard(a.shard, opt);
   if (a.keep == "all") {
     opt.keep_trajectories = -1;
   } else if (a.keep == "none") {
@@ -208,15 +246,26 @@ int mcCommand(const McArgs& a) {
   if (a.runs < 1) throw ConfigError("--runs: expected at least 1 run, found " + std::to_string(a.runs));
   const StudyDefinition def = makeStudy(a.config, a.disp, a.seed, static_cast<std::size_t>(a.runs));
   const StudyReport rep = runStudy(def, opt);
-  if (!a.quiet) {
-    std::printf("ppsim mc %s: %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s", a.out.c_str(), rep.runs, rep.ran,
-                rep.already_done, rep.ok, rep.failed, rep.wall_time);
+  if (rep.rank > 0) return rep.exit_code;
+  if (!quiet) {
+    if (opt.shards > 0)
+      std::printf("ppsim mc %s: shard %zu/%zu, %zu of the %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s",
+                  a.out.c_str(), opt.shard, opt.shards, rep.shard_runs, rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed,
+                  rep.wall_time);
+    else
+      std::printf("ppsim mc %s: %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s", a.out.c_str(), rep.runs,
+                  rep.ran, rep.already_done, rep.ok, rep.failed, rep.wall_time);
     if (rep.ran > 0 && rep.wall_time > 0) std::printf(" (%.2f runs/s)", static_cast<double>(rep.ran) / rep.wall_time);
     std::printf("\n  time in runs %.2f s (summed over threads), in the writer %.2f s (one at a time: batches, statistics)\n",
                 rep.run_seconds, rep.writer_seconds);
     std::printf("  CPU: %.2f s serial; per thread", rep.serial_cpu);
     for (double c : rep.thread_cpu) std::printf(" %.2f", c);
     std::printf(" s\n");
+    if (rep.ranks > 1) {
+      std::printf("  MPI: %d ranks, compute threads per rank", rep.ranks);
+      for (int t : rep.rank_threads) std::printf(" %d", t);
+      std::printf(" (rank 0's main thread dispatches and writes)\n");
+    }
     if (!rep.failures.empty()) {
       std::printf("  failures by kind (numbers shown as #)\n");
       for (const auto& [why, count] : rep.failures) std::printf("    %6zu  %s\n", count, why.c_str());
@@ -282,13 +331,18 @@ int main(int argc, char** argv) {
   mcc->add_option("--progress-seconds", mc.progress_seconds, "Seconds between progress lines when stderr is not a terminal (default 5)");
   mcc->add_option("--batch-seconds", mc.batch_seconds,
                   "Finished runs are flushed to the file at least this often [s] (default 1): a kill loses at most that much work");
+  mcc->add_option("--shard", mc.shard,
+                  "Run only shard k of N (1 <= k <= N): the runs i with i mod N = k-1, into a file of their own; "
+                  "`ppsim merge` joins the shards");
   mcc->add_flag("-q,--quiet", mc.quiet, "Print nothing but errors");
   mcc->footer(
       "Writes /meta, /inputs (runs x parameters), /status, /outputs, /keytimes, /trajectories and /statistics\n"
       "(docs/output.md). Finished runs are flushed in batches: after Ctrl-C, SIGTERM or kill -9 the file holds every\n"
       "finished batch, and --resume completes it with the same statistics as an uninterrupted study.\n"
+      "Under mpirun (a build with MPI) rank 0 writes the file and hands runs to every rank; the file equals one process's.\n"
       "Exit codes: 0 done (failed runs are recorded, not fatal), 1 I/O error, 2 bad input, 130/143 stopped by a signal.");
   std::vector<ppsim::cli::Command> extra;  // app/cmd_*.cpp add theirs here
+  extra.push_back(ppsim::cli::addMergeCommand(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -9,6 +9,9 @@ add_library(ppsim_montecarlo
   dispersion.cpp
   driver.cpp
   key_path.cpp
+  merge.cpp
+  mpi.cpp
+  run_codec.cpp
   run_output.cpp
   sampler.cpp
   study.cpp
@@ -17,3 +20,8 @@ add_library(ppsim::montecarlo ALIAS ppsim_montecarlo)
 target_link_libraries(ppsim_montecarlo PUBLIC ppsim::core ppsim::h5 ppsim::analysis Boost::headers OpenMP::OpenMP_CXX)
 # Eigen must not start threads of its own inside the driver's OpenMP region.
 target_compile_definitions(ppsim_montecarlo PRIVATE EIGEN_DONT_PARALLELIZE)
+if(PPSIM_WITH_MPI)
+  target_sources(ppsim_montecarlo PRIVATE mpi_driver.cpp)
+  target_link_libraries(ppsim_montecarlo PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(ppsim_montecarlo PRIVATE PPSIM_HAVE_MPI=1)
+endif()

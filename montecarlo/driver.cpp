@@ -14,6 +14,8 @@
 #include <stdexcept>
 
 #include "core/errors.hpp"
+#include "montecarlo/driver_detail.hpp"
+#include "montecarlo/mpi.hpp"
 #include "montecarlo/study_file.hpp"
 
 namespace ppsim {
@@ -25,39 +27,6 @@ std::atomic<int> g_signal{0};
 extern "C" void onSignal(int sig) {
   g_signal.store(sig);
   std::signal(sig, SIG_DFL);  // a second one ends the process
-}
-
-// Installs the handlers for the life of the study and puts the old ones back.
-class SignalGuard {
- public:
-  SignalGuard() {
-    g_signal.store(0);
-    old_int_ = std::signal(SIGINT, onSignal);
-    old_term_ = std::signal(SIGTERM, onSignal);
-  }
-  ~SignalGuard() {
-    std::signal(SIGINT, old_int_);
-    std::signal(SIGTERM, old_term_);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
- private:
-  void (*old_int_)(int) = SIG_DFL;
-  void (*old_term_)(int) = SIG_DFL;
-};
-
-double threadCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-std::string isoNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
 }
 
 // A reason with its numbers replaced by '#', so that failures of one kind are counted together.
@@ -86,6 +55,36 @@ std::string formatSeconds(double s) {
     std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
   else
     std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
+  return buf;
+}
+
+}  // namespace
+
+namespace detail {
+
+int pendingSignal() { return g_signal.load(); }
+
+SignalGuard::SignalGuard() {
+  g_signal.store(0);
+  old_int_ = std::signal(SIGINT, onSignal);
+  old_term_ = std::signal(SIGTERM, onSignal);
+}
+
+SignalGuard::~SignalGuard() {
+  std::signal(SIGINT, old_int_);
+  std::signal(SIGTERM, old_term_);
+}
+
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+std::string isoNow() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   return buf;
 }
 
@@ -135,121 +134,146 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
-}  // namespace
-
-StudyReport runStudy(const StudyDefinition& def, const StudyOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const double session_cpu0 = threadCpuSeconds();
-  StudyReport rep;
-  rep.runs = def.runs;
-  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
-  // The statistics at the end use as many threads as the runs (and the caller's setting comes back after).
-  struct ThreadsGuard {
-    int old = omp_get_max_threads();
-    ~ThreadsGuard() { omp_set_num_threads(old); }
-  } threads_guard;
-  omp_set_num_threads(threads);
-  StudyFileSettings fs;
-  fs.keep_trajectories = opt.keep_trajectories;
-  fs.trajectory_interval = opt.trajectory_rate > 0.0 ? 1.0 / opt.trajectory_rate : def.nominal_output_interval;
-  fs.threads = threads;
-
-  // Every input is drawn (and, for a new study, written) before any run starts.
-  const std::vector<double> inputs = drawAllInputs(def);
+PreparedStudy prepareStudy(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
+                           int ranks, StudyReport& rep) {
+  if (opt.shards > 0 && (opt.shard < 1 || opt.shard > opt.shards))
+    throw ConfigError("--shard: expected k/N with 1 <= k <= N, found " + std::to_string(opt.shard) + "/" +
+                      std::to_string(opt.shards));
+  PreparedStudy p;
+  p.settings.keep_trajectories = opt.keep_trajectories;
+  p.settings.trajectory_interval = trajectoryInterval(def, opt);
+  p.settings.threads = threads;
+  p.settings.ranks = ranks;
+  p.settings.shard = opt.shard;
+  p.settings.shards = opt.shards;
   const bool exists = std::filesystem::exists(opt.out);
-  std::unique_ptr<StudyFile> file;
   if (exists && opt.resume) {
-    file = StudyFile::reopen(opt.out, def, inputs, fs, isoNow());
+    p.file = StudyFile::reopen(opt.out, def, inputs, p.settings, isoNow());
   } else {
     if (exists && !opt.force)
       throw ConfigError(opt.out +
                         ": expected a new results file, found an existing one (use --resume to finish that study, "
                         "or --force to replace it)");
     if (exists) std::filesystem::remove(opt.out);
-    file = StudyFile::create(opt.out, def, inputs, fs, isoNow());
+    p.file = StudyFile::create(opt.out, def, inputs, p.settings, isoNow());
   }
-  const std::vector<RunCode> codes = file->codes();
-  std::vector<std::size_t> todo;
-  std::size_t failed_before = 0;
+  const std::vector<RunCode> codes = p.file->codes();
+  rep.runs = def.runs;
+  rep.shard_runs = 0;
   for (std::size_t i = 0; i < codes.size(); ++i) {
-    if (codes[i] == RunCode::NotRun) todo.push_back(i);
-    failed_before += codes[i] == RunCode::Failed;
+    if (!inShard(i, opt.shard, opt.shards)) continue;
+    ++rep.shard_runs;
+    if (codes[i] == RunCode::NotRun) p.todo.push_back(i);
+    p.failed_before += codes[i] == RunCode::Failed;
   }
-  rep.already_done = def.runs - todo.size();
+  rep.already_done = rep.shard_runs - p.todo.size();
+  return p;
+}
 
+double trajectoryInterval(const StudyDefinition& def, const StudyOptions& opt) {
+  return opt.trajectory_rate > 0.0 ? 1.0 / opt.trajectory_rate : def.nominal_output_interval;
+}
+
+RunResult runOne(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, std::size_t i) {
+  const std::size_t P = def.spec.parameters.size();
   RunOptions ro;
   ro.wall_limit = opt.wall_limit;
-  ro.trajectory_interval = fs.trajectory_interval;
-  const std::size_t P = def.spec.parameters.size();
+  ro.trajectory_interval = trajectoryInterval(def, opt);
+  ro.keep_trajectory = opt.keep_trajectories < 0 || i < static_cast<std::size_t>(opt.keep_trajectories);
+  const std::vector<double> values(inputs.begin() + static_cast<std::ptrdiff_t>(i * P),
+                                   inputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * P));
+  return executeRun(def, i, values, ro);
+}
 
-  SignalGuard guard;
-  Progress progress(opt.progress, def.runs, rep.already_done, opt.progress_seconds);
-  std::vector<RunResult> pending;
-  auto last_flush = std::chrono::steady_clock::now();
-  std::size_t done = rep.already_done, failed = failed_before, on_disk = rep.already_done;
-  std::string writer_error;
-  std::atomic<bool> stop{false};
-  const long n = static_cast<long>(todo.size());
+BatchWriter::BatchWriter(StudyFile& file, const StudyOptions& opt, StudyReport& rep, std::size_t failed_before)
+    : file_(file),
+      opt_(opt),
+      rep_(rep),
+      progress_(std::make_unique<Progress>(opt.progress, rep.shard_runs, rep.already_done, opt.progress_seconds)),
+      last_flush_(std::chrono::steady_clock::now()),
+      done_(rep.already_done),
+      failed_(failed_before),
+      on_disk_(rep.already_done) {}
 
-  rep.thread_cpu.assign(static_cast<std::size_t>(threads), 0.0);
-#pragma omp parallel num_threads(threads)
-  {
-    const double cpu0 = threadCpuSeconds();
-#pragma omp for schedule(dynamic, 1) nowait
-    for (long k = 0; k < n; ++k) {
-      if (stop.load() || g_signal.load() != 0) continue;
-      const std::size_t i = todo[static_cast<std::size_t>(k)];
-      RunOptions mine = ro;
-      mine.keep_trajectory = opt.keep_trajectories < 0 || i < static_cast<std::size_t>(opt.keep_trajectories);
-      const std::vector<double> values(inputs.begin() + static_cast<std::ptrdiff_t>(i * P),
-                                       inputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * P));
-      RunResult r = executeRun(def, i, values, mine);
-#pragma omp critical(ppsim_study_writer)
-      {
-        const auto entered = std::chrono::steady_clock::now();
-        rep.run_seconds += r.wall_time;
-        ++done;
-        failed += !r.ok;
-        pending.push_back(std::move(r));
-        const auto now = std::chrono::steady_clock::now();
-        if (writer_error.empty() &&
-            (pending.size() >= opt.flush_runs || std::chrono::duration<double>(now - last_flush).count() >= opt.flush_seconds)) {
-          try {
-            on_disk += pending.size();
-            file->writeBatch(pending);
-            pending.clear();
-          } catch (const std::exception& e) {
-            writer_error = e.what();
-            stop.store(true);
-          }
-          last_flush = now;
-        }
-        progress.update(done, failed, on_disk, false);
-        rep.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - entered).count();
-      }
-    }
-    rep.thread_cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
+BatchWriter::~BatchWriter() = default;
+
+void BatchWriter::add(RunResult&& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto entered = std::chrono::steady_clock::now();
+  addLocked(std::move(r));
+  flushLocked(false);
+  progress_->update(done_, failed_, on_disk_, false);
+  rep_.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - entered).count();
+}
+
+void BatchWriter::add(std::vector<RunResult>&& runs) {
+  if (runs.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto entered = std::chrono::steady_clock::now();
+  for (RunResult& r : runs) addLocked(std::move(r));
+  flushLocked(false);
+  progress_->update(done_, failed_, on_disk_, false);
+  rep_.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - entered).count();
+}
+
+void BatchWriter::tick(bool force) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto entered = std::chrono::steady_clock::now();
+  if (!pending_.empty()) flushLocked(force);
+  progress_->update(done_, failed_, on_disk_, false);
+  rep_.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - entered).count();
+}
+
+bool BatchWriter::failed() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return !error_.empty();
+}
+
+void BatchWriter::addLocked(RunResult&& r) {
+  rep_.run_seconds += r.wall_time;
+  ++done_;
+  failed_ += !r.ok;
+  pending_.push_back(std::move(r));
+}
+
+void BatchWriter::flushLocked(bool force) {
+  const auto now = std::chrono::steady_clock::now();
+  if (!error_.empty()) return;
+  if (!force && pending_.size() < opt_.flush_runs && std::chrono::duration<double>(now - last_flush_).count() < opt_.flush_seconds)
+    return;
+  try {
+    on_disk_ += pending_.size();
+    file_.writeBatch(pending_);
+    pending_.clear();
+  } catch (const std::exception& e) {
+    error_ = e.what();
   }
-  if (!writer_error.empty()) throw std::runtime_error(opt.out + ": writing a batch failed: " + writer_error);
-  on_disk += pending.size();
-  {
-    const auto t_last = std::chrono::steady_clock::now();
-    file->writeBatch(pending);
-    rep.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_last).count();
-  }
-  rep.ran = done - rep.already_done;
-  progress.update(done, failed, on_disk, true);
+  last_flush_ = now;
+}
 
+void BatchWriter::close() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!error_.empty()) throw std::runtime_error(opt_.out + ": writing a batch failed: " + error_);
+  on_disk_ += pending_.size();
+  const auto t_last = std::chrono::steady_clock::now();
+  file_.writeBatch(pending_);
+  pending_.clear();
+  rep_.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_last).count();
+  rep_.ran = done_ - rep_.already_done;
+  progress_->update(done_, failed_, on_disk_, true);
+}
+
+void finishStudy(StudyFile& file, StudyReport& rep) {
   rep.signal = g_signal.load();
   rep.interrupted = rep.signal != 0;
   if (!rep.interrupted) {
     const auto t_fin = std::chrono::steady_clock::now();
-    rep.statistics = file->finish(isoNow());
+    rep.statistics = file.finish(isoNow());
     rep.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_fin).count();
   }
   // The failures over the whole file, grouped by kind.
-  const std::vector<RunCode> final_codes = file->codes();
-  const std::vector<std::string> reasons = h5::readStrings(file->id(), "status/reason");
+  const std::vector<RunCode> final_codes = file.codes();
+  const std::vector<std::string> reasons = h5::readStrings(file.id(), "status/reason");
   for (std::size_t i = 0; i < final_codes.size(); ++i) {
     if (final_codes[i] == RunCode::Ok) ++rep.ok;
     if (final_codes[i] == RunCode::Failed) {
@@ -257,9 +281,50 @@ StudyReport runStudy(const StudyDefinition& def, const StudyOptions& opt) {
       ++rep.failures[reasonClass(reasons[i])];
     }
   }
+}
+
+}  // namespace detail
+
+StudyReport runStudy(const StudyDefinition& def, const StudyOptions& opt) {
+#ifdef PPSIM_HAVE_MPI
+  if (mpi::worldSize() > 1) return detail::runStudyMpi(def, opt);
+#endif
+  const auto t0 = std::chrono::steady_clock::now();
+  const double session_cpu0 = detail::threadCpuSeconds();
+  StudyReport rep;
+  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  // The statistics at the end use as many threads as the runs (and the caller's setting comes back after).
+  struct ThreadsGuard {
+    int old = omp_get_max_threads();
+    ~ThreadsGuard() { omp_set_num_threads(old); }
+  } threads_guard;
+  omp_set_num_threads(threads);
+
+  // Every input is drawn (and, for a new study, written) before any run starts.
+  const std::vector<double> inputs = drawAllInputs(def);
+  detail::PreparedStudy study = detail::prepareStudy(def, opt, inputs, threads, 1, rep);
+  rep.rank_threads = {threads};
+
+  detail::SignalGuard guard;
+  detail::BatchWriter writer(*study.file, opt, rep, study.failed_before);
+  const long n = static_cast<long>(study.todo.size());
+
+  rep.thread_cpu.assign(static_cast<std::size_t>(threads), 0.0);
+#pragma omp parallel num_threads(threads)
+  {
+    const double cpu0 = detail::threadCpuSeconds();
+#pragma omp for schedule(dynamic, 1) nowait
+    for (long k = 0; k < n; ++k) {
+      if (writer.failed() || detail::pendingSignal() != 0) continue;
+      writer.add(detail::runOne(def, opt, inputs, study.todo[static_cast<std::size_t>(k)]));
+    }
+    rep.thread_cpu[static_cast<std::size_t>(omp_get_thread_num())] = detail::threadCpuSeconds() - cpu0;
+  }
+  writer.close();
+  detail::finishStudy(*study.file, rep);
   rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The master thread (thread 0 of the team) outside the parallel region.
-  rep.serial_cpu = threadCpuSeconds() - session_cpu0 - rep.thread_cpu[0];
+  rep.serial_cpu = detail::threadCpuSeconds() - session_cpu0 - rep.thread_cpu[0];
   return rep;
 }
 

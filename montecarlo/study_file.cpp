@@ -37,7 +37,19 @@ std::vector<std::pair<std::size_t, std::size_t>> stretches(const std::vector<Run
   return out;
 }
 
+std::string sessionText(const char* what, const std::string& utc, const StudyFileSettings& s) {
+  std::string t = std::string(what) + " " + utc + " with ";
+  if (s.ranks > 1) t += std::to_string(s.ranks) + " MPI rank(s) x ";
+  t += std::to_string(s.threads) + " thread(s)";
+  if (s.shards > 0) t += ", shard " + shardText(s.shard, s.shards);
+  return t;
+}
+
 }  // namespace
+
+std::string shardText(std::size_t shard, std::size_t shards) {
+  return shards == 0 ? std::string() : std::to_string(shard) + "/" + std::to_string(shards);
+}
 
 std::unique_ptr<StudyFile> StudyFile::create(const std::string& path, const StudyDefinition& def,
                                              const std::vector<double>& inputs, const StudyFileSettings& settings,
@@ -63,12 +75,18 @@ std::unique_ptr<StudyFile> StudyFile::create(const std::string& path, const Stud
       h5::writeStringAttribute(meta.id(), "sampling", samplingMethodName(def.spec.method));
       h5::writeStringAttribute(meta.id(), "nominal_run", def.spec.nominal_run ? "true" : "false");
       h5::writeU64Attribute(meta.id(), "threads", static_cast<std::uint64_t>(settings.threads));
+      h5::writeU64Attribute(meta.id(), "ranks", static_cast<std::uint64_t>(settings.ranks));
+      if (settings.shards > 0) {
+        h5::writeStringAttribute(meta.id(), "shard", shardText(settings.shard, settings.shards));
+        h5::writeU64Attribute(meta.id(), "shard_index", settings.shard);
+        h5::writeU64Attribute(meta.id(), "shard_count", settings.shards);
+        h5::writeStringAttribute(meta.id(), "shard_rule", "run i is in shard k of N when i mod N = k - 1 (k from 1)");
+      }
       h5::writeStringAttribute(meta.id(), "keep_trajectories",
                                settings.keep_trajectories < 0 ? "all" : std::to_string(settings.keep_trajectories));
       h5::writeDoubleAttribute(meta.id(), "trajectory_interval_s", settings.trajectory_interval);
       h5::writeStringAttribute(meta.id(), "created_utc", created_utc);
-      h5::writeStringAttribute(meta.id(), "sessions",
-                               "created " + created_utc + " with " + std::to_string(settings.threads) + " thread(s)");
+      h5::writeStringAttribute(meta.id(), "sessions", sessionText("created", created_utc, settings));
       h5::writeStringAttribute(meta.id(), "complete", "false");
       h5::writeStringAttribute(meta.id(), "attitude_convention",
                                "quaternion (w,x,y,z) body->global; attitude = (roll about X, pitch about Z, yaw about Y), "
@@ -175,6 +193,14 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
     requireSame(meta.id(), path, "dispersion_text", def.spec.text, "dispersion file");
     requireSame(meta.id(), path, "seed_text", std::to_string(def.seed), "--seed");
     requireSame(meta.id(), path, "runs_text", std::to_string(def.runs), "--runs");
+    {
+      const std::string then = h5::hasAttribute(meta.id(), "shard") ? h5::readStringAttribute(meta.id(), "shard") : "";
+      const std::string now = shardText(settings.shard, settings.shards);
+      if (then != now)
+        throw ConfigError(path + ": expected a study made with the same --shard to resume, found " +
+                          (then.empty() ? std::string("a whole study (no --shard)") : "shard " + then) + " where this is " +
+                          (now.empty() ? std::string("a whole study") : "shard " + now));
+    }
     requireSame(meta.id(), path, "keep_trajectories",
                 settings.keep_trajectories < 0 ? "all" : std::to_string(settings.keep_trajectories), "--keep-trajectories");
     if (h5::readDoubleAttribute(meta.id(), "trajectory_interval_s") != settings.trajectory_interval)
@@ -189,9 +215,9 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
                         ": expected the inputs this ppsim draws for the study, found different ones in /inputs/values "
                         "(made by another ppsim version?); start again with --force");
     const std::string sessions = h5::readStringAttribute(meta.id(), "sessions");
-    h5::writeStringAttribute(meta.id(), "sessions",
-                             sessions + "; resumed " + resumed_utc + " with " + std::to_string(settings.threads) + " thread(s)");
+    h5::writeStringAttribute(meta.id(), "sessions", sessions + "; " + sessionText("resumed", resumed_utc, settings));
     h5::writeU64Attribute(meta.id(), "threads", static_cast<std::uint64_t>(settings.threads));
+    h5::writeU64Attribute(meta.id(), "ranks", static_cast<std::uint64_t>(settings.ranks));
   }
   sf->keytime_names_ = h5::readStrings(f, "keytimes/names");
   sf->flush();

@@ -30,7 +30,12 @@ struct StudyFileSettings {
   long keep_trajectories = 100;      // runs 0 … K−1 keep theirs; -1 all
   double trajectory_interval = 0.0;  // [s]
   int threads = 1;
+  int ranks = 1;                      // MPI ranks of the session
+  std::size_t shard = 0, shards = 0;  // a shard k of N (montecarlo/driver.hpp inShard); 0: the whole study
 };
+
+// The /meta text of a shard ("k/N"), "" for a whole study.
+std::string shardText(std::size_t shard, std::size_t shards);
 
 class StudyFile {
  public:

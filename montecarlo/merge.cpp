@@ -1,0 +1,332 @@
+#include "montecarlo/merge.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "core/errors.hpp"
+#include "montecarlo/h5.hpp"
+#include "montecarlo/study.hpp"
+#include "montecarlo/study_file.hpp"
+
+namespace ppsim {
+
+namespace {
+
+std::string isoNow() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+// The /meta fields the shards of one study share: the attribute, what to call it, whether its value is
+// short enough to print.
+struct Field {
+  const char* attr;
+  const char* what;
+  bool show;
+};
+constexpr Field kFields[] = {
+    {"ppsim_version", "ppsim version", true},
+    {"config_text", "model config (its text)", false},
+    {"dispersion_text", "dispersion file (its text)", false},
+    {"seed_text", "seed", true},
+    {"runs_text", "runs", true},
+    {"sampling", "sampling method", true},
+    {"nominal_run", "nominal_run", true},
+    {"keep_trajectories", "--keep-trajectories", true},
+    {"trajectory_interval_s", "trajectory interval (--trajectory-rate)", true},
+    {"shard_count", "shard count (N of --shard k/N)", true},
+};
+
+struct Shard {
+  std::string path;
+  h5::Handle file;
+  std::map<std::string, std::string> meta;
+  std::size_t k = 1, n = 1;  // a whole study is shard 1 of 1
+  std::vector<std::uint8_t> codes;
+};
+
+Shard openShard(const std::string& path) {
+  Shard s;
+  s.path = path;
+  if (!std::filesystem::exists(path)) throw ConfigError(path + ": expected a study shard to merge, found no such file");
+  H5E_BEGIN_TRY { s.file = h5::Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose); }
+  H5E_END_TRY;
+  if (s.file.id() < 0) throw ConfigError(path + ": expected a study shard to merge, found a file HDF5 cannot open");
+  const hid_t f = s.file.id();
+  bool study = h5::exists(f, "meta") && h5::exists(f, "status/code") && h5::exists(f, "inputs/values");
+  if (study) {
+    h5::Handle meta = h5::openGroup(f, "meta");
+    study = h5::hasAttribute(meta.id(), "kind") && h5::readStringAttribute(meta.id(), "kind") == "dispersion study";
+    for (const Field& fl : kFields) {
+      if (!study) break;
+      const std::string a = fl.attr;
+      if (a == "shard_count") continue;
+      if (!h5::hasAttribute(meta.id(), a)) {
+        study = false;
+        break;
+      }
+      if (a == "trajectory_interval_s") {
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%.17g", h5::readDoubleAttribute(meta.id(), a));
+        s.meta[a] = buf;
+      } else {
+        s.meta[a] = h5::readStringAttribute(meta.id(), a);
+      }
+    }
+    if (study) {
+      for (const char* a : {"config_path", "dispersion_path", "sessions"})
+        s.meta[a] = h5::hasAttribute(meta.id(), a) ? h5::readStringAttribute(meta.id(), a) : "";
+      s.meta["seed"] = std::to_string(h5::readU64Attribute(meta.id(), "seed"));
+      if (h5::hasAttribute(meta.id(), "shard_count")) {
+        s.k = h5::readU64Attribute(meta.id(), "shard_index");
+        s.n = h5::readU64Attribute(meta.id(), "shard_count");
+      }
+      s.meta["shard_count"] = std::to_string(s.n);
+    }
+  }
+  if (!study)
+    throw ConfigError(path + ": expected a study shard to merge (a file of ppsim mc … --shard k/N), found another kind of file");
+  s.codes = h5::readU8(f, "status/code");
+  return s;
+}
+
+std::string shardName(const Shard& s) {
+  return s.n == 1 ? std::string("a whole study (no --shard)") : "shard " + std::to_string(s.k) + "/" + std::to_string(s.n);
+}
+
+// The runs of one shard file as the study file's writer takes them (trajectories apart).
+std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
+  const hid_t f = s.file.id();
+  const std::size_t N = def.runs, M = def.output_names.size();
+  const std::vector<std::string> reasons = h5::readStrings(f, "status/reason");
+  const std::vector<double> wall = h5::readDoubles(f, "status/wall_time"), end = h5::readDoubles(f, "status/end_time");
+  const std::vector<std::int64_t> steps = h5::readI64(f, "status/steps");
+  const std::vector<std::string> names = h5::readStrings(f, "keytimes/names");
+  std::vector<hsize_t> dims;
+  const std::vector<double> outputs = h5::readDoubles(f, "outputs/values", &dims);
+  if (dims.size() != 2 || dims[0] != N || dims[1] != M || h5::readStrings(f, "outputs/names") != def.output_names)
+    throw ConfigError(s.path + ": expected the outputs this ppsim computes for the study, found others in /outputs (made by "
+                               "another ppsim version?)");
+  const std::size_t E = names.size();
+  std::vector<double> times, pos, vel;
+  if (E > 0) {
+    times = h5::readDoubles(f, "keytimes/time");
+    pos = h5::readDoubles(f, "keytimes/position");
+    vel = h5::readDoubles(f, "keytimes/velocity");
+  }
+  std::vector<RunResult> runs;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (s.codes[i] == static_cast<std::uint8_t>(RunCode::NotRun)) continue;
+    RunResult r;
+    r.index = i;
+    r.ok = s.codes[i] == static_cast<std::uint8_t>(RunCode::Ok);
+    r.reason = reasons[i];
+    r.wall_time = wall[i];
+    r.end_time = end[i];
+    r.steps = static_cast<long>(steps[i]);
+    r.stream = runStreamId(def, i);
+    r.outputs.assign(outputs.begin() + static_cast<std::ptrdiff_t>(i * M), outputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * M));
+    for (std::size_t c = 0; c < E; ++c) {
+      const double t = times[i * E + c];
+      if (std::isnan(t)) continue;
+      KeyTime kt;
+      kt.name = names[c];
+      kt.time = t;
+      for (int j = 0; j < 3; ++j) {
+        kt.position[j] = pos[(i * E + c) * 3 + static_cast<std::size_t>(j)];
+        kt.velocity[j] = vel[(i * E + c) * 3 + static_cast<std::size_t>(j)];
+      }
+      r.key_times.push_back(std::move(kt));
+    }
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+// Removes the partial files of a merge that did not finish.
+struct PartialGuard {
+  std::string partial;
+  bool done = false;
+  ~PartialGuard() {
+    if (done) return;
+    std::error_code ec;
+    std::filesystem::remove(partial, ec);
+    std::filesystem::remove(partial + ".partial", ec);
+  }
+};
+
+}  // namespace
+
+std::string describeRuns(const std::vector<std::size_t>& runs, std::size_t limit) {
+  std::string out;
+  std::size_t stretches = 0;
+  for (std::size_t a = 0; a < runs.size();) {
+    std::size_t b = a;
+    while (b + 1 < runs.size() && runs[b + 1] == runs[b] + 1) ++b;
+    if (stretches == limit) {
+      out += ", … (" + std::to_string(runs.size()) + " in all)";
+      break;
+    }
+    out += (stretches ? ", " : "") + std::to_string(runs[a]) + (b > a ? "-" + std::to_string(runs[b]) : "");
+    ++stretches;
+    a = b + 1;
+  }
+  return out;
+}
+
+MergeReport mergeShards(const MergeOptions& opt) {
+  if (opt.inputs.empty()) throw ConfigError("ppsim merge: expected at least one shard file, found none");
+  std::vector<Shard> shards;
+  for (const std::string& p : opt.inputs) shards.push_back(openShard(p));
+
+  // One study: every field as in the first file.
+  const Shard& first = shards.front();
+  for (const Shard& s : shards)
+    for (const Field& fl : kFields) {
+      const std::string &a = first.meta.at(fl.attr), &b = s.meta.at(fl.attr);
+      if (a == b) continue;
+      std::string msg = "cannot merge " + first.path + " and " + s.path + ": they are not shards of one study, their " + fl.what +
+                        " differs";
+      if (fl.show) msg += " (" + a + " in " + first.path + ", " + b + " in " + s.path + ")";
+      msg += "; merge only the shards of one study (ppsim mc with the same config, dispersions, --seed, --runs, --shard k/N "
+             "count and ppsim version)";
+      throw ConfigError(msg);
+    }
+  if (first.meta.at("ppsim_version") != PPSIM_VERSION)
+    throw ConfigError("cannot merge " + first.path + ": its shards were made by ppsim " + first.meta.at("ppsim_version") +
+                      " and this is ppsim " + PPSIM_VERSION + " (the merge draws the inputs again and computes the statistics: "
+                      "merge with the ppsim that made the shards)");
+  const std::size_t n = first.n;
+  // Disjoint: each shard index once, each run in one file, and only in its own shard.
+  std::map<std::size_t, std::size_t> by_index;
+  for (std::size_t j = 0; j < shards.size(); ++j) {
+    const Shard& s = shards[j];
+    if (s.k < 1 || s.k > s.n) throw ConfigError(s.path + ": expected a shard k/N with 1 <= k <= N, found " + shardName(s));
+    const auto [it, fresh] = by_index.emplace(s.k, j);
+    if (!fresh)
+      throw ConfigError("cannot merge " + shards[it->second].path + " and " + s.path + ": both are " + shardName(s) +
+                        " (overlapping run sets; each shard once)");
+  }
+  const std::size_t N = first.codes.size();
+  std::vector<int> holder(N, -1);
+  for (std::size_t j = 0; j < shards.size(); ++j) {
+    const Shard& s = shards[j];
+    if (s.codes.size() != N) throw ConfigError(s.path + ": expected " + std::to_string(N) + " runs in /status/code, found " +
+                                               std::to_string(s.codes.size()));
+    for (std::size_t i = 0; i < N; ++i) {
+      if (s.codes[i] == 0) continue;
+      if (s.n > 1 && i % s.n != s.k - 1)
+        throw ConfigError(s.path + ": holds run " + std::to_string(i) + ", which is not in its " + shardName(s) +
+                          " (run i is in shard k when i mod N = k - 1)");
+      if (holder[i] >= 0)
+        throw ConfigError("cannot merge " + shards[static_cast<std::size_t>(holder[i])].path + " and " + s.path +
+                          ": both hold run " + std::to_string(i) + " (overlapping run sets)");
+      holder[i] = static_cast<int>(j);
+    }
+  }
+
+  // The study again, from the text the shards hold; its inputs must be theirs.
+  const StudyDefinition def = makeStudyFromStrings(first.meta.at("config_text"), first.meta.at("config_path"),
+                                                   first.meta.at("dispersion_text"), first.meta.at("dispersion_path"),
+                                                   std::stoull(first.meta.at("seed")), std::stoull(first.meta.at("runs_text")));
+  const std::vector<double> inputs = drawAllInputs(def);
+  for (const Shard& s : shards) {
+    const std::vector<double> stored = h5::readDoubles(s.file.id(), "inputs/values");
+    if (stored.size() != inputs.size() || !std::equal(stored.begin(), stored.end(), inputs.begin(), [](double a, double b) {
+          return a == b || (std::isnan(a) && std::isnan(b));
+        }))
+      throw ConfigError(s.path + ": expected the inputs this ppsim draws for the study, found different ones in /inputs/values");
+  }
+
+  MergeReport rep;
+  rep.runs = N;
+  rep.shards = n;
+  for (std::size_t k = 1; k <= n; ++k)
+    if (!by_index.count(k)) rep.missing_shards.push_back(k);
+  for (std::size_t i = 0; i < N; ++i)
+    if (holder[i] < 0) rep.missing_runs.push_back(i);
+  rep.complete = rep.missing_runs.empty();
+  rep.config_path = first.meta.at("config_path");
+  rep.dispersion_path = first.meta.at("dispersion_path");
+  rep.seed_text = first.meta.at("seed_text");
+  rep.keep_trajectories = first.meta.at("keep_trajectories");
+  if (!rep.complete && !opt.allow_incomplete) {
+    std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) + " of the " +
+                      std::to_string(N) + " runs";
+    if (!rep.missing_shards.empty()) {
+      std::vector<std::size_t> ks = rep.missing_shards;
+      msg += " (no file of shard " + describeRuns(ks) + " of " + std::to_string(n) + ")";
+    }
+    msg += ": runs " + describeRuns(rep.missing_runs) +
+           ". Finish the shards (ppsim mc … --shard k/N --resume), or pass --allow-incomplete to write an incomplete study "
+           "and complete it with ppsim mc … --resume on the merged file";
+    throw ConfigError(msg);
+  }
+  if (std::filesystem::exists(opt.out) && !opt.force)
+    throw ConfigError(opt.out + ": expected a new merged file, found an existing one (use --force to replace it)");
+
+  StudyFileSettings fs;
+  const std::string& keep = first.meta.at("keep_trajectories");
+  fs.keep_trajectories = keep == "all" ? -1 : std::stol(keep);
+  {
+    h5::Handle meta = h5::openGroup(first.file.id(), "meta");
+    fs.trajectory_interval = h5::readDoubleAttribute(meta.id(), "trajectory_interval_s");
+  }
+  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  fs.threads = threads;
+  struct ThreadsGuard {
+    int old = omp_get_max_threads();
+    ~ThreadsGuard() { omp_set_num_threads(old); }
+  } threads_guard;
+  omp_set_num_threads(threads);
+
+  PartialGuard guard{opt.out + ".partial"};
+  std::filesystem::remove(guard.partial);
+  const std::string now = isoNow();
+  std::unique_ptr<StudyFile> file = StudyFile::create(guard.partial, def, inputs, fs, now);
+  {
+    std::string sessions = "merged " + now + " from " + std::to_string(shards.size()) + " file(s): ";
+    std::string from;
+    for (const Shard& s : shards) {
+      sessions += (from.empty() ? "" : ", ") + s.path + " (" + s.meta.at("sessions") + ")";
+      from += (from.empty() ? "" : "\n") + s.path;
+    }
+    h5::Handle meta = h5::openGroup(file->id(), "meta");
+    h5::writeStringAttribute(meta.id(), "sessions", sessions);
+    h5::writeStringAttribute(meta.id(), "merged_from", from);
+    h5::writeU64Attribute(meta.id(), "merged_shard_count", n);
+  }
+  std::vector<std::size_t> order(shards.size());
+  for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return shards[a].k < shards[b].k; });
+  for (std::size_t j : order) {
+    const Shard& s = shards[j];
+    std::vector<RunResult> runs = readRuns(s, def);
+    for (const RunResult& r : runs) (r.ok ? rep.ok : rep.failed) += 1;
+    // The kept trajectories, as stored (compressed chunks and all): only the run's own group changes.
+    for (const RunResult& r : runs) {
+      const std::string g = "trajectories/" + std::to_string(r.index);
+      if (!h5::exists(s.file.id(), g) || h5::listGroup(s.file.id(), g).empty()) continue;
+      if (h5::exists(file->id(), g)) h5::removeLink(file->id(), g);
+      h5::copyObject(s.file.id(), g, file->id(), g);
+    }
+    file->writeBatch(runs);
+  }
+  if (rep.complete) rep.statistics = file->finish(isoNow());
+  file.reset();
+  if (std::rename(guard.partial.c_str(), opt.out.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + guard.partial + " to " + opt.out);
+  guard.done = true;
+  return rep;
+}
+
+}  // namespace ppsim

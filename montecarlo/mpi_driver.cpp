@@ -1,0 +1,363 @@
+// `mpirun -np N ppsim mc …`: the study on the ranks of an MPI job (built with PPSIM_WITH_MPI).
+//
+// Every rank parses the same command line, so every rank has the study's definition and draws the same
+// inputs (they depend on the seed and the run index alone). Rank 0 alone opens the file (creates it, or
+// reopens it with --resume) and broadcasts whether that worked; then:
+// - rank 0's main thread is the dispatcher and the writer: it polls for messages (MPI_Iprobe, sleeping
+//   1 ms when there is none, so it costs next to no CPU), answers each request with the next run indices
+//   of the to-do list, adds the results that come with it to the one BatchWriter, and flushes batches
+//   on time (the kill-safe discipline of montecarlo/study_file.hpp);
+// - rank 0 computes as well: its OpenMP team (a thread started for it) takes run indices from the same
+//   to-do list and hands its results to the same writer;
+// - every other rank's main thread talks to rank 0 and its OpenMP team runs what it is given. A rank
+//   holds at most one run per thread plus one in reserve (so a thread that finishes finds its next run
+//   without waiting for a round trip), and asks for more as runs finish, sending their results with the
+//   request: runs go one at a time to whichever rank is free, so uneven run times balance out. (For very
+//   short runs the reserve grows to about 20 ms of work, so that the round trip never idles a thread.)
+// Only main threads call MPI (MPI_THREAD_FUNNELED). The file's rows are those of a single process: a run's
+// numbers come from (seed, run index), and the writer stores runs by index whatever their order.
+//
+// Messages (bytes, montecarlo/run_codec.hpp): to rank 0, kToRoot {u8 final, u64 wanted, u64 n, n runs,
+// [final: the thread CPU times]}; from rank 0, kAssign {u8 no_more, the run indices} (an answer to every
+// message that is not final), and at the very end kDone to every rank.
+//
+// A signal (SIGINT, SIGTERM; mpirun sends SIGTERM to every rank when it is stopped) ends the handing out:
+// rank 0 flushes what it holds at once, every rank finishes its runs in flight and sends them, rank 0
+// writes them and leaves the file ready for --resume. A rank that dies loses only its runs in flight: they
+// stay "not run" in /status/code (mpirun then usually ends the whole job; the file holds every flushed
+// batch, and --resume completes it).
+#include <mpi.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <chrono>
+#include <climits>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "core/errors.hpp"
+#include "montecarlo/driver_detail.hpp"
+#include "montecarlo/mpi.hpp"
+#include "montecarlo/run_codec.hpp"
+
+namespace ppsim::detail {
+
+namespace {
+
+constexpr int kToRoot = 101, kAssign = 102, kDone = 103;
+constexpr auto kPoll = std::chrono::milliseconds(1);
+
+void send(int dest, int tag, const std::vector<unsigned char>& bytes) {
+  if (bytes.size() > static_cast<std::size_t>(INT_MAX)) throw std::runtime_error("MPI: a message of more than 2 GB");
+  MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, dest, tag, MPI_COMM_WORLD);
+}
+
+// A waiting message from `source` with `tag`, received; false if there is none.
+bool receive(int source, int tag, std::vector<unsigned char>& bytes, int& from) {
+  int flag = 0;
+  MPI_Status st;
+  MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &st);
+  if (!flag) return false;
+  int count = 0;
+  MPI_Get_count(&st, MPI_BYTE, &count);
+  bytes.resize(static_cast<std::size_t>(count));
+  MPI_Recv(bytes.data(), count, MPI_BYTE, st.MPI_SOURCE, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  from = st.MPI_SOURCE;
+  return true;
+}
+
+// The to-do list of rank 0, shared by its own threads and the requests of the other ranks.
+class Dispenser {
+ public:
+  explicit Dispenser(const std::vector<std::size_t>& todo) : todo_(todo) {}
+  std::vector<std::size_t> take(std::size_t wanted) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::size_t> out;
+    while (out.size() < wanted && !stopped_ && next_ < todo_.size()) out.push_back(todo_[next_++]);
+    return out;
+  }
+  bool exhausted() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stopped_ || next_ >= todo_.size();
+  }
+  void stop() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopped_ = true;
+  }
+
+ private:
+  std::mutex mutex_;
+  const std::vector<std::size_t>& todo_;
+  std::size_t next_ = 0;
+  bool stopped_ = false;
+};
+
+// Tells every other rank that rank 0 is done with the file (sent however rank 0 leaves), so that they
+// wait for it asleep rather than spinning in MPI_Finalize while rank 0 computes the statistics.
+struct DoneNotice {
+  int size;
+  ~DoneNotice() {
+    const std::vector<unsigned char> none;
+    for (int r = 1; r < size; ++r) send(r, kDone, none);
+  }
+};
+
+StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
+                    PreparedStudy& study, StudyReport& rep, std::chrono::steady_clock::time_point t0, double session_cpu0) {
+  const int size = rep.ranks;
+  DoneNotice notice{size};
+  SignalGuard guard;
+  BatchWriter writer(*study.file, opt, rep, study.failed_before);
+  Dispenser dispenser(study.todo);
+
+  std::atomic<bool> local_done{false};
+  std::vector<double> local_cpu(static_cast<std::size_t>(threads), 0.0);
+  std::thread compute([&] {
+#pragma omp parallel num_threads(threads)
+    {
+      const double cpu0 = threadCpuSeconds();
+      for (;;) {
+        if (writer.failed() || pendingSignal() != 0) break;
+        const std::vector<std::size_t> next = dispenser.take(1);
+        if (next.empty()) break;
+        writer.add(runOne(def, opt, inputs, next[0]));
+      }
+      local_cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
+    }
+    local_done.store(true);
+  });
+
+  std::vector<std::vector<double>> rank_cpu(static_cast<std::size_t>(size));
+  int active = size - 1;
+  bool signalled = false;
+  try {
+    std::vector<unsigned char> bytes;
+    for (;;) {
+      bool busy = false;
+      int from = -1;
+      while (receive(MPI_ANY_SOURCE, kToRoot, bytes, from)) {
+        busy = true;
+        codec::Reader in(bytes.data(), bytes.size());
+        const bool final = in.get<std::uint8_t>() != 0;
+        const auto wanted = in.get<std::uint64_t>();
+        const auto n = in.get<std::uint64_t>();
+        std::vector<RunResult> runs;
+        for (std::uint64_t k = 0; k < n; ++k) runs.push_back(codec::getRun(in));
+        if (final) rank_cpu[static_cast<std::size_t>(from)] = in.getVector<double>();
+        writer.add(std::move(runs));
+        if (writer.failed()) dispenser.stop();
+        if (final) {
+          --active;
+          continue;
+        }
+        const std::vector<std::size_t> next = dispenser.take(static_cast<std::size_t>(wanted));
+        codec::Writer out;
+        out.put<std::uint8_t>(dispenser.exhausted() ? 1 : 0);
+        std::vector<std::uint64_t> idx(next.begin(), next.end());
+        out.putVector(idx);
+        send(from, kAssign, out.bytes());
+      }
+      if (!signalled && pendingSignal() != 0) {
+        signalled = true;
+        dispenser.stop();
+        writer.tick(true);  // what has arrived is on disk before mpirun's SIGKILL can come
+      }
+      if (writer.failed()) dispenser.stop();
+      writer.tick(false);
+      if (active == 0 && local_done.load()) break;
+      if (!busy) std::this_thread::sleep_for(kPoll);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppsim: error: rank 0: %s\n", e.what());
+    mpi::abortJob(1);
+  }
+  compute.join();
+  writer.close();
+  finishStudy(*study.file, rep);
+  rep.thread_cpu = local_cpu;
+  rep.rank_threads = {threads};
+  for (int r = 1; r < size; ++r) {
+    const auto& c = rank_cpu[static_cast<std::size_t>(r)];
+    rep.thread_cpu.insert(rep.thread_cpu.end(), c.begin(), c.end());
+    rep.rank_threads.push_back(static_cast<int>(c.size()));
+  }
+  rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.serial_cpu = threadCpuSeconds() - session_cpu0;  // the main thread: it computes no run
+  return rep;
+}
+
+// How many runs a rank holds beyond one per thread: enough for about 20 ms of work (so that a round trip
+// to rank 0 never leaves a thread idle, even for runs of a millisecond), at least one.
+std::size_t reserveRuns(int threads, std::size_t runs_done, double seconds_done) {
+  if (runs_done == 0 || seconds_done <= 0.0) return 1;
+  const double mean = seconds_done / static_cast<double>(runs_done);
+  return static_cast<std::size_t>(std::clamp(std::ceil(threads * 0.02 / mean), 1.0, 256.0));
+}
+
+StudyReport runWorker(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
+                      StudyReport& rep) {
+  SignalGuard guard;
+  std::mutex mutex;
+  std::condition_variable work, results_ready;
+  std::deque<std::size_t> queue;
+  std::size_t running = 0, runs_done = 0;
+  double seconds_done = 0.0;
+  std::vector<RunResult> finished;
+  bool closed = false;  // rank 0 has no more runs: the threads end when the queue is empty
+
+  std::vector<double> cpu(static_cast<std::size_t>(threads), 0.0);
+  std::thread compute([&] {
+#pragma omp parallel num_threads(threads)
+    {
+      const double cpu0 = threadCpuSeconds();
+      for (;;) {
+        std::size_t i = 0;
+        {
+          std::unique_lock<std::mutex> lock(mutex);
+          work.wait(lock, [&] { return !queue.empty() || closed; });
+          if (queue.empty() || pendingSignal() != 0) break;
+          i = queue.front();
+          queue.pop_front();
+          ++running;
+        }
+        RunResult r = runOne(def, opt, inputs, i);
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          --running;
+          ++runs_done;
+          seconds_done += r.wall_time;
+          finished.push_back(std::move(r));
+        }
+        results_ready.notify_one();
+      }
+      cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
+    }
+  });
+
+  try {
+    bool outstanding = false, no_more = false;
+    std::vector<unsigned char> bytes;
+    int from = -1;
+    for (;;) {
+      bool busy = false;
+      if (outstanding && receive(0, kAssign, bytes, from)) {
+        busy = true;
+        outstanding = false;
+        codec::Reader in(bytes.data(), bytes.size());
+        const bool last = in.get<std::uint8_t>() != 0;
+        const std::vector<std::uint64_t> idx = in.getVector<std::uint64_t>();
+        no_more = no_more || last;
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          for (std::uint64_t i : idx) queue.push_back(static_cast<std::size_t>(i));
+          closed = closed || no_more;
+        }
+        work.notify_all();
+      }
+      if (pendingSignal() != 0 && !no_more) {
+        no_more = true;
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          closed = true;
+        }
+        work.notify_all();
+      }
+      if (!outstanding) {
+        std::vector<RunResult> results;
+        std::size_t wanted = 0;
+        bool idle = false;
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          results.swap(finished);
+          const std::size_t holding = running + queue.size();
+          const std::size_t target = static_cast<std::size_t>(threads) + reserveRuns(threads, runs_done, seconds_done);
+          wanted = no_more || holding >= target ? 0 : target - holding;
+          idle = no_more && running == 0 && (queue.empty() || pendingSignal() != 0);
+        }
+        if (idle) {
+          compute.join();
+          codec::Writer out;
+          out.put<std::uint8_t>(1);
+          out.put<std::uint64_t>(0);
+          out.put<std::uint64_t>(results.size());
+          for (const RunResult& r : results) codec::putRun(out, r);
+          out.putVector(cpu);
+          send(0, kToRoot, out.bytes());
+          break;
+        }
+        if (!results.empty() || wanted > 0) {
+          codec::Writer out;
+          out.put<std::uint8_t>(0);
+          out.put<std::uint64_t>(wanted);
+          out.put<std::uint64_t>(results.size());
+          for (const RunResult& r : results) codec::putRun(out, r);
+          send(0, kToRoot, out.bytes());
+          outstanding = true;
+          busy = true;
+        }
+      }
+      if (!busy) {
+        // Asleep until the next poll, or until a run finishes while this rank may send.
+        std::unique_lock<std::mutex> lock(mutex);
+        results_ready.wait_for(lock, kPoll, [&] { return !outstanding && !finished.empty(); });
+      }
+    }
+    // Rank 0 writes the last batch and the statistics: wait for it asleep.
+    while (!receive(0, kDone, bytes, from)) std::this_thread::sleep_for(kPoll);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppsim: error: rank %d: %s\n", rep.rank, e.what());
+    mpi::abortJob(1);
+  }
+  rep.thread_cpu = cpu;
+  rep.rank_threads = {threads};
+  return rep;
+}
+
+}  // namespace
+
+StudyReport runStudyMpi(const StudyDefinition& def, const StudyOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double session_cpu0 = threadCpuSeconds();
+  StudyReport rep;
+  rep.rank = mpi::worldRank();
+  rep.ranks = mpi::worldSize();
+  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  struct ThreadsGuard {
+    int old = omp_get_max_threads();
+    ~ThreadsGuard() { omp_set_num_threads(old); }
+  } threads_guard;
+  omp_set_num_threads(threads);
+  const std::vector<double> inputs = drawAllInputs(def);
+
+  // Rank 0 opens the file; the others learn whether it could (and leave with its exit code if not).
+  int code = 0;
+  PreparedStudy study;
+  std::exception_ptr error;
+  if (rep.rank == 0) {
+    try {
+      study = prepareStudy(def, opt, inputs, threads, rep.ranks, rep);
+    } catch (const ConfigError&) {
+      code = 2;
+      error = std::current_exception();
+    } catch (...) {
+      code = 1;
+      error = std::current_exception();
+    }
+  }
+  MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (error) std::rethrow_exception(error);
+  if (code != 0) {
+    rep.exit_code = code;
+    return rep;
+  }
+  if (rep.rank == 0) return runRoot(def, opt, inputs, threads, study, rep, t0, session_cpu0);
+  return runWorker(def, opt, inputs, threads, rep);
+}
+
+}  // namespace ppsim::detail
