@@ -1,0 +1,332 @@
+// Studies in parts, in process: the bytes a rank sends for a run (montecarlo/run_codec), shards of a study
+// (--shard k/N) and their merge (montecarlo/merge): the merged file equals the single study's bit for bit
+// (inputs, status, outputs, key times, trajectories and /statistics), and shards that are not of one
+// study are refused with the files and the field named.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <set>
+
+#include "core/errors.hpp"
+#include "montecarlo/driver.hpp"
+#include "montecarlo/merge.hpp"
+#include "montecarlo/run_codec.hpp"
+#include "montecarlo/study.hpp"
+#include "montecarlo/study_file.hpp"
+#include "tests/support/study_compare.hpp"
+
+using namespace ppsim;
+using ppsim::test::OpenFile;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
+
+namespace {
+
+const std::string kMc = std::string(PPSIM_SOURCE_DIR) + "/tests/configs/mc/";
+
+std::string tmp(const std::string& name) {
+  const std::string p =
+      ::testing::TempDir() + "/shards_" + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
+  std::filesystem::remove(p);
+  std::filesystem::remove(p + ".partial");
+  return p;
+}
+
+StudyOptions options(const std::string& out, std::size_t shard = 0, std::size_t shards = 0) {
+  StudyOptions o;
+  o.out = out;
+  o.threads = 2;
+  o.progress = false;
+  o.keep_trajectories = 7;
+  o.flush_seconds = 0.0;
+  o.shard = shard;
+  o.shards = shards;
+  return o;
+}
+
+// Runs shards 1 … N of `def` into files and returns their paths.
+std::vector<std::string> runShards(const StudyDefinition& def, std::size_t n, const std::string& stem) {
+  std::vector<std::string> paths;
+  for (std::size_t k = 1; k <= n; ++k) {
+    paths.push_back(tmp(stem + std::to_string(k) + ".h5"));
+    (void)runStudy(def, options(paths.back(), k, n));
+  }
+  return paths;
+}
+
+MergeOptions mergeOptions(const std::vector<std::string>& in, const std::string& out) {
+  MergeOptions m;
+  m.inputs = in;
+  m.out = out;
+  m.threads = 2;
+  return m;
+}
+
+void setAttribute(const std::string& path, const char* name, const std::string& value) {
+  h5::Handle f(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+  h5::Handle meta = h5::openGroup(f.id(), "meta");
+  h5::writeStringAttribute(meta.id(), name, value);
+}
+
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST(RunCodec, ARealRunRoundTripsBitForBit) {
+  const StudyDefinition def = makeStudy(kMc + "bungee_events.toml", kMc + "vertical.disp.toml", 5, 4);
+  RunOptions ro;
+  ro.keep_trajectory = true;
+  ro.trajectory_interval = 0.01;
+  RunResult r = executeRun(def, 2, drawRunInputs(def, 2), ro);
+  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_FALSE(r.packed.empty());
+  r.reason = "a reason with\nline breaks and \0 bytes";
+  r.outputs.push_back(std::numeric_limits<double>::quiet_NaN());
+  r.outputs.push_back(-0.0);
+  codec::Writer w;
+  codec::putRun(w, r);
+  codec::putRun(w, r);  // two in one message
+  codec::Reader in(w.bytes().data(), w.bytes().size());
+  for (int twice = 0; twice < 2; ++twice) {
+    const RunResult b = codec::getRun(in);
+    EXPECT_EQ(b.index, r.index);
+    EXPECT_EQ(b.ok, r.ok);
+    EXPECT_EQ(b.reason, r.reason);
+    EXPECT_TRUE(sameBits(b.wall_time, r.wall_time));
+    EXPECT_TRUE(sameBits(b.end_time, r.end_time));
+    EXPECT_EQ(b.steps, r.steps);
+    EXPECT_EQ(b.stream, r.stream);
+    ASSERT_EQ(b.outputs.size(), r.outputs.size());
+    for (std::size_t k = 0; k < r.outputs.size(); ++k) EXPECT_TRUE(sameBits(b.outputs[k], r.outputs[k])) << k;
+    ASSERT_EQ(b.key_times.size(), r.key_times.size());
+    for (std::size_t k = 0; k < r.key_times.size(); ++k) {
+      EXPECT_EQ(b.key_times[k].name, r.key_times[k].name);
+      EXPECT_TRUE(sameBits(b.key_times[k].time, r.key_times[k].time));
+      EXPECT_EQ(b.key_times[k].body, r.key_times[k].body);
+      for (int j = 0; j < 3; ++j) {
+        EXPECT_TRUE(sameBits(b.key_times[k].position[j], r.key_times[k].position[j]));
+        EXPECT_TRUE(sameBits(b.key_times[k].velocity[j], r.key_times[k].velocity[j]));
+      }
+    }
+    EXPECT_EQ(b.has_trajectory, r.has_trajectory);
+    ASSERT_EQ(b.packed.size(), r.packed.size());
+    for (std::size_t k = 0; k < r.packed.size(); ++k) {
+      EXPECT_EQ(b.packed[k].path, r.packed[k].path);
+      EXPECT_EQ(b.packed[k].dims, r.packed[k].dims);
+      EXPECT_EQ(b.packed[k].chunk, r.packed[k].chunk);
+      EXPECT_EQ(b.packed[k].units, r.packed[k].units);
+      EXPECT_EQ(b.packed[k].offsets, r.packed[k].offsets);
+      EXPECT_EQ(b.packed[k].chunks, r.packed[k].chunks);
+      EXPECT_EQ(b.packed[k].masks, r.packed[k].masks);
+    }
+  }
+  EXPECT_TRUE(in.atEnd());
+  RecordProperty("message_bytes", static_cast<int>(w.bytes().size()));
+}
+
+TEST(RunCodec, ATruncatedOrCorruptMessageThrows) {
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 5, 2);
+  const RunResult r = executeRun(def, 1, drawRunInputs(def, 1), {});
+  codec::Writer w;
+  codec::putRun(w, r);
+  const std::vector<unsigned char> all = w.bytes();
+  for (std::size_t cut : {std::size_t{0}, std::size_t{5}, all.size() / 2, all.size() - 1}) {
+    codec::Reader in(all.data(), cut);
+    EXPECT_THROW((void)codec::getRun(in), std::runtime_error) << cut;
+  }
+  std::vector<unsigned char> bad = all;
+  const std::uint64_t huge = ~std::uint64_t{0};
+  std::memcpy(bad.data() + 9, &huge, sizeof huge);  // the reason's length, after the index and ok
+  codec::Reader in(bad.data(), bad.size());
+  EXPECT_THAT([&] { (void)codec::getRun(in); }, ThrowsMessage<std::runtime_error>(HasSubstr("runs past the end")));
+}
+
+TEST(Shard, AShardRunsOnlyItsRunsAndIsMarked) {
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 9, 11);
+  const std::string f = tmp("s.h5");
+  const StudyReport rep = runStudy(def, options(f, 2, 3));
+  EXPECT_EQ(rep.shard_runs, 4u);  // 1, 4, 7, 10
+  EXPECT_EQ(rep.ok, 4u);
+  OpenFile file(f);
+  const auto code = h5::readU8(file.id(), "status/code");
+  for (std::size_t i = 0; i < code.size(); ++i) EXPECT_EQ(code[i] != 0, i % 3 == 1) << i;
+  h5::Handle meta = h5::openGroup(file.id(), "meta");
+  EXPECT_EQ(h5::readStringAttribute(meta.id(), "shard"), "2/3");
+  EXPECT_EQ(h5::readU64Attribute(meta.id(), "shard_index"), 2u);
+  EXPECT_EQ(h5::readU64Attribute(meta.id(), "shard_count"), 3u);
+  EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
+  EXPECT_EQ(rep.statistics.ok, 4u);
+  EXPECT_EQ(rep.statistics.not_run, 7u);
+  // Every row the shard holds equals the row of the whole study.
+  const std::string whole = tmp("whole.h5");
+  (void)runStudy(def, options(whole));
+  OpenFile w(whole);
+  std::vector<hsize_t> dims;
+  const auto a = h5::readDoubles(file.id(), "outputs/values", &dims), b = h5::readDoubles(w.id(), "outputs/values");
+  for (std::size_t i = 1; i < code.size(); i += 3)
+    for (std::size_t k = 0; k < dims[1]; ++k) EXPECT_EQ(a[i * dims[1] + k], b[i * dims[1] + k]) << i;
+}
+
+TEST(Shard, ResumeNeedsTheSameShardAndABadShardIsRefused) {
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 9, 6);
+  const std::string f = tmp("s.h5");
+  (void)runStudy(def, options(f, 1, 2));
+  StudyOptions other = options(f, 2, 2);
+  other.resume = true;
+  EXPECT_THAT([&] { (void)runStudy(def, other); },
+              ThrowsMessage<ConfigError>(HasSubstr("expected a study made with the same --shard to resume, found shard 1/2 "
+                                                   "where this is shard 2/2")));
+  StudyOptions whole = options(f);
+  whole.resume = true;
+  EXPECT_THAT([&] { (void)runStudy(def, whole); }, ThrowsMessage<ConfigError>(HasSubstr("where this is a whole study")));
+  StudyOptions same = options(f, 1, 2);
+  same.resume = true;
+  EXPECT_EQ(runStudy(def, same).ran, 0u);
+  EXPECT_THAT([&] { (void)runStudy(def, options(tmp("bad.h5"), 3, 2)); },
+              ThrowsMessage<ConfigError>(HasSubstr("--shard: expected k/N with 1 <= k <= N, found 3/2")));
+}
+
+TEST(Merge, ShardsMergeToTheSingleStudyBitForBit) {
+  // Key times some runs do not reach (heavy_load), kept trajectories in every shard; and a study with
+  // failed runs (diverged, rejected by the config) and Latin hypercube rows.
+  struct Case {
+    const char *config, *disp;
+    std::size_t runs, shards;
+  };
+  for (const Case& c : {Case{"bungee_events.toml", "vertical.disp.toml", 23, 3}, Case{"spring_rk4.toml", "diverge.disp.toml", 24, 4}}) {
+    const StudyDefinition def = makeStudy(kMc + c.config, kMc + c.disp, 21, c.runs);
+    const std::string single = tmp(std::string(c.config) + "single.h5"), merged = tmp(std::string(c.config) + "merged.h5");
+    const StudyReport whole = runStudy(def, options(single));
+    std::vector<std::string> parts = runShards(def, c.shards, c.config);
+    std::reverse(parts.begin(), parts.end());  // any order
+    const MergeReport rep = mergeShards(mergeOptions(parts, merged));
+    EXPECT_TRUE(rep.complete);
+    EXPECT_EQ(rep.ok, whole.ok) << c.config;
+    EXPECT_EQ(rep.failed, whole.failed) << c.config;
+    EXPECT_FALSE(std::filesystem::exists(merged + ".partial"));
+    const ::testing::AssertionResult same = test::sameStudies(single, merged, test::isWallTime);
+    EXPECT_TRUE(same) << c.config;
+    RecordProperty(std::string(c.config) + "_compared", same.message());
+    OpenFile m(merged);
+    EXPECT_TRUE(h5::exists(m.id(), "statistics/envelopes/t"));
+    h5::Handle meta = h5::openGroup(m.id(), "meta");
+    EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
+    EXPECT_FALSE(h5::hasAttribute(meta.id(), "shard"));
+    EXPECT_EQ(h5::readU64Attribute(meta.id(), "merged_shard_count"), c.shards);
+    if (std::string(c.disp) == "diverge.disp.toml") {
+      EXPECT_GT(rep.failed, 0u);
+    }
+  }
+}
+
+TEST(Merge, ShardsOfDifferentSeedsOrConfigsAreRefusedNamingFilesAndField) {
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 1, 8);
+  const StudyDefinition seed2 = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 2, 8);
+  const StudyDefinition fast = makeStudy(kMc + "bungee_fast.toml", kMc + "bungee.disp.toml", 1, 8);
+  const StudyDefinition runs9 = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 1, 9);
+  const std::string a = tmp("a.h5"), b = tmp("b.h5"), c = tmp("c.h5"), d = tmp("d.h5"), out = tmp("out.h5");
+  (void)runStudy(def, options(a, 1, 2));
+  (void)runStudy(seed2, options(b, 2, 2));
+  (void)runStudy(fast, options(c, 2, 2));
+  (void)runStudy(runs9, options(d, 2, 2));
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, b}, out)); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr("cannot merge " + a + " and " + b), HasSubstr("seed differs (1 in " + a + ", 2 in " + b + ")"))));
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, c}, out)); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr("cannot merge " + a + " and " + c), HasSubstr("model config (its text) differs"))));
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, d}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr("runs differs (8 in " + a + ", 9 in " + d + ")")));
+  // Another shard count, and another ppsim version (both shards say so: the merge refuses to recompute).
+  const std::string e = tmp("e.h5");
+  (void)runStudy(def, options(e, 2, 3));
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, e}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr("shard count (N of --shard k/N) differs (2 in " + a + ", 3 in " + e + ")")));
+  const std::string v1 = tmp("v1.h5"), v2 = tmp("v2.h5");
+  std::filesystem::copy_file(a, v1);
+  (void)runStudy(def, options(v2, 2, 2));
+  setAttribute(v1, "ppsim_version", "0.0.1");
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({v1, v2}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr("ppsim version differs (0.0.1 in " + v1)));
+  setAttribute(v2, "ppsim_version", "0.0.1");
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({v1, v2}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr("its shards were made by ppsim 0.0.1 and this is ppsim " PPSIM_VERSION)));
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_FALSE(std::filesystem::exists(out + ".partial"));
+}
+
+TEST(Merge, OverlappingShardsAreRefused) {
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 1, 8);
+  const std::string a = tmp("a.h5"), b = tmp("b.h5"), a2 = tmp("a2.h5"), out = tmp("out.h5");
+  (void)runStudy(def, options(a, 1, 2));
+  (void)runStudy(def, options(b, 2, 2));
+  std::filesystem::copy_file(a, a2);
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, b, a2}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr("cannot merge " + a + " and " + a2 + ": both are shard 1/2 (overlapping run sets")));
+  // Two whole studies overlap everywhere.
+  const std::string w1 = tmp("w1.h5"), w2 = tmp("w2.h5");
+  (void)runStudy(def, options(w1));
+  std::filesystem::copy_file(w1, w2);
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({w1, w2}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr("both are a whole study (no --shard)")));
+  // A shard file that holds a run of another shard.
+  {
+    h5::Handle f(H5Fopen(b.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    const std::uint8_t ok = 1;
+    h5::writeRows(f.id(), "status/code", h5::Type::U8, 4, 1, &ok);
+  }
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, b}, out)); },
+              ThrowsMessage<ConfigError>(HasSubstr(b + ": holds run 4, which is not in its shard 2/2")));
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(Merge, AMissingShardIsRefusedOrMergedIncompleteAndResumeCompletesIt) {
+  const StudyDefinition def = makeStudy(kMc + "bungee_events.toml", kMc + "vertical.disp.toml", 4, 14);
+  const std::vector<std::string> parts = runShards(def, 3, "p");
+  const std::string out = tmp("out.h5"), single = tmp("single.h5");
+  // Shard 2 lacks two of its runs as well (an interrupted shard): 1, 4, 7, 10, 13 and 5 are missing.
+  {
+    h5::Handle f(H5Fopen(parts[2].c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    const std::uint8_t none = 0;
+    h5::writeRows(f.id(), "status/code", h5::Type::U8, 5, 1, &none);
+  }
+  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({parts[0], parts[2]}, out)); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr("the shards lack 6 of the 14 runs (no file of shard 2 of 3): runs 1, 4-5, 7, 10, 13"),
+                                               HasSubstr("--allow-incomplete"))));
+  EXPECT_FALSE(std::filesystem::exists(out));
+  MergeOptions m = mergeOptions({parts[0], parts[2]}, out);
+  m.allow_incomplete = true;
+  const MergeReport rep = mergeShards(m);
+  EXPECT_FALSE(rep.complete);
+  EXPECT_EQ(rep.missing_shards, std::vector<std::size_t>{2});
+  EXPECT_EQ(rep.missing_runs, (std::vector<std::size_t>{1, 4, 5, 7, 10, 13}));
+  {
+    OpenFile f(out);
+    h5::Handle meta = h5::openGroup(f.id(), "meta");
+    EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "false");
+    EXPECT_FALSE(h5::exists(f.id(), "statistics"));
+  }
+  StudyOptions resume = options(out);
+  resume.resume = true;
+  const StudyReport r = runStudy(def, resume);
+  EXPECT_EQ(r.ran, 6u);
+  (void)runStudy(def, options(single));
+  EXPECT_TRUE(test::sameStudies(single, out, test::isWallTime));
+  // An existing output is replaced only with force.
+  EXPECT_THAT([&] { (void)mergeShards(m); },
+              ThrowsMessage<ConfigError>(HasSubstr(out + ": expected a new merged file, found an existing one (use --force")));
+  m.force = true;
+  EXPECT_EQ(mergeShards(m).missing_runs.size(), 6u);
+  OpenFile f(out);
+  h5::Handle meta = h5::openGroup(f.id(), "meta");
+  EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "false");
+}
+
+TEST(Merge, RunsAreDescribedAsStretches) {
+  EXPECT_EQ(describeRuns({}), "");
+  EXPECT_EQ(describeRuns({3}), "3");
+  EXPECT_EQ(describeRuns({0, 1, 2, 5, 7, 8}), "0-2, 5, 7-8");
+  EXPECT_EQ(describeRuns({0, 2, 4, 6}, 2), "0, 2, … (4 in all)");
+}
