@@ -205,6 +205,13 @@ int mcStudy(const McArgs& a, bool quiet);
 // Under an MPI launcher every rank runs this; rank 0 reports, the others stay silent (bad input is the
 // same on every rank and rank 0 prints it).
 int mcCommand(const McArgs& a) {
+  if (!ppsim::mpi::available() && ppsim::mpi::launcherSize() > 1) {
+    // Every rank would run the whole study into the same file.
+    if (ppsim::mpi::launcherRank() != 0) return 0;  // rank 0 reports it, and its exit code ends the job
+    throw ConfigError("ppsim mc: expected one process (this ppsim is built without MPI), found an MPI launcher with " +
+                      std::to_string(ppsim::mpi::launcherSize()) +
+                      " ranks; build with -DPPSIM_WITH_MPI=ON (Debian: libopenmpi-dev), or use --shard k/N for separate processes");
+  }
   ppsim::mpi::Session session;
   if (ppsim::mpi::worldRank() == 0) return mcStudy(a, a.quiet);
   try {

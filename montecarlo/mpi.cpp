@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
 
 #ifdef PPSIM_HAVE_MPI
 #include <mpi.h>
@@ -22,6 +23,17 @@ bool launched() {
     if (std::getenv(v) != nullptr) return true;
   return false;
 }
+
+namespace {
+int envInt(std::initializer_list<const char*> names, int fallback) {
+  for (const char* v : names)
+    if (const char* s = std::getenv(v)) return std::atoi(s);
+  return fallback;
+}
+}  // namespace
+
+int launcherRank() { return envInt({"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"}, 0); }
+int launcherSize() { return envInt({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}, 1); }
 
 #ifdef PPSIM_HAVE_MPI
 

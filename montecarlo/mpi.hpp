@@ -11,6 +11,10 @@ bool available();
 // Whether the environment says an MPI launcher started this process (OMPI_COMM_WORLD_SIZE, PMIX_RANK,
 // PMI_RANK or PMI_SIZE is set).
 bool launched();
+// The rank and the number of ranks the launcher's environment gives (OMPI_COMM_WORLD_RANK / _SIZE, PMIX_RANK,
+// PMI_RANK / PMI_SIZE), MPI or not: 0 and 1 when it gives none.
+int launcherRank();
+int launcherSize();
 
 // MPI_Init_thread (MPI_THREAD_FUNNELED: only the main thread calls MPI) if available() and launched(),
 // MPI_Finalize when it ends. At most one lives at a time.
