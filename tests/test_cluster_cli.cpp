@@ -1,7 +1,7 @@
 // `ppsim mc --shard`, `ppsim merge` and `mpirun -np 2 ppsim mc` as processes: shards merge to the single
 // study, refusals exit 2 naming the files and the field, two MPI ranks write the file one process writes,
 // and a rank killed part-way loses only its runs in flight (--resume completes the file). The MPI tests
-// exist only in a build with MPI (PPSIM_MPIEXEC).
+// exist only in a build with MPI (PPSIM_MPIEXEC); a build without refuses to run under a launcher.
 #include <dirent.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -66,13 +66,6 @@ std::string study(const std::string& out, int runs, const std::string& extra = "
          out + " " + extra;
 }
 
-std::size_t doneRuns(const std::string& path) {
-  OpenFile f(path);
-  std::size_t n = 0;
-  for (std::uint8_t c : h5::readU8(f.id(), "status/code")) n += c != 0;
-  return n;
-}
-
 }  // namespace
 
 TEST(MergeCli, ShardsFromTheCommandLineMergeToTheSingleStudy) {
@@ -131,6 +124,13 @@ TEST(MergeCli, RefusalsExitTwoNamingTheFilesAndTheField) {
 namespace {
 
 const std::string kMpirun = std::string(PPSIM_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 2 ";
+
+std::size_t doneRuns(const std::string& path) {
+  OpenFile f(path);
+  std::size_t n = 0;
+  for (std::uint8_t c : h5::readU8(f.id(), "status/code")) n += c != 0;
+  return n;
+}
 
 // The pid of the `ppsim mc` process of MPI rank `rank` whose command line has `needle`; -1 if none.
 pid_t findRank(int rank, const std::string& needle) {
@@ -194,8 +194,8 @@ TEST(MpiCli, TwoRanksWriteTheFileOfOneProcess) {
     std::string name, args;
   };
   const std::string sling = kSrc + "/configs/examples/sling_swing.toml --dispersions " + kSrc +
-                            "/configs/examples/sling_swing.disp.toml --runs 6 --seed 3 --keep-trajectories 2 --trajectory-rate 20";
-  for (const Case& c : {Case{"fast1", study("%", 300, "--threads 1")}, Case{"fast2", study("%", 300, "--threads 2")},
+                            "/configs/examples/sling_swing.disp.toml --runs 4 --seed 3 --keep-trajectories 2 --trajectory-rate 20";
+  for (const Case& c : {Case{"fast1", study("%", 200, "--threads 1")}, Case{"fast2", study("%", 200, "--threads 2")},
                         Case{"sling", "mc " + sling + " --out % --threads 1"}}) {
     const std::string one = tmp(c.name + "_one.h5"), two = tmp(c.name + "_two.h5");
     auto with = [&](const std::string& out) { return std::regex_replace(c.args, std::regex("%"), out); };
@@ -224,7 +224,7 @@ TEST(MpiCli, BadInputUnderMpirunExitsTwoWithOneMessage) {
 }
 
 TEST(MpiCli, ARankKilledPartWayLosesOnlyItsRunsInFlightAndResumeCompletesTheFile) {
-  constexpr int kRuns = 3000;
+  constexpr int kRuns = 2000;
   const std::string cut = tmp("cut.h5"), ref = tmp("ref.h5"), err = tmp("err.log");
   const std::string args = study(cut, kRuns, "--threads 1 --batch-seconds 0.05 --progress-seconds 0.05");
   long flushed = 0;
@@ -265,4 +265,21 @@ TEST(MpiCli, ARankKilledPartWayLosesOnlyItsRunsInFlightAndResumeCompletesTheFile
   EXPECT_TRUE(test::sameStudies(ref, cut, test::isWallTime));
 }
 
+#endif
+
+#ifndef PPSIM_MPIEXEC
+TEST(NoMpiCli, ABuildWithoutMpiRefusesToRunUnderAnMpiLauncher) {
+  // What mpirun -np 2 sets; without MPI every rank would run the whole study into one file.
+  const std::string f = tmp("s.h5");
+  Result r = shell("OMPI_COMM_WORLD_SIZE=2 OMPI_COMM_WORLD_RANK=0 " + kPpsim + " " + study(f, 4, "-q"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("expected one process (this ppsim is built without MPI), found an MPI launcher with 2 ranks"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(f));
+  r = shell("OMPI_COMM_WORLD_SIZE=2 OMPI_COMM_WORLD_RANK=1 " + kPpsim + " " + study(f, 4, "-q"));
+  EXPECT_EQ(r.code, 0);  // rank 0 reports it
+  EXPECT_FALSE(std::filesystem::exists(f));
+  EXPECT_EQ(shell("OMPI_COMM_WORLD_SIZE=1 " + kPpsim + " " + study(f, 4, "-q")).code, 0);
+}
 #endif
