@@ -17,6 +17,7 @@ runs=${2:-60}
 reps=${3:-2}
 ppsim=$build/bin/ppsim
 mpirun=${MPIRUN:-mpirun}
+cores=$(getconf _NPROCESSORS_ONLN)
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -34,16 +35,17 @@ run_case() {  # name file command...
       { cat "$out/stderr.txt" >&2; exit 1; }
     read -r wall user sys <"$out/time.txt"
     # "  CPU: S s serial; per thread a b … s"
-    local threads est
+    local threads est serial
+    serial=$(awk '/^  CPU:/ {print $2}' "$out/stdout.txt")
     threads=$(awk '/^  CPU:/ {s = ""; for (i = 7; i < NF; i++) s = s " " $i; print s}' "$out/stdout.txt")
     est=$(awk '/^  CPU:/ {m = 0; for (i = 7; i < NF; i++) if ($i + 0 > m) m = $i + 0; print $2 + m}' "$out/stdout.txt")
-    printf "  %-22s rep %d  load %5s  wall %7.2f s  CPU %7.2f s (all processes)  per compute thread%s s  idle-core estimate %6.2f s\n" \
-      "$name" "$r" "$load" "$wall" "$(awk -v u="$user" -v s="$sys" 'BEGIN {print u + s}')" "$threads" "$est"
+    printf "  %-22s rep %d  load %5s  wall %6.2f s  CPU %6.2f s (all processes)  serial %5.2f s  per compute thread%s s  idle-core estimate %6.2f s\n" \
+      "$name" "$r" "$load" "$wall" "$(awk -v u="$user" -v s="$sys" 'BEGIN {print u + s}')" "$serial" "$threads" "$est"
     echo "${name// /_} $wall $est" >>"$out/results.txt"
   done
 }
 
-echo "== ppsim mc, $runs HCADS runs, best of $reps (machine: $(nproc) cores; $(uptime))"
+echo "== ppsim mc, $runs HCADS runs, best of $reps (machine: $cores cores; $(uptime))"
 run_case "1 process x 1 thread" "$out/one.h5" "$ppsim" "${args[@]}" --threads 1
 run_case "1 process x 2 threads" "$out/omp.h5" "$ppsim" "${args[@]}" --threads 2
 run_case "2 ranks x 1 thread" "$out/mpi.h5" "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$ppsim" "${args[@]}" --threads 1

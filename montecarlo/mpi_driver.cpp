@@ -4,7 +4,7 @@
 // inputs (they depend on the seed and the run index alone). Rank 0 alone opens the file (creates it, or
 // reopens it with --resume) and broadcasts whether that worked; then:
 // - rank 0's main thread is the dispatcher and the writer: it polls for messages (MPI_Iprobe, sleeping
-//   1 ms when there is none, so it costs next to no CPU), answers each request with the next run indices
+//   2 ms when there is none, so it costs next to no CPU), answers each request with the next run indices
 //   of the to-do list, adds the results that come with it to the one BatchWriter, and flushes batches
 //   on time (the kill-safe discipline of montecarlo/study_file.hpp);
 // - rank 0 computes as well: its OpenMP team (a thread started for it) takes run indices from the same
@@ -51,7 +51,10 @@ namespace ppsim::detail {
 namespace {
 
 constexpr int kToRoot = 101, kAssign = 102, kDone = 103;
-constexpr auto kPoll = std::chrono::milliseconds(1);
+// Sleeps between polls: rank 0 for requests (a rank's reserve covers the wait), a rank for rank 0's answer,
+// and a rank with nothing to send (a finished run wakes it at once).
+constexpr auto kRootPoll = std::chrono::milliseconds(2), kAnswerPoll = std::chrono::milliseconds(1),
+               kIdleWait = std::chrono::milliseconds(5);
 
 void send(int dest, int tag, const std::vector<unsigned char>& bytes) {
   if (bytes.size() > static_cast<std::size_t>(INT_MAX)) throw std::runtime_error("MPI: a message of more than 2 GB");
@@ -171,7 +174,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
       if (writer.failed()) dispenser.stop();
       writer.tick(false);
       if (active == 0 && local_done.load()) break;
-      if (!busy) std::this_thread::sleep_for(kPoll);
+      if (!busy) std::this_thread::sleep_for(kRootPoll);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppsim: error: rank 0: %s\n", e.what());
@@ -305,11 +308,11 @@ StudyReport runWorker(const StudyDefinition& def, const StudyOptions& opt, const
       if (!busy) {
         // Asleep until the next poll, or until a run finishes while this rank may send.
         std::unique_lock<std::mutex> lock(mutex);
-        results_ready.wait_for(lock, kPoll, [&] { return !outstanding && !finished.empty(); });
+        results_ready.wait_for(lock, outstanding ? kAnswerPoll : kIdleWait, [&] { return !outstanding && !finished.empty(); });
       }
     }
     // Rank 0 writes the last batch and the statistics: wait for it asleep.
-    while (!receive(0, kDone, bytes, from)) std::this_thread::sleep_for(kPoll);
+    while (!receive(0, kDone, bytes, from)) std::this_thread::sleep_for(kIdleWait);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppsim: error: rank %d: %s\n", rep.rank, e.what());
     mpi::abortJob(1);
