@@ -271,6 +271,8 @@ int mcStudy(const McArgs& a, bool quiet) {
     if (rep.ranks > 1) {
       std::printf("  MPI: %d ranks, compute threads per rank", rep.ranks);
       for (int t : rep.rank_threads) std::printf(" %d", t);
+      std::printf(", runs per rank");
+      for (std::size_t n : rep.rank_runs) std::printf(" %zu", n);
       std::printf(" (rank 0's main thread dispatches and writes)\n");
     }
     if (!rep.failures.empty()) {

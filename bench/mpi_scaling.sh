@@ -41,6 +41,7 @@ run_case() {  # name file command...
     est=$(awk '/^  CPU:/ {m = 0; for (i = 7; i < NF; i++) if ($i + 0 > m) m = $i + 0; print $2 + m}' "$out/stdout.txt")
     printf "  %-22s rep %d  load %5s  wall %6.2f s  CPU %6.2f s (all processes)  serial %5.2f s  per compute thread%s s  idle-core estimate %6.2f s\n" \
       "$name" "$r" "$load" "$wall" "$(awk -v u="$user" -v s="$sys" 'BEGIN {print u + s}')" "$serial" "$threads" "$est"
+    grep -o 'runs per rank [0-9 ]*' "$out/stdout.txt" | sed 's/^/      /' || true
     echo "${name// /_} $wall $est" >>"$out/results.txt"
   done
 }

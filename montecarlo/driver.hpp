@@ -55,6 +55,7 @@ struct StudyReport {
                                          // main thread: setup, dispatch, writing, statistics)
   int rank = 0, ranks = 1;               // MPI: this process's rank and the job's ranks (1 without MPI)
   std::vector<int> rank_threads;         // MPI: the compute threads of each rank (thread_cpu holds rank 0's first)
+  std::vector<std::size_t> rank_runs;    // MPI: the runs each rank ran this session
   int exit_code = 0;                     // MPI, ranks > 0: the exit code the job has (rank 0 reports it)
   analysis::StudyStatistics statistics;  // when the study is complete
 };

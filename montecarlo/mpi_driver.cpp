@@ -120,6 +120,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   Dispenser dispenser(study.todo);
 
   std::atomic<bool> local_done{false};
+  std::atomic<std::size_t> local_runs{0};
   std::vector<double> local_cpu(static_cast<std::size_t>(threads), 0.0);
   std::thread compute([&] {
 #pragma omp parallel num_threads(threads)
@@ -130,6 +131,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
         const std::vector<std::size_t> next = dispenser.take(1);
         if (next.empty()) break;
         writer.add(runOne(def, opt, inputs, next[0]));
+        ++local_runs;
       }
       local_cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
     }
@@ -137,6 +139,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   });
 
   std::vector<std::vector<double>> rank_cpu(static_cast<std::size_t>(size));
+  rep.rank_runs.assign(static_cast<std::size_t>(size), 0);
   int active = size - 1;
   bool signalled = false;
   try {
@@ -153,6 +156,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
         std::vector<RunResult> runs;
         for (std::uint64_t k = 0; k < n; ++k) runs.push_back(codec::getRun(in));
         if (final) rank_cpu[static_cast<std::size_t>(from)] = in.getVector<double>();
+        rep.rank_runs[static_cast<std::size_t>(from)] += runs.size();
         writer.add(std::move(runs));
         if (writer.failed()) dispenser.stop();
         if (final) {
@@ -185,6 +189,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   finishStudy(*study.file, rep);
   rep.thread_cpu = local_cpu;
   rep.rank_threads = {threads};
+  rep.rank_runs[0] = local_runs.load();
   for (int r = 1; r < size; ++r) {
     const auto& c = rank_cpu[static_cast<std::size_t>(r)];
     rep.thread_cpu.insert(rep.thread_cpu.end(), c.begin(), c.end());
