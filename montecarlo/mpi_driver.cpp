@@ -4,7 +4,7 @@
 // inputs (they depend on the seed and the run index alone). Rank 0 alone opens the file (creates it, or
 // reopens it with --resume) and broadcasts whether that worked; then:
 // - rank 0's main thread is the dispatcher and the writer: it polls for messages (MPI_Iprobe, sleeping
-//   2 ms when there is none, so it costs next to no CPU), answers each request with the next run indices
+//   1 to 10 ms when there is none, so it costs next to no CPU), answers each request with the next run indices
 //   of the to-do list, adds the results that come with it to the one BatchWriter, and flushes batches
 //   on time (the kill-safe discipline of montecarlo/study_file.hpp);
 // - rank 0 computes as well: its OpenMP team (a thread started for it) takes run indices from the same
@@ -51,10 +51,15 @@ namespace ppsim::detail {
 namespace {
 
 constexpr int kToRoot = 101, kAssign = 102, kDone = 103;
-// Sleeps between polls: rank 0 for requests (a rank's reserve covers the wait), a rank for rank 0's answer,
-// and a rank with nothing to send (a finished run wakes it at once).
-constexpr auto kRootPoll = std::chrono::milliseconds(2), kAnswerPoll = std::chrono::milliseconds(1),
-               kIdleWait = std::chrono::milliseconds(5);
+// Sleeps between polls: rank 0 for requests (a rank's reserve, at least one run and 20 ms of work, covers
+// the wait: a twentieth of the mean run time, 1 to 10 ms), a rank for rank 0's answer, and a rank with
+// nothing to send (a finished run wakes it at once).
+constexpr auto kAnswerPoll = std::chrono::milliseconds(1), kIdleWait = std::chrono::milliseconds(5);
+std::chrono::microseconds rootPoll(std::size_t runs_seen, double seconds_seen) {
+  if (runs_seen == 0) return std::chrono::microseconds(2000);
+  const double us = 1e6 * seconds_seen / static_cast<double>(runs_seen) / 20.0;
+  return std::chrono::microseconds(static_cast<long>(std::clamp(us, 1000.0, 10000.0)));
+}
 
 void send(int dest, int tag, const std::vector<unsigned char>& bytes) {
   if (bytes.size() > static_cast<std::size_t>(INT_MAX)) throw std::runtime_error("MPI: a message of more than 2 GB");
@@ -142,6 +147,8 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   rep.rank_runs.assign(static_cast<std::size_t>(size), 0);
   int active = size - 1;
   bool signalled = false;
+  std::size_t runs_seen = 0;
+  double seconds_seen = 0.0;
   try {
     std::vector<unsigned char> bytes;
     for (;;) {
@@ -154,7 +161,11 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
         const auto wanted = in.get<std::uint64_t>();
         const auto n = in.get<std::uint64_t>();
         std::vector<RunResult> runs;
-        for (std::uint64_t k = 0; k < n; ++k) runs.push_back(codec::getRun(in));
+        for (std::uint64_t k = 0; k < n; ++k) {
+          runs.push_back(codec::getRun(in));
+          ++runs_seen;
+          seconds_seen += runs.back().wall_time;
+        }
         if (final) rank_cpu[static_cast<std::size_t>(from)] = in.getVector<double>();
         rep.rank_runs[static_cast<std::size_t>(from)] += runs.size();
         writer.add(std::move(runs));
@@ -178,7 +189,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
       if (writer.failed()) dispenser.stop();
       writer.tick(false);
       if (active == 0 && local_done.load()) break;
-      if (!busy) std::this_thread::sleep_for(kRootPoll);
+      if (!busy) std::this_thread::sleep_for(rootPoll(runs_seen, seconds_seen));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppsim: error: rank 0: %s\n", e.what());
