@@ -17,5 +17,7 @@ Command addCompareCommand(CLI::App& app);  // app/cmd_compare.cpp
 Command addCheckCommand(CLI::App& app);    // app/cmd_check.cpp
 // `ppsim report`: the envelope report of a dispersion study (app/cmd_report.cpp, docs/report.md).
 Command addReportCommand(CLI::App& app);
+// `ppsim merge SHARD.h5 … -o STUDY.h5` (app/cmd_merge.cpp): the shards of a study into one study file.
+Command addMergeCommand(CLI::App& app);
 
 }  // namespace ppsim::cli
