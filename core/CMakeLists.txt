@@ -2,6 +2,7 @@ add_library(ppsim_core
   aero.cpp
   config_phases.cpp
   config.cpp
+  config_body_aero.cpp
   config_events.cpp
   config_stages.cpp
   config_contact.cpp

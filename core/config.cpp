@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include "core/dynamics.hpp"
+#include "core/config_body_aero.hpp"
 #include "core/config_events.hpp"
 #include "core/config_contact.hpp"
 #include "core/config_deployment.hpp"
@@ -41,7 +42,7 @@ const std::vector<std::string> kInitialKeys{"velocity"};
 const std::vector<std::string> kVirtualBodyKeys{"name", "parent", "type", "attach", "mount_deg", "lock", "q", "qdot"};
 const std::vector<std::string> kBodyKeys{"name",          "virtual_body", "mass",     "com",          "inertia",      "added_mass",
                                          "added_inertia", "position",     "velocity", "attitude_deg", "body_rate_deg",
-                                         "drag_area",     "center_of_pressure", "appears_at", "appear_offset"};
+                                         "drag_area",     "center_of_pressure", "aero", "appears_at", "appear_offset"};
 const std::vector<std::string> kLineKeys{"name",   "along",        "from",  "to",   "stiffness", "damping",
                                          "length", "tension_only", "table", "breaking_strength"};
 const std::vector<std::string> kEndpointKeys{"body", "point", "ground"};
@@ -77,6 +78,7 @@ const std::vector<std::string>& configKeys() {
     add("initial", kInitialKeys);
     add("virtual_body", kVirtualBodyKeys);
     add("body", kBodyKeys);
+    add("body.aero", bodyAeroKeys());
     add("line", kLineKeys);
     add("line.from", kEndpointKeys);
     add("line.to", kEndpointKeys);
@@ -354,6 +356,7 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     if (r.has("appears_at")) b.appears_at = r.name("appears_at");
     b.appear_offset = r.vec3("appear_offset", Vector3d::Zero(), "m, global, from the body it appears at");
     if (r.has("appear_offset") && b.appears_at.empty()) r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
+    readBodyAero(file, r, b, m);  // [body.aero]; it excludes drag_area and center_of_pressure
     if (r.has("drag_area") || r.has("center_of_pressure")) {
       BodyDrag d;
       d.name = b.name;

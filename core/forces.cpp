@@ -129,6 +129,7 @@ void computeForces(const Model& model, Data& data, const State& state) {
   for (int l = 0; l < static_cast<int>(model.lines.size()); ++l) applyLine(model, data, state, l);
   for (const AppliedLoad& load : model.loads) applyLoad(data, load);
   applyBodyDrag(model, data, state);
+  applyBodyAero(model, data, state);
   applyContacts(model, data, state);
   applyParachutes(model, data, state);
   applyDeployments(model, data, state);

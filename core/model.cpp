@@ -41,6 +41,14 @@ bool symmetricPsd(const Matrix3d& m) {
   Eigen::SelfAdjointEigenSolver<Matrix3d> es(m);
   return es.eigenvalues().minCoeff() >= -1e-12 * (1.0 + m.norm());
 }
+// A coefficient table: as many values as angles, the angles increasing within [0, π], values finite.
+bool validTable(const CoefficientTable& t) {
+  if (t.alpha.size() != t.value.size()) return false;
+  for (std::size_t r = 0; r < t.alpha.size(); ++r)
+    if (!(t.alpha[r] >= 0.0 && t.alpha[r] <= M_PI) || (r > 0 && !(t.alpha[r] > t.alpha[r - 1])) || !std::isfinite(t.value[r]))
+      return false;
+  return true;
+}
 }  // namespace
 
 void Model::finalize() {
@@ -119,6 +127,19 @@ void Model::finalize() {
   }
   for (const auto& ld : loads)
     if (ld.vbody < 0 || ld.vbody >= n) throw std::invalid_argument("load '" + ld.name + "': no such virtual body");
+  for (BodyAero& a : body_aero) {
+    const auto bad = [&](const std::string& what) { throw std::invalid_argument("aero of body '" + a.name + "': " + what); };
+    if (a.vbody < 0 || a.vbody >= n) bad("no such virtual body");
+    if (!a.point.allFinite() || !a.axis.allFinite() || !(a.axis.norm() > 0.0)) bad("needs a finite point and a non-zero axis");
+    a.axis.normalize();
+    if (!(a.reference_area > 0.0) || !(a.reference_length > 0.0) || !std::isfinite(a.reference_area) ||
+        !std::isfinite(a.reference_length))
+      bad("reference area and length must be > 0");
+    if (a.axial.empty()) bad("needs an axial coefficient table");
+    for (const CoefficientTable* t : {&a.axial, &a.normal, &a.moment})
+      if (!validTable(*t)) bad("a coefficient table needs as many values as angles, increasing within [0, pi], finite values");
+    if (!std::isfinite(a.cmq) || !std::isfinite(a.clp)) bad("cmq and clp must be finite");
+  }
   const int nb = static_cast<int>(bodies.size()), nl = static_cast<int>(lines.size());
   for (int e = 0; e < static_cast<int>(events.size()); ++e) {
     const Event& ev = events[e];

@@ -117,6 +117,27 @@ struct BodyDrag {
   double drag_area = 0.0;             // C_D S [m^2]
 };
 
+// Aerodynamics of a payload from coefficient tables against the total angle of attack, with rate
+// damping: the shared form of core/aero.hpp with e = −a. On the velocity v_r of `point` relative to the
+// wind there (V = |v_r|, q = ½ ρ V², ρ at `point`), with the nose axis a (unit):
+//   α = ∠(a, v_r) ∈ [0, π],   n = −v_r⊥/|v_r⊥|,  v_r⊥ = v_r − (v_r·a) a   (the crossflow direction)
+//   F = q S (−C_A(α) a + C_N(α) n)                                     at `point`
+//   M = q S L [C_m(α) (a × n) + (L / 2V) (C_mq ω⊥ + C_lp (ω·a) a)],    ω⊥ = ω − (ω·a) a
+// So C_A > 0 is a drag at α = 0, C_m > 0 turns the nose away from v_r (static stability: dC_m/dα < 0),
+// and C_mq < 0, C_lp < 0 damp the pitch/yaw and the roll rate. At α = 0 or π the normal force and the
+// C_m moment are zero (n is undefined there).
+struct BodyAero {
+  std::string name;                   // the body's name
+  int vbody = 0;
+  Vector3d point = Vector3d::Zero();  // moment reference point, virtual-body frame [m]
+  Vector3d axis = Vector3d::UnitX();  // a: the nose, virtual-body frame (unit)
+  double reference_area = 0.0;        // S [m^2]
+  double reference_length = 0.0;      // L [m]
+  CoefficientTable axial, normal, moment;  // C_A, C_N, C_m against α [1]; normal and moment may be empty (zero)
+  double cmq = 0.0;                   // C_mq [1/rad], on ω⊥ L/(2V)
+  double clp = 0.0;                   // C_lp [1/rad], on (ω·a) L/(2V)
+};
+
 // A named event (§IV: the script that changes the system during the drop). It fires once, when its
 // trigger function g (core/events.hpp) rises through zero; the instant is located inside the step. Its
 // firing is a key time; its actions change the discrete state (or end the run).
@@ -157,6 +178,7 @@ struct Model {
   Atmosphere atmosphere;                  // air at altitude = atmosphere.ground_altitude + Y
   WindField wind;                         // air velocity, global [m/s], at height Y above the ground
   std::vector<BodyDrag> drags;
+  std::vector<BodyAero> body_aero;        // payloads with coefficient tables ([body.aero])
   std::vector<Event> events;
   std::vector<Contact> contacts;
   std::vector<Parachute> parachutes;      // canopies: aerodynamics, inflation, apparent mass (parachute.hpp)

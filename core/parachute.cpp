@@ -15,15 +15,6 @@
 
 namespace ppsim {
 
-double CoefficientTable::at(double a) const {
-  if (alpha.empty()) return 0.0;
-  if (a <= alpha.front()) return value.front();
-  if (a >= alpha.back()) return value.back();
-  const std::size_t i = static_cast<std::size_t>(std::upper_bound(alpha.begin(), alpha.end(), a) - alpha.begin());
-  const double w = (a - alpha[i - 1]) / (alpha[i] - alpha[i - 1]);  // alpha[i-1] <= a < alpha[i]
-  return value[i - 1] + w * (value[i] - value[i - 1]);
-}
-
 const char* canopyPhaseName(CanopyPhase p) {
   switch (p) {
     case CanopyPhase::Packed: return "packed";
@@ -272,25 +263,13 @@ void applyParachutes(const Model& model, Data& data, const State& state) {
       const double s = inf.drag_area / par.drag_area;
       const Vector3d u = -vr / speed;
       Vector3d f = Vector3d::Zero(), m = Vector3d::Zero();
+      const double qs = qbar * par.reference_area * s;
       if (par.axial.empty()) {
         f = (qbar * inf.drag_area) * u;
-      } else {
-        const double ca = u.dot(e);
-        const Vector3d perp = u - ca * e;
-        const double sn = perp.norm();
-        const double alpha = std::atan2(sn, ca);
-        const double qs = qbar * par.reference_area * s;
-        f = (qs * par.axial.at(alpha)) * e;
-        if (sn > 1e-12) {
-          const Vector3d n = perp / sn;
-          f += (qs * par.normal.at(alpha)) * n;
-          m += (qs * par.nominal_diameter * par.moment.at(alpha)) * n.cross(e);
-        }
+      } else {  // the shared coefficient form (aero.hpp) on S0 s and D0
+        addTableLoad(par.axial, par.normal, par.moment, e, u, qs, par.nominal_diameter, f, m);
       }
-      if (par.cmq != 0.0) {
-        const Vector3d w_perp = w - w.dot(e) * e;
-        m += (qbar * par.reference_area * s * par.nominal_diameter * par.cmq * par.nominal_diameter / (2.0 * speed)) * w_perp;
-      }
+      addRateDamping(par.cmq, 0.0, e, w, qs, par.nominal_diameter, speed, m);
       addPointForce(data, vb, cp.r, f);
       addTorque(data, vb, m);
       data.forces.power_nc += f.dot(cp.v) + m.dot(w);

@@ -68,6 +68,7 @@
 #include <string>
 #include <vector>
 
+#include "core/aero.hpp"
 #include "core/math.hpp"
 
 namespace ppsim {
@@ -75,14 +76,6 @@ namespace ppsim {
 struct Model;
 struct Data;
 struct State;
-
-// A coefficient against the total angle of attack: linear between rows, the end values held beyond.
-struct CoefficientTable {
-  std::vector<double> alpha;  // [rad], strictly increasing, within [0, π]
-  std::vector<double> value;  // [1]
-  bool empty() const { return alpha.empty(); }
-  double at(double a) const;  // 0 for an empty table
-};
 
 struct ReefStage {
   double drag_area = 0.0;      // C_D S of the canopy in this reefed stage [m^2]
