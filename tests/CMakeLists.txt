@@ -16,7 +16,7 @@ function(ppsim_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(t dynamics kinematics_fd closed_form conservation newton_euler validation config integrator cli environment dopri5 aero events stages
+foreach(t dynamics kinematics_fd closed_form conservation newton_euler validation config integrator cli environment dopri5 aero body_aero events stages
           contact lines parachute deployment case_b hcads)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.cpp)
     ppsim_add_test(test_${t} test_${t}.cpp)
