@@ -44,6 +44,14 @@ bool lineReachesBreaking(const Model& model, const Data& data, int line) {
   return data.forces.line_tension[static_cast<std::size_t>(line)] >= model.lines[static_cast<std::size_t>(line)].breaking_strength;
 }
 
+double findLineStoredEnergy(const Model& model, const Data& data, const State& state, int line) {
+  const auto l = static_cast<std::size_t>(line);
+  const Line& ln = model.lines[l];
+  const double len = data.forces.line_length[l];
+  if (state.discrete.isLineCut(l) || !(!ln.tension_only || len > ln.length)) return 0.0;
+  return findLineElasticEnergy(ln, len - ln.length);
+}
+
 double findLineBreakingMargin(const Model& model, const Data& data, int line) {
   return model.lines[static_cast<std::size_t>(line)].breaking_strength - data.forces.line_tension[static_cast<std::size_t>(line)];
 }

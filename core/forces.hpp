@@ -32,8 +32,12 @@ double findLineElasticForce(const Line& line, double stretch);
 // Its potential ∫_0^e f_el de [J]: ½ k e², or the integral of the table (0 for a table line at e ≤ 0).
 double findLineElasticEnergy(const Line& line, double stretch);
 
+// The elastic energy line l stores now [J] (its share of data.forces.potential, from computeForces'
+// line_length): findLineElasticEnergy of its stretch while it is taut (or two-sided), 0 if slack or cut.
+double findLineStoredEnergy(const Model& model, const Data& data, const State& state, int line);
+
 // Whether line l's tension (data.forces.line_tension, from computeForces) has reached its breaking
-// strength. The event system cuts the line then (State::discrete.line_cut).
+// strength. Its implicit event "<line>.broke" cuts the line then (core/events.hpp, State::discrete.line_cut).
 bool lineReachesBreaking(const Model& model, const Data& data, int line);
 // breaking strength − tension [N]: positive while line l holds, zero when it breaks, a continuous
 // function to locate that instant inside a step; +inf for a line without a breaking strength.

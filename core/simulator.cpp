@@ -1,11 +1,13 @@
 #include "core/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "core/deployment.hpp"
 #include "core/errors.hpp"
 #include "core/events.hpp"
+#include "core/forces.hpp"
 #include "core/kinematics.hpp"
 #include "core/parachute.hpp"
 
@@ -195,6 +197,12 @@ void Simulator::fire(int e) {
     kt.velocity = pk.v;
   }
   key_times_.push_back(kt);
+  // A line cut (or broken) while taut releases its elastic energy: W_nc takes it, so that
+  // E_kin + E_pot − W_nc stays continuous across the cut (the energy leaves the modelled system).
+  for (std::size_t k = 0; k < ev.cut_lines.size(); ++k)
+    if (std::find(ev.cut_lines.begin(), ev.cut_lines.begin() + static_cast<std::ptrdiff_t>(k), ev.cut_lines[k]) ==
+        ev.cut_lines.begin() + static_cast<std::ptrdiff_t>(k))  // each line once
+      released_ += findLineStoredEnergy(model_, data_, state_, ev.cut_lines[k]);
   applyEvent(model_, data_, state_, e);
   scratch_.discrete = state_.discrete;
   if (changesDynamics(ev)) {
@@ -243,6 +251,8 @@ void Simulator::step() {
   const double t_event = nextTimeEvent();
   const double target = adaptive_ ? std::min(settings_.end_time, t_event) : t_event;
   double t = state_.t;
+  discrete_step_ = state_.discrete;  // what this step integrates with (run() samples inside the step with it)
+  released_step_ = released_;
   if (motion) {
     t_start_ = t;
     x_start_ = x_;
@@ -359,8 +369,13 @@ void Simulator::run(Trajectory* traj) {
         if (tc < adaptive_->lastStepStart()) continue;  // before a restart at an event: already sampled
         adaptive_->denseOutput(tc, dense_);
         unpack(dense_, tc, scratch_);
+        // Before the step's end the discrete state is the one the step was integrated with: an event that
+        // fired at the (located) end, e.g. a line that broke, does not reach back to earlier samples.
+        const bool inside = tc < state_.t;
+        if (inside) scratch_.discrete = discrete_step_;
         evaluate(model_, data_, scratch_, settings_.solver);
-        appendTrajectoryRow(model_, data_, scratch_, dense_[2 * nq], *traj);
+        appendTrajectoryRow(model_, data_, scratch_, dense_[2 * nq] - (inside ? released_step_ : released_), *traj);
+        scratch_.discrete = state_.discrete;
         last_out = ts;
       }
     }

@@ -67,7 +67,10 @@ class Simulator final : public OdeFunction {
   void run(Trajectory* traj);
 
   const State& state() const { return state_; }
-  double nonconservativeWork() const { return x_[x_.size() - 1]; }
+  // W_nc: the integrated work of the non-conservative forces, less the elastic energy the lines held when
+  // events cut them (or they broke), which leaves the system at the cut. That part is kept apart from the
+  // integrated vector, so a cut does not change the integration (its error norm includes W_nc).
+  double nonconservativeWork() const { return x_[x_.size() - 1] - released_; }
   // Evaluates the current state (kinematics, forces, accelerations) and returns the workspace.
   const Data& evaluateNow();
   double totalEnergy();  // E_kin + E_pot of the current state [J]
@@ -88,6 +91,9 @@ class Simulator final : public OdeFunction {
   SimulationSettings settings_;
   Data data_;
   State state_, scratch_;
+  DiscreteState discrete_step_;  // the discrete state the current step was integrated with
+  double released_ = 0.0;        // elastic energy of the lines cut so far [J] (nonconservativeWork)
+  double released_step_ = 0.0;   // its value when the current step began
   Eigen::VectorXd x_;
   void checkFinite(double t) const;
   std::unique_ptr<Integrator> integrator_;  // fixed step
