@@ -1,7 +1,10 @@
 // [[event]]: named events with one trigger and their actions (docs/config.md, "[[event]]").
 #include "core/config_events.hpp"
 
+#include <cmath>
 #include <map>
+
+#include "core/events.hpp"
 
 namespace ppsim {
 
@@ -76,8 +79,16 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
     const std::string n = readers.back().name();
     for (std::size_t j = 0; j < enames.size(); ++j)
       if (enames[j] == n) readers.back().fail("name", "a name no other event has", inQuotes(n) + ", already event[" + std::to_string(j) + "]");
+    const std::string suffix = kLineBreakSuffix;
+    if (n.size() >= suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+      readers.back().fail("name", "a name that does not end in \"" + suffix + "\" (reserved for the break events of lines with a breaking_strength)",
+                          inQuotes(n));
     enames.push_back(n);
   }
+  // The implicit "<line>.broke" events come after the file's, in line order (addLineBreakEvents, below):
+  // `after` and the phases may name them.
+  for (const Line& l : m.lines)
+    if (std::isfinite(l.breaking_strength)) enames.push_back(lineBreakEventName(l));
   for (std::size_t k = 0; k < tabs.size(); ++k) {
     const Reader& r = readers[k];
     Event ev;
@@ -123,6 +134,8 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
         ev.body = findName(r, "body", "[[body]]", bnames);
         ev.value = r.number("height", 0.0, "the height of the mass centre above the ground at touchdown [m]");
         break;
+      case TriggerKind::LineBreak:  // implicit only: not in kTriggers
+        break;
     }
     // Actions.
     ev.cut_lines = readNameList(r, "cut", "[[line]]", lnames);
@@ -133,6 +146,7 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
     if (!ev.next_stage.empty() && ev.end) r.fail("next_stage", "either end = true or next_stage, not both", "both");
     m.events.push_back(ev);
   }
+  addLineBreakEvents(m);
 }
 
 }  // namespace ppsim

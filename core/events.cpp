@@ -4,6 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/forces.hpp"
 #include "core/kinematics.hpp"
 #include "core/parachute.hpp"
 
@@ -55,6 +56,8 @@ double findTriggerValue(const Model& model, const Data& data, const State& state
     }
     case TriggerKind::LineForce:
       return data.forces.line_tension[static_cast<std::size_t>(ev.line)] - ev.value;
+    case TriggerKind::LineBreak:
+      return -findLineBreakingMargin(model, data, ev.line);  // tension − breaking strength
   }
   return 0.0;
 }
@@ -84,8 +87,29 @@ const char* triggerName(TriggerKind k) {
     case TriggerKind::Speed: return "speed";
     case TriggerKind::GroundContact: return "ground_contact";
     case TriggerKind::InflationComplete: return "inflation_complete";
+    case TriggerKind::LineBreak: return "line_break";
   }
   return "?";
+}
+
+std::string lineBreakEventName(const Line& line) { return line.name + kLineBreakSuffix; }
+
+void addLineBreakEvents(Model& model) {
+  for (std::size_t l = 0; l < model.lines.size(); ++l) {
+    const Line& line = model.lines[l];
+    if (!std::isfinite(line.breaking_strength)) continue;
+    bool present = false;
+    for (const Event& ev : model.events) present |= ev.trigger == TriggerKind::LineBreak && ev.line == static_cast<int>(l);
+    if (present) continue;
+    Event ev;
+    ev.name = lineBreakEventName(line);
+    if (model.findEvent(ev.name) >= 0)
+      throw std::invalid_argument("event '" + ev.name + "': the name is that of line '" + line.name + "''s break event");
+    ev.trigger = TriggerKind::LineBreak;
+    ev.line = static_cast<int>(l);
+    ev.cut_lines = {static_cast<int>(l)};
+    model.events.push_back(ev);
+  }
 }
 
 }  // namespace ppsim

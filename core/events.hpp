@@ -3,6 +3,8 @@
 // (time-like triggers by ending a step on them, the others by root finding on the step's interpolant)
 // and then applies the actions, so the discrete state changes only between steps.
 #pragma once
+#include <string>
+
 #include "core/data.hpp"
 #include "core/model.hpp"
 #include "core/state.hpp"
@@ -30,5 +32,16 @@ void applyEvent(const Model& model, const Data& data, State& state, int e);
 bool changesDynamics(const Event& ev);
 
 const char* triggerName(TriggerKind k);
+
+// Line breaking (issue 3 §4): a line with a finite breaking_strength breaks the instant its tension
+// reaches it, whether or not a config names that moment. Each such line l has the implicit event
+// lineBreakEventName(l) = "<line name>.broke": trigger LineBreak (g = tension − breaking strength),
+// action: cut l. Its firing is a key time like any other. User events may not end in kLineBreakSuffix.
+inline constexpr const char* kLineBreakSuffix = ".broke";
+std::string lineBreakEventName(const Line& line);
+// Appends the implicit event of every line with a breaking strength that has none yet, in line order
+// (so a loader can know their indices in advance). Throws std::invalid_argument if another event has
+// that name. Model::finalize calls it.
+void addLineBreakEvents(Model& model);
 
 }  // namespace ppsim

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/events.hpp"
+
 namespace ppsim {
 
 const char* vgcTypeName(VgcType t) {
@@ -140,6 +142,7 @@ void Model::finalize() {
       if (!validTable(*t)) bad("a coefficient table needs as many values as angles, increasing within [0, pi], finite values");
     if (!std::isfinite(a.cmq) || !std::isfinite(a.clp)) bad("cmq and clp must be finite");
   }
+  addLineBreakEvents(*this);
   const int nb = static_cast<int>(bodies.size()), nl = static_cast<int>(lines.size());
   for (int e = 0; e < static_cast<int>(events.size()); ++e) {
     const Event& ev = events[e];
@@ -157,6 +160,10 @@ void Model::finalize() {
       case TriggerKind::LineStretch:
       case TriggerKind::LineForce:
         if (ev.line < 0 || ev.line >= nl) bad("no such line");
+        break;
+      case TriggerKind::LineBreak:
+        if (ev.line < 0 || ev.line >= nl || !std::isfinite(lines[ev.line].breaking_strength))
+          bad("breaks no line with a breaking strength");
         break;
       case TriggerKind::InflationComplete:
         if (ev.parachute < 0 || ev.parachute >= static_cast<int>(parachutes.size())) bad("no such parachute");

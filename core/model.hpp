@@ -150,6 +150,8 @@ enum class TriggerKind {
   Speed,          // body `body`'s speed falls to (below) or rises to (!below) `value` [m/s]
   GroundContact,  // body `body`'s mass centre reaches `value` [m] above the ground (its clearance)
   InflationComplete,  // parachute `parachute` has filled to full (known once its last filling starts)
+  LineBreak,      // line `line`'s tension reaches its breaking_strength: the implicit event "<line>.broke"
+                  // (addLineBreakEvents, core/events.hpp), which cuts the line; never written in a config
 };
 struct Event {
   std::string name;
@@ -157,7 +159,7 @@ struct Event {
   double value = 0.0;
   int event = -1;             // After: the event it follows
   int body = -1;              // Altitude, Speed, GroundContact: a real body
-  int line = -1;              // LineStretch, LineForce
+  int line = -1;              // LineStretch, LineForce, LineBreak
   int parachute = -1;         // InflationComplete
   bool below = true;          // Speed: fires when the speed falls below value (else rises above it)
   // Actions.
@@ -193,7 +195,8 @@ struct Model {
   int nq() const { return 3 * numVirtualBodies(); }
 
   // Checks the invariants (parent < i, indices in range, masses >= 0, inertias symmetric PSD) and
-  // fills the derived tables. Throws std::invalid_argument naming the offending part.
+  // fills the derived tables; adds the implicit "<line>.broke" event of every line with a breaking
+  // strength that has none yet (addLineBreakEvents). Throws std::invalid_argument naming the offending part.
   void finalize();
   int findVirtualBody(const std::string& name) const;  // -1 if absent
   int findBody(const std::string& name) const;         // -1 if absent

@@ -176,6 +176,10 @@ const std::vector<BadCase>& badCases() {
        "strain with length = 0", "table = { elongation = [0.0, 0.05], force = [0.0, 100.0] }"},
       {"line_negative_breaking_strength", "-5.0", "line[0].breaking_strength", "a positive number [N]", "-5",
        "breaking_strength = 5000.0"},
+      // Line breaking: the implicit event names are reserved.
+      {"event_reserved_name", "\"riser.broke\"", "event[0].name",
+       "a name that does not end in \".broke\" (reserved for the break events of lines with a breaking_strength)",
+       "\"riser.broke\"", "name = \"riser_gone\""},
       // Payload aerodynamics ([body.aero]).
       {"body_aero_length_mismatch", "[0.0, 0.3]", "body[0].aero.normal", "as many values as alpha_deg has rows (3)", "2",
        "normal = [0.0, 0.3, 1.1]"},
