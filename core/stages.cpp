@@ -1,5 +1,6 @@
 #include "core/stages.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -112,10 +113,34 @@ LoadedModel makeOutputView(const StagedModel& sm) {
   return v;
 }
 
+namespace {
+
+// The lines of `model` whose implicit break event fired in `state`.
+void collectBrokenLines(const Model& model, const State& state, std::vector<std::string>& broken) {
+  for (std::size_t e = 0; e < model.events.size(); ++e) {
+    const Event& ev = model.events[e];
+    if (ev.trigger != TriggerKind::LineBreak || !state.discrete.hasFired(e)) continue;
+    const std::string& name = model.lines[static_cast<std::size_t>(ev.line)].name;
+    if (std::find(broken.begin(), broken.end(), name) == broken.end()) broken.push_back(name);
+  }
+}
+
+// A line that broke stays broken: the next stage's lines of those names start cut.
+void cutBrokenLines(const Model& model, const std::vector<std::string>& broken, State& state) {
+  for (std::size_t l = 0; l < model.lines.size(); ++l) {
+    if (std::find(broken.begin(), broken.end(), model.lines[l].name) == broken.end()) continue;
+    state.discrete.line_cut.resize(model.lines.size(), 0);
+    state.discrete.line_cut[l] = 1;
+  }
+}
+
+}  // namespace
+
 RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
   RunOutcome out;
   const auto t0 = std::chrono::steady_clock::now();
   State state = sm.stages.front().initial_state;
+  std::vector<std::string> broken;  // lines that broke in the stages so far (docs/config.md, [[stage]])
   std::size_t k = 0;
   for (;;) {
     const LoadedModel& lm = sm.stages[k];
@@ -137,6 +162,7 @@ RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
     out.steps += sim.acceptedSteps();
     out.rejected += sim.rejectedSteps();
     if (failed || !sim.ended() || sim.keyTimes().empty()) break;
+    collectBrokenLines(lm.model, sim.state(), broken);
     const Event& last = lm.model.events[static_cast<std::size_t>(lm.model.findEvent(sim.keyTimes().back().name))];
     if (last.next_stage.empty()) break;
     std::size_t next = 0;
@@ -145,6 +171,7 @@ RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
     const std::vector<BodyState> bs = findBodyStates(lm.model, d);
     try {
       state = mapStageState(lm.model, bs, sm.stages[next].model, sm.stages[next].initial, sim.state().t);
+      cutBrokenLines(sm.stages[next].model, broken, state);
     } catch (const SimulationError& e) {
       out.ok = false;
       out.reason = e.what();

@@ -51,7 +51,9 @@ LoadedModel makeOutputView(const StagedModel& sm);
 
 // Runs stage after stage; key times of all stages in one list (a stage switch is the key time of the
 // event that made it); the trajectory has the union of the stages' columns (NaN where a stage lacks
-// one). Ends at end_time, at an `end` event, or when a stage ends without switching.
+// one). Ends at end_time, at an `end` event, or when a stage ends without switching. A line that broke
+// (its "<line>.broke" fired) starts cut in every later stage that has a line of that name; the rest of
+// the discrete state (cut lines, fired events) is per stage.
 RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits = {});
 
 }  // namespace ppsim
