@@ -1,12 +1,17 @@
 // Lines beyond the linear spring (core/forces.hpp, Line in core/model.hpp): the load-elongation table
 // (equal to the linear line when the table is linear; its potential is its integral; energy conserved on
-// a non-linear table; a hanging mass settles where the table says), the breaking-strength threshold, and
-// sling bridles (paper §III.C, Eqs. 28-31): a payload hung by four unequal lines from one confluence
-// point settles at the static attitude solved independently here.
+// a non-linear table; a hanging mass settles where the table says), breaking (the threshold; the implicit
+// "<line>.broke" event located at closed-form instants, the free fall after it, the energy it takes, staged
+// runs), and sling bridles (paper §III.C, Eqs. 28-31): a payload hung by four unequal lines from one
+// confluence point settles at the static attitude solved independently here.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -20,6 +25,7 @@
 #include "core/kinematics.hpp"
 #include "core/model.hpp"
 #include "core/simulator.hpp"
+#include "core/stages.hpp"
 #include "tests/support/builders.hpp"
 #include "tests/support/compare.hpp"
 
@@ -244,9 +250,10 @@ TEST(LineBreaking, ReachesBreakingAtTheStrength) {
   EXPECT_FALSE(lineReachesBreaking(m, d, 0));
 }
 
-// A mass leaves the end of a taut line at speed v: the tension k v/ω sin ωt (ω = sqrt(k/m)) reaches a
-// strength B at t_b = asin(B ω/(k v))/ω; the threshold turns true in the step that crosses t_b.
-TEST(LineBreaking, ThresholdIsCrossedWhenTheAnalyticTensionReachesIt) {
+// A mass leaves the end of a taut line at speed v (no gravity): the tension k v/ω sin ωt (ω = sqrt(k/m))
+// reaches a strength B at t_b = asin(B ω/(k v))/ω. The implicit event "line.broke" (added by finalize to a
+// model built in code too) fires there, located inside the step; the mass then coasts at v cos(ω t_b).
+TEST(LineBreaking, ATautLineBreaksAtTheAnalyticInstantAndTheMassCoasts) {
   Model m;
   m.gravity.setZero();
   addVirtualBody(m, "mass", -1, VgcType::Cartesian);
@@ -255,29 +262,252 @@ TEST(LineBreaking, ThresholdIsCrossedWhenTheAnalyticTensionReachesIt) {
   m.lines.push_back(makePointLine("line", {-1, Vector3d::Zero()}, {0, Vector3d::Zero()}, k, 0.0, l0, true));
   m.lines[0].breaking_strength = B;
   m.finalize();
+  ASSERT_EQ(m.events.size(), 1u);
+  EXPECT_EQ(m.events[0].name, "line.broke");
+  EXPECT_EQ(m.events[0].trigger, TriggerKind::LineBreak);
+  m.finalize();  // idempotent: still one break event
+  ASSERT_EQ(m.events.size(), 1u);
   State s(m);
   s.q[0] = l0;
   s.qd[0] = v;
   SimulationSettings set;
-  set.step = 1e-5;
+  set.step = 1e-4;
   set.end_time = 0.1;
   Simulator sim(m, set, s);
+  sim.run(nullptr);
   const double w = std::sqrt(k / mass), t_b = std::asin(B * w / (k * v)) / w;
-  double t_hit = -1.0, prev_margin = findLineBreakingMargin(m, sim.evaluateNow(), 0);
-  while (sim.state().t < 0.1 && t_hit < 0.0) {
-    sim.step();
-    const Data& d = sim.evaluateNow();
-    const double margin = findLineBreakingMargin(m, d, 0);
-    EXPECT_EQ(lineReachesBreaking(m, d, 0), margin <= 0.0);
-    if (lineReachesBreaking(m, d, 0)) {
-      t_hit = sim.state().t;
-      EXPECT_GT(prev_margin, 0.0);
-    }
-    prev_margin = margin;
+  ASSERT_EQ(sim.keyTimes().size(), 1u);
+  EXPECT_EQ(sim.keyTimes()[0].name, "line.broke");
+  EXPECT_NEAR(sim.keyTimes()[0].time, t_b, 1e-10);
+  EXPECT_TRUE(sim.state().discrete.isLineCut(0));
+  const double x_b = l0 + v / w * std::sin(w * t_b), u_b = v * std::cos(w * t_b);
+  EXPECT_NEAR(sim.state().qd[0], u_b, 1e-9);
+  EXPECT_NEAR(sim.state().q[0], x_b + u_b * (0.1 - t_b), 1e-9);
+  EXPECT_EQ(sim.evaluateNow().forces.line_tension[0], 0.0);
+}
+
+namespace {
+
+// A mass falling onto a slack, undamped elastic line from a fixed anchor: released at rest d0 below the
+// anchor, it falls freely until the line is taut (after t_s = sqrt(2 (l0 − d0)/g), at v_s = g t_s), then
+// the stretch x obeys m ẍ = m g − k x:
+//   x(τ) = x_st + R sin(ωτ − ψ),  τ = t − t_s,  ω = sqrt(k/m),  x_st = g/ω²,  R = sqrt(x_st² + (v_s/ω)²),
+//   ψ = atan2(x_st, v_s/ω),
+// and the tension k x reaches B at τ_b = (ψ + asin((B/k − x_st)/R))/ω (if B < k (x_st + R), the peak). The
+// mass leaves the break at the speed R ω cos(ωτ_b − ψ) downward, at B/k below the line's length, and
+// falls freely from there.
+std::string num(double v) {
+  std::ostringstream os;
+  os << std::setprecision(17) << v;
+  return os.str();
+}
+
+struct DropOntoLine {
+  double m = 2.0, k = 2000.0, l0 = 1.0, d0 = 0.5, B = 150.0, anchor = 10.0;
+  double ts() const { return std::sqrt(2.0 * (l0 - d0) / kG); }
+  double omega() const { return std::sqrt(k / m); }
+  double xst() const { return kG / (omega() * omega()); }
+  double amp() const { return std::hypot(xst(), kG * ts() / omega()); }
+  double psi() const { return std::atan2(xst(), kG * ts() / omega()); }
+  double peakTension() const { return k * (xst() + amp()); }
+  double breakTime() const { return ts() + (psi() + std::asin((B / k - xst()) / amp())) / omega(); }
+  double breakSpeed() const { return amp() * omega() * std::cos(omega() * (breakTime() - ts()) - psi()); }
+  // After the break: height and vertical velocity of the mass.
+  double y(double t) const {
+    const double tau = t - breakTime();
+    return anchor - l0 - B / k - breakSpeed() * tau - 0.5 * kG * tau * tau;
   }
-  ASSERT_GT(t_hit, 0.0);
-  EXPECT_GE(t_hit, t_b - 1e-12);
-  EXPECT_LT(t_hit, t_b + set.step);
+  double vy(double t) const { return -breakSpeed() - kG * (t - breakTime()); }
+
+  std::string config(const std::string& integrator, double strength) const {
+    std::string c = "[simulation]\nend_time = 0.8\nstep = 1e-4\noutput_interval = 1e-3\nintegrator = \"" + integrator + "\"\n";
+    if (integrator == "dopri5") c += "rtol = 1e-11\natol = 1e-12\nmax_step = 2e-3\n";
+    c += "[[virtual_body]]\nname = \"mass\"\ntype = \"cartesian\"\n"
+         "[[body]]\nname = \"mass\"\nvirtual_body = \"mass\"\nmass = " + num(m) + "\nposition = [0.0, " + num(anchor - d0) +
+         ", 0.0]\n"
+         "[[line]]\nname = \"line\"\nfrom = { ground = [0.0, " + num(anchor) + ", 0.0] }\nto = { body = \"mass\" }\n"
+         "stiffness = " + num(k) + "\nlength = " + num(l0) + "\nbreaking_strength = " + num(strength) + "\n";
+    return c;
+  }
+};
+
+}  // namespace
+
+TEST(LineBreaking, AFallOntoASlackLineBreaksAtTheClosedFormInstantThenFallsFreely) {
+  const DropOntoLine drop;
+  ASSERT_LT(drop.B, drop.peakTension());  // 150 N < 218.6 N: it breaks on the way down
+  const double t_b = drop.breakTime();
+  // rk4 at the project's default step h = 1e-4 s, dopri5 at rtol 1e-11. rk4 has no error control: the
+  // kink of the force where the line turns taut falls inside a step and costs it O(h²) of phase (1.5e-9 s
+  // here); after the break the acceleration jump B/m = 75 m/s² turns that into ~2e-7 m/s, so rk4's motion
+  // after the break is held to 1e-6 against the closed form, dopri5's to 1e-8. Both: the break to 1e-8 s,
+  // and only g after it (to rounding).
+  for (const char* integrator : {"rk4", "dopri5"}) {
+    const std::string label = integrator;
+    const double tol_after = label == "rk4" ? 1e-6 : 1e-8;
+    const LoadedModel lm = loadModelString(drop.config(integrator, drop.B), "drop");
+    const int e_break = lm.model.findEvent("line.broke");  // implicit: the file names no such event
+    ASSERT_GE(e_break, 0);
+    EXPECT_EQ(lm.model.events[static_cast<std::size_t>(e_break)].cut_lines, std::vector<int>{0});
+    Simulator sim(lm.model, lm.settings, lm.initial_state);
+    const double e0 = sim.totalEnergy();
+    Trajectory traj;
+    sim.run(&traj);
+    ASSERT_EQ(sim.keyTimes().size(), 1u) << label;
+    const KeyTime& kt = sim.keyTimes().back();
+    EXPECT_EQ(kt.name, "line.broke");
+    const double dt = kt.time - t_b;
+    EXPECT_LT(std::abs(dt), 1e-8) << label;
+    // After the break the line carries nothing though it is stretched far past l0, and only g acts: the
+    // velocity between any two rows after the break changes by −g Δt.
+    const double t_end = sim.state().t, y = sim.state().q[1], vy = sim.state().qd[1];
+    const Data& d = sim.evaluateNow();
+    EXPECT_TRUE(sim.state().discrete.isLineCut(0));
+    EXPECT_GT(d.forces.line_length[0], 2.0 * drop.l0);
+    EXPECT_EQ(d.forces.line_tension[0], 0.0);
+    const std::size_t ct = static_cast<std::size_t>(traj.column("t")), cv = static_cast<std::size_t>(traj.column("mass.vy")),
+                      cf = static_cast<std::size_t>(traj.column("line.tension"));
+    double g_only = 0.0, before = 0.0;
+    for (std::size_t r = 1; r < traj.rows(); ++r) {
+      const double t0 = traj.at(r - 1, ct), t1 = traj.at(r, ct);
+      if (t1 < kt.time) {  // rows before the break show the line's own tension k (ℓ − ℓ0) while taut
+        const double stretch = traj.at(r, static_cast<std::size_t>(traj.column("line.length"))) - drop.l0;
+        before = std::max(before, std::abs(traj.at(r, cf) - drop.k * std::max(stretch, 0.0)));
+      }
+      if (t0 >= kt.time) g_only = std::max(g_only, std::abs(traj.at(r, cv) - traj.at(r - 1, cv) + kG * (t1 - t0)));
+      if (t1 < kt.time && t1 > drop.ts() + 1e-3) {
+        EXPECT_GT(traj.at(r, cf), 0.0) << label << " t = " << t1;  // taut and whole before the break
+      }
+      if (t1 >= kt.time) {
+        EXPECT_EQ(traj.at(r, cf), 0.0) << label << " t = " << t1;
+      }
+    }
+    EXPECT_LT(g_only, 1e-10) << label;
+    // Energy: the elastic energy at the break, B²/(2k), left the system through W_nc (the only
+    // non-conservative term of this run), and E − W_nc = E(0) at every row.
+    const double e_el = drop.B * drop.B / (2.0 * drop.k);
+    double worst = 0.0;
+    const int ck = traj.column("energy.kinetic"), cp = traj.column("energy.potential"), cw = traj.column("energy.work_nc");
+    for (std::size_t r = 0; r < traj.rows(); ++r)
+      worst = std::max(worst, std::abs(traj.at(r, static_cast<std::size_t>(ck)) + traj.at(r, static_cast<std::size_t>(cp)) -
+                                       traj.at(r, static_cast<std::size_t>(cw)) - e0));
+    std::printf("[ line break ] %-12s: t_break %.12f s vs %.12f (error %.1e s); after %.2f s of fall |y − y*| = %.1e m, "
+                "|vy − vy*| = %.1e m/s, g only to %.1e m/s; W_nc + B²/2k = %.1e J; max |E − W_nc − E0| = %.1e J\n",
+                label.c_str(), kt.time, t_b, dt, t_end - t_b, std::abs(y - drop.y(t_end)), std::abs(vy - drop.vy(t_end)), g_only,
+                sim.nonconservativeWork() + e_el, worst);
+    EXPECT_NEAR(y, drop.y(t_end), tol_after) << label;
+    EXPECT_NEAR(vy, drop.vy(t_end), tol_after) << label;
+    EXPECT_NEAR(sim.nonconservativeWork(), -e_el, 1e-8) << label;
+    EXPECT_LT(worst, 1e-6 * e_el) << label;
+    EXPECT_LT(before, 1e-9) << label;
+  }
+}
+
+TEST(LineBreaking, ALineBelowItsStrengthNeverBreaks) {
+  // The same drop with a strength 2 % above the peak tension k (x_st + R): the mass bounces on the line
+  // (undamped) and the line holds; its tension peaks at the closed-form value.
+  const DropOntoLine drop;
+  const LoadedModel lm = loadModelString(drop.config("dopri5", 1.02 * drop.peakTension()), "holds");
+  Simulator sim(lm.model, lm.settings, lm.initial_state);
+  const double e0 = sim.totalEnergy();
+  Trajectory traj;
+  sim.run(&traj);
+  EXPECT_TRUE(sim.keyTimes().empty());
+  EXPECT_FALSE(sim.state().discrete.isLineCut(0));
+  double peak = 0.0;
+  for (std::size_t r = 0; r < traj.rows(); ++r) peak = std::max(peak, traj.at(r, static_cast<std::size_t>(traj.column("line.tension"))));
+  EXPECT_NEAR(peak / drop.peakTension(), 1.0, 1e-4);  // sampled every 1 ms near the peak: (ω·0.5 ms)²/2 ≈ 1e-4
+  EXPECT_LT(peak, 1.02 * drop.peakTension());
+  EXPECT_NEAR(sim.totalEnergy() - sim.nonconservativeWork(), e0, 1e-8 * e0);
+  EXPECT_EQ(sim.nonconservativeWork(), 0.0);
+}
+
+TEST(LineBreaking, ACutOfATautLineMovesItsElasticEnergyIntoWnc) {
+  // An event's cut of a taut line releases its elastic energy like a break does: E − W_nc is continuous.
+  const DropOntoLine drop;
+  std::string cfg = drop.config("rk4", 1e9);
+  cfg += "[[event]]\nname = \"release\"\ntrigger = \"line_force\"\nline = \"line\"\nforce = 100.0\ncut = [\"line\"]\n";
+  const LoadedModel lm = loadModelString(cfg, "cut");
+  Simulator sim(lm.model, lm.settings, lm.initial_state);
+  const double e0 = sim.totalEnergy();
+  sim.run(nullptr);
+  ASSERT_EQ(sim.keyTimes().size(), 1u);
+  EXPECT_EQ(sim.keyTimes()[0].name, "release");  // the line's own break event (at 1e9 N) did not fire
+  EXPECT_NEAR(sim.nonconservativeWork(), -100.0 * 100.0 / (2.0 * drop.k), 1e-8);
+  EXPECT_NEAR(sim.totalEnergy() - sim.nonconservativeWork(), e0, 1e-8 * e0);
+}
+
+TEST(LineBreaking, BreakEventsAreNamedAfterTheirLinesAndTheNamesAreReserved) {
+  const DropOntoLine drop;
+  // `after` and phases may name the implicit event; a user event may not take such a name.
+  std::string cfg = drop.config("rk4", drop.B);
+  cfg += "[[event]]\nname = \"later\"\ntrigger = \"after\"\nafter = \"line.broke\"\ndelay = 0.1\n";
+  const LoadedModel lm = loadModelString(cfg, "after");
+  ASSERT_EQ(lm.model.events.size(), 2u);
+  EXPECT_EQ(lm.model.events[1].name, "line.broke");
+  EXPECT_EQ(lm.model.events[0].event, 1);
+  Simulator sim(lm.model, lm.settings, lm.initial_state);
+  sim.run(nullptr);
+  ASSERT_EQ(sim.keyTimes().size(), 2u);
+  EXPECT_EQ(sim.keyTimes()[1].name, "later");
+  EXPECT_NEAR(sim.keyTimes()[1].time, drop.breakTime() + 0.1, 1e-8);
+  // In code: a user event named like a break event is an error of finalize.
+  Model m = lm.model;
+  m.events.clear();
+  Event ev;
+  ev.name = "line.broke";
+  ev.value = 1.0;
+  m.events.push_back(ev);
+  EXPECT_THROW(m.finalize(), std::invalid_argument);
+}
+
+TEST(LineBreaking, ABrokenLineStaysBrokenInItsStageAndInTheNextOne) {
+  // Stage "drop": the fall onto the line, which breaks; 0.05 s later the run switches to stage "next",
+  // which declares the same line again (intact in its file, same anchor) and a second, longer line
+  // "catch". The broken line stays broken: in stage 1 after the break and, by its name, in stage 2 (its
+  // "line.broke" does not fire again); the mass falls freely on the closed form until "catch" (stage 2's
+  // own line, intact) stretches at 3 m below the anchor.
+  const DropOntoLine drop;
+  const std::string body = "[[stage.virtual_body]]\nname = \"mass\"\ntype = \"cartesian\"\n"
+                           "[[stage.body]]\nname = \"mass\"\nvirtual_body = \"mass\"\nmass = 2.0\nposition = [0.0, 9.5, 0.0]\n"
+                           "[[stage.line]]\nname = \"line\"\nfrom = { ground = [0.0, 10.0, 0.0] }\nto = { body = \"mass\" }\n"
+                           "stiffness = 2000.0\nlength = 1.0\nbreaking_strength = 150.0\n";
+  const std::string cfg = "[simulation]\nend_time = 1.5\nstep = 1e-4\noutput_interval = 1e-3\nintegrator = \"dopri5\"\n"
+                          "rtol = 1e-11\natol = 1e-12\nmax_step = 2e-3\n"
+                          "[[stage]]\nname = \"drop\"\n" + body +
+                          "[[stage.event]]\nname = \"switch\"\ntrigger = \"after\"\nafter = \"line.broke\"\ndelay = 0.05\nnext_stage = \"next\"\n"
+                          "[[stage]]\nname = \"next\"\n" + body +
+                          "[[stage.line]]\nname = \"catch\"\nfrom = { ground = [0.0, 10.0, 0.0] }\nto = { body = \"mass\" }\n"
+                          "stiffness = 500.0\nlength = 3.0\n"
+                          "[[stage.event]]\nname = \"caught\"\ntrigger = \"line_stretch\"\nline = \"catch\"\n";
+  const StagedModel sm = loadStagedModelString(cfg, "staged");
+  const RunOutcome out = simulateStaged(sm);
+  ASSERT_TRUE(out.ok) << out.reason;
+  std::vector<std::string> names;
+  for (const KeyTime& k : out.key_times) names.push_back(k.name);
+  ASSERT_EQ(names, (std::vector<std::string>{"line.broke", "switch", "caught"}));
+  const double t_b = drop.breakTime();
+  EXPECT_NEAR(out.key_times[0].time, t_b, 1e-8);
+  EXPECT_NEAR(out.key_times[1].time, t_b + 0.05, 1e-8);
+  // Free fall from the break to 3 m below the anchor: y(t) = 7 m.
+  const double tau = (-drop.breakSpeed() + std::sqrt(drop.breakSpeed() * drop.breakSpeed() + 2.0 * kG * (drop.y(t_b) - 7.0))) / kG;
+  EXPECT_NEAR(out.key_times[2].time, t_b + tau, 1e-8);
+  // The trajectory: "line" carries nothing from the break on, in both stages, though it is stretched.
+  const Trajectory& tr = out.trajectory;
+  const auto col = [&](const char* n) { return static_cast<std::size_t>(tr.column(n)); };
+  double after = 0.0;
+  for (std::size_t r = 0; r < tr.rows(); ++r) {
+    const double t = tr.at(r, 0);
+    if (t < t_b + 1e-9) continue;
+    EXPECT_EQ(tr.at(r, col("line.tension")), 0.0) << "t = " << t;
+    if (t < out.key_times[2].time) {
+      EXPECT_NEAR(tr.at(r, col("mass.vy")), drop.vy(t), 1e-8) << "t = " << t;
+      after = t;
+    }
+  }
+  EXPECT_GT(after, t_b + 0.3);  // rows of stage 2 were checked
+  std::printf("[ line break ] staged: broke at %.9f s (closed form %.9f), caught at %.9f s (%.9f)\n", out.key_times[0].time, t_b,
+              out.key_times[2].time, t_b + tau);
 }
 
 // ---- Sling bridles (Eqs. 28-31): four unequal lines from the corners of a rigid payload to one
