@@ -176,6 +176,23 @@ const std::vector<BadCase>& badCases() {
        "strain with length = 0", "table = { elongation = [0.0, 0.05], force = [0.0, 100.0] }"},
       {"line_negative_breaking_strength", "-5.0", "line[0].breaking_strength", "a positive number [N]", "-5",
        "breaking_strength = 5000.0"},
+      // Line breaking: the implicit event names are reserved.
+      {"event_reserved_name", "\"riser.broke\"", "event[0].name",
+       "a name that does not end in \".broke\" (reserved for the break events of lines with a breaking_strength)",
+       "\"riser.broke\"", "name = \"riser_gone\""},
+      // Payload aerodynamics ([body.aero]).
+      {"body_aero_length_mismatch", "[0.0, 0.3]", "body[0].aero.normal", "as many values as alpha_deg has rows (3)", "2",
+       "normal = [0.0, 0.3, 1.1]"},
+      {"body_aero_alpha_not_increasing", "15.0", "body[0].aero.alpha_deg[2]", "an angle above the previous one (20 deg)", "15",
+       "alpha_deg = [0.0, 20.0, 90.0]"},
+      {"body_aero_alpha_range", "190.0", "body[0].aero.alpha_deg[2]", "an angle of attack in [0, 180] deg", "190",
+       "alpha_deg = [0.0, 20.0, 90.0]"},
+      {"body_aero_zero_axis", "[0.0, 0.0, 0.0]", "body[0].aero.axis", "a non-zero vector", "the zero vector", "axis = [1.0, 0.0, 0.0]"},
+      {"body_aero_negative_area", "-1.2", "body[0].aero.reference_area", "a positive number [m^2, S]", "-1.2", "reference_area = 1.2"},
+      {"body_aero_with_drag_area", "0.5", "body[0].drag_area", "either drag_area (with center_of_pressure) or an aero table, not both",
+       "drag_area together with body[0].aero", ""},
+      {"body_aero_no_axial", "[body.aero]", "body[0].aero.axial", "an array of numbers [1, one per alpha_deg row]",
+       "no value (the key is missing)", "[body.aero]\naxial = [0.9, 0.95, 0.6]"},
       // Contact.
       {"contact_unknown_body", "\"canopy_4\"", "contact[0].bodies[1]",
        "the name of a [[body]] (\"canopy_1\", \"canopy_2\", \"canopy_3\")", "\"canopy_4\" (did you mean 'canopy_1'?)",
