@@ -106,8 +106,10 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     const VirtualBody& vb = model.vbodies[i];
     const int par = vb.parent;
     const Vector3d q = state.q.segment<3>(3 * i);
-    const Vector3d qd = state.qd.segment<3>(3 * i);
+    Vector3d qd = state.qd.segment<3>(3 * i);
     const JointTerms jt = computeJointTermsAndSingularCos(vb, q, qd, k.cos_singular[i]);
+    for (int c = 0; c < 3; ++c)
+      if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
 
     const bool root = par < 0;
     const Matrix3d& Rp = root ? identity : k.R[par];
@@ -119,22 +121,39 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
 
     Matrix3d& R = k.R[i];
     R.noalias() = Rp * jt.RJ;
-    const Vector3d wrel = R * (jt.HO * qd);   // R_i H^Ω q̇_i
-    const Vector3d w = wp + wrel;             // Eq. (1)
+    // R H^Ω q̇, R (dH^Ω/dt) q̇, R h and R H^h q̇ from the sparsity of Table 2 (no 3 × 3 products).
+    Vector3d wrel = zero, dwrel = zero, rh = zero, vrel = zero;
+    switch (vb.type) {
+      case VgcType::Cable: {  // H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ), h = d e_y
+        const double sg = jt.HO(1, 2), cg = jt.HO(2, 2);
+        wrel = R.col(0) * qd[0] + (R.col(1) * sg + R.col(2) * cg) * qd[2];
+        dwrel = (qd[0] * qd[2]) * (R.col(1) * cg - R.col(2) * sg);
+        rh = R.col(1) * q[1];
+        vrel = R.col(1) * qd[1];
+        break;
+      }
+      case VgcType::Euler:  // h = 0
+        wrel.noalias() = R * (jt.HO * qd);
+        dwrel.noalias() = R * (jt.dHO * qd);
+        break;
+      case VgcType::Cartesian:  // H^Ω = 0, h = q, H^h = I
+        rh.noalias() = R * q;
+        vrel.noalias() = R * qd;
+        break;
+    }
+    const Vector3d w = wp + wrel;  // Eq. (1)
     // Terms in r_a vanish for a joint at its parent's origin, and terms in h for an euler VGC (Table 2).
     const bool attached = vb.attach.x() != 0.0 || vb.attach.y() != 0.0 || vb.attach.z() != 0.0;
     const bool offset = vb.type != VgcType::Euler;
-    Vector3d ra = zero, rh = zero, vrel = zero;  // R_p a_i, R_i h, R_i H^h q̇_i
-    Vector3d v = vp;                             // Eq. (3): v_p + ω_p × r_a + ω × r_h + R_i H^h q̇_i
-    Vector3d cJ_v = zero;                        // c_v at the joint point, below
+    Vector3d ra = zero;   // R_p a_i
+    Vector3d v = vp;      // Eq. (3): v_p + ω_p × r_a + ω × r_h + R_i H^h q̇_i
+    Vector3d cJ_v = zero; // c_v at the joint point, below
     if (attached) {
       ra = Rp * vb.attach;
       v += wp.cross(ra);
       cJ_v += wp.cross(wp.cross(ra));
     }
     if (offset) {
-      rh = R * jt.h;
-      vrel = R * (jt.Hh * qd);
       v += w.cross(rh) + vrel;
       cJ_v += w.cross(w.cross(rh)) + 2.0 * w.cross(vrel);
     }
@@ -151,7 +170,7 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     //   c_ω = ω_p × (R H^Ω q̇) + R (dH^Ω/dt) q̇,
     //   c_v = ω_p × (ω_p × r_a) + ω × (ω × r_h) + 2 ω × (R H^h q̇)   at the joint point (c_J),
     //   c_v + c_ω × r_h                                             at the origin (c).
-    const Vector3d c_w = wp.cross(wrel) + R * (jt.dHO * qd);
+    const Vector3d c_w = wp.cross(wrel) + dwrel;
     const Vector3d c_v = offset ? Vector3d(cJ_v + c_w.cross(rh)) : cJ_v;
     k.sigma[i] = sp + c_w;
     k.eta[i] = ep + sp.cross(ra + rh) + c_v;
