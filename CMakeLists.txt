@@ -19,6 +19,22 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-con
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict -Wno-stringop-overflow)
 endif()
+# The right-hand side is arithmetic on 6-vectors and 6 × 6 blocks: AVX2/AVX-512 and FMA make one evaluation of the
+# Fig. 14b tree about 15 % faster than SSE2 (bench/bench_rhs). The binary then runs only on CPUs with the build
+# machine's instruction set: turn it off for one build shared by different machines (a heterogeneous cluster).
+option(PPSIM_NATIVE "Compile for the instruction set of the build machine (-march=native)" ON)
+if(PPSIM_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native PPSIM_COMPILER_HAS_MARCH_NATIVE)
+  if(PPSIM_COMPILER_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+    # GCC 12's AVX-512 intrinsics (_mm512_undefined_pd) give false -Wmaybe-uninitialized positives wherever Eigen
+    # inlines them (GCC bug 105593, fixed in GCC 13).
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      add_compile_options(-Wno-maybe-uninitialized)
+    endif()
+  endif()
+endif()
 if(PPSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
