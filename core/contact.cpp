@@ -45,9 +45,14 @@ void applyContactPair(const Model& model, Data& data, const Contact& contact, in
   auto& fd = data.forces;
   fd.contact_depth[static_cast<std::size_t>(k)] = depth;
   fd.contact_rate[static_cast<std::size_t>(k)] = rate;
-  const double f = findContactForce(contact, depth, rate);
+  if (!(depth >= 0.0)) {  // apart
+    fd.contact_force[static_cast<std::size_t>(k)] = 0.0;
+    return;
+  }
+  // One power for the force, its elastic part and the potential (findContactForce, findContactPotential).
+  const double f_el = contact.stiffness * std::pow(depth, contact.exponent);
+  const double f = std::max(f_el + contact.damping * rate, 0.0);  // Eq. (24)
   fd.contact_force[static_cast<std::size_t>(k)] = f;
-  if (!(depth >= 0.0)) return;
   // Eq. (25): F acts at the contact point C, so its torque about each centre of mass is (r_C − r_J) × F;
   // Eq. (26): addPointForce maps it through the partial velocities of C.
   const Vector3d c = pa.p + (ra - 0.5 * depth) * u;
@@ -55,8 +60,7 @@ void applyContactPair(const Model& model, Data& data, const Contact& contact, in
   addPointForce(data, B.vbody, c - data.kin.p[B.vbody], f * u);
   // The forces' power is f·u·(v_b − v_a) (C − c_a and C − c_b lie along u, so the spin adds none); the
   // elastic potential changes at K δⁿ δ̇. What is left is non-conservative.
-  const double f_el = contact.stiffness * std::pow(depth, contact.exponent);
-  fd.potential += findContactPotential(contact, depth);
+  fd.potential += f_el * depth / (contact.exponent + 1.0);
   fd.power_nc += f * separation_rate + f_el * rate;
 }
 
