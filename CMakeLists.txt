@@ -22,6 +22,11 @@ endif()
 if(PPSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # The instrumented code makes GCC report false -Wmaybe-uninitialized positives inside libstdc++'s <regex>
+  # (std::regex in tests/test_mc_cli.cpp, test_cluster_cli.cpp); the other builds keep the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
