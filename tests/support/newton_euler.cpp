@@ -80,7 +80,8 @@ void System::loadState(std::vector<State>& s) const {
   }
 }
 
-System::LineEval System::evalLine(const Line& line, const std::vector<State>& s) const {
+System::LineEval System::evalLine(const Line& line, const std::vector<State>& s,
+                                   const std::vector<Eigen::Matrix3d>& R) const {
   LineEval e;
   Eigen::Vector3d pA, pB, vA, vB;
   auto endpoint = [&](const LineEnd& end, Eigen::Vector3d& pos, Eigen::Vector3d& vel,
@@ -93,12 +94,12 @@ System::LineEval System::evalLine(const Line& line, const std::vector<State>& s)
     }
     const std::size_t i = static_cast<std::size_t>(end.body);
     const State& st = s[i];
-    lever = rotation(st.q) * end.point;
+    lever = R[i] * end.point;
     pos = st.p + lever;
     if (bodies_[i].fixed) {
       vel.setZero();
     } else {
-      vel = st.v + (rotation(st.q) * st.w).cross(lever);  // v + w x r (global)
+      vel = st.v + (R[i] * st.w).cross(lever);  // v + w x r (global)
     }
   };
   endpoint(line.a, pA, vA, e.rA);
@@ -116,14 +117,26 @@ System::LineEval System::evalLine(const Line& line, const std::vector<State>& s)
   return e;
 }
 
+System::LineEval System::evalLine(const Line& line, const std::vector<State>& s) const {
+  std::vector<Eigen::Matrix3d> R;
+  rotations(s, R);
+  return evalLine(line, s, R);
+}
+
+void System::rotations(const std::vector<State>& s, std::vector<Eigen::Matrix3d>& R) {
+  R.resize(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) R[i] = rotation(s[i].q);
+}
+
 void System::derivative(const std::vector<State>& s, std::vector<State>& ds) {
   const std::size_t n = bodies_.size();
+  rotations(s, rot_);  // once per body: every line end and the torque below use it
   for (std::size_t i = 0; i < n; ++i) {
     force_[i] = bodies_[i].mass * gravity_ + bodies_[i].external_force;
     torque_[i] = bodies_[i].external_torque;
   }
   for (const Line& line : lines_) {
-    const LineEval e = evalLine(line, s);
+    const LineEval e = evalLine(line, s, rot_);
     const Eigen::Vector3d F = e.force * e.u;  // acts +F at A, -F at B
     if (line.a.body != kGround) {
       const std::size_t a = static_cast<std::size_t>(line.a.body);
@@ -156,7 +169,7 @@ void System::derivative(const std::vector<State>& s, std::vector<State>& ds) {
     }
     // Newton–Euler equations (Euler's rigid-body equations) in body axes.
     const Eigen::Vector3d& w = s[i].w;
-    const Eigen::Vector3d M_B = rotation(s[i].q).transpose() * torque_[i];
+    const Eigen::Vector3d M_B = rot_[i].transpose() * torque_[i];
     d.w = inv_inertia_[i] * (M_B - w.cross(b.inertia * w));
     // dq/dt = 0.5 q ⊗ (0, w_B)
     const Eigen::Quaterniond qd = toQuat(s[i].q) * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
@@ -251,8 +264,10 @@ double System::potentialEnergy() const {
   }
   std::vector<State> s;
   loadState(s);
+  std::vector<Eigen::Matrix3d> R;
+  rotations(s, R);
   for (const Line& ln : lines_) {
-    const double stretch = evalLine(ln, s).length - ln.free_length;
+    const double stretch = evalLine(ln, s, R).length - ln.free_length;
     if (!ln.tension_only || stretch > 0.0) V += 0.5 * ln.stiffness * stretch * stretch;
   }
   return V;

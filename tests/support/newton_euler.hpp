@@ -143,7 +143,10 @@ class System {
     double force = 0.0;      // f (positive = tension)
   };
 
+  // R[i]: body i's rotation body -> global on state s (rotations()); computed once per derivative.
+  LineEval evalLine(const Line& line, const std::vector<State>& s, const std::vector<Eigen::Matrix3d>& R) const;
   LineEval evalLine(const Line& line, const std::vector<State>& s) const;
+  static void rotations(const std::vector<State>& s, std::vector<Eigen::Matrix3d>& R);
   void derivative(const std::vector<State>& s, std::vector<State>& ds);
   void loadState(std::vector<State>& s) const;
   void ensureScratch();
@@ -157,6 +160,7 @@ class System {
   // RK4 scratch buffers (resized only when the body count changes).
   std::vector<State> y0_, ytmp_, k1_, k2_, k3_, k4_;
   std::vector<Eigen::Vector3d> force_, torque_;  // global, torque about CoM
+  std::vector<Eigen::Matrix3d> rot_;             // body -> global of the state being differentiated
 };
 
 }  // namespace ppsim::ref
