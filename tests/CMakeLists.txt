@@ -80,9 +80,17 @@ add_test(NAME Report.SyntheticFull COMMAND /usr/bin/python3 -m unittest -v test_
          WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
 add_test(NAME Report.SyntheticDegenerate COMMAND /usr/bin/python3 -m unittest -v test_synthetic.DegenerateStudies
          WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
-add_test(NAME Report.CommandLine COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_report.sh $<TARGET_FILE:ppsim> ${PROJECT_SOURCE_DIR}
-         ${CMAKE_CURRENT_BINARY_DIR}/report_cli)
-set_tests_properties(Report.PythonStatistics Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine
+# test_report.sh in its three independent parts, one test each, so that they run side by side.
+foreach(part Sling Hcads BadInput)
+  string(TOLOWER ${part} arg)
+  if(part STREQUAL "BadInput")
+    set(arg bad)
+  endif()
+  add_test(NAME Report.CommandLine.${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_report.sh $<TARGET_FILE:ppsim>
+           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_cli_${arg} ${arg})
+endforeach()
+set_tests_properties(Report.PythonStatistics Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine.Sling
+                     Report.CommandLine.Hcads Report.CommandLine.BadInput
                      PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
 # The HCADS study end to end (issue 5): ppsim mc -> compare -> check -> report on 8 runs.

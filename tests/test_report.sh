@@ -5,9 +5,16 @@
 # analysis/report/tests/test_synthetic.py.) Each report is checked by
 # analysis/report/tests/check_report.py: report.html, every <img> a valid PNG, the expected figures shown,
 # the others explained.
-# Usage: test_report.sh PPSIM SOURCE_DIR WORK_DIR
+# The three parts are independent; ctest runs each as a test of its own (Report.CommandLine.Sling, .Hcads,
+# .BadInput) so that they run side by side. PART: sling, hcads, bad or all (the default).
+# Usage: test_report.sh PPSIM SOURCE_DIR WORK_DIR [PART]
 set -euo pipefail
-ppsim=$1 src=$2 work=$3
+ppsim=$1 src=$2 work=$3 part=${4:-all}
+case "$part" in
+  sling | hcads | bad | all) ;;
+  *) echo "test_report.sh: unknown part '$part' (sling, hcads, bad, all)" >&2; exit 2 ;;
+esac
+runs() { [ "$part" = all ] || [ "$part" = "$1" ]; }
 py=/usr/bin/python3
 check() { "$py" "$src/analysis/report/tests/check_report.py" "$@"; }
 fail() { echo "test_report.sh: FAILED: $*" >&2; exit 1; }
@@ -15,7 +22,9 @@ rm -rf "$work"
 mkdir -p "$work"
 export PYTHONDONTWRITEBYTECODE=1
 
-# 1. The sling study: 8 runs, run 6 rejected by the loader, riser_20kN not reached in every run.
+# 1. The sling study: 8 runs, run 6 rejected by the loader, riser_20kN not reached in every run; then
+# test data that are not a CSV.
+if runs sling; then
 "$ppsim" mc "$src/configs/examples/sling_swing.toml" --dispersions "$src/configs/examples/sling_swing.disp.toml" \
   --runs 8 --seed 1 --out "$work/sling.h5" --threads 1 -q
 "$ppsim" report "$work/sling.h5" -o "$work/sling" > "$work/sling.out"
@@ -23,8 +32,16 @@ grep -qF "report: $work/sling/report.html" "$work/sling.out" || fail "ppsim repo
 check "$work/sling" --expect 1,2,4,5,6,7,8,9 --absent 3
 grep -q "triangle inequality" "$work/sling/report.html" || fail "the failed run's reason is not in the report"
 grep -q "final position of the cargo 'platform'" "$work/sling/report.html" || fail "no landing event: expected the final position"
+echo "not a study" > "$work/notes.txt"
+set +e
+"$ppsim" report "$work/sling.h5" -o "$work/bad_tests" --tests "$work/notes.txt" > /dev/null 2> "$work/bad_tests.err"
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "bad test data: expected exit code 2, found $rc"
+fi
 
 # 2. A small HCADS study (two stages, landing) against the shipped drop tests, which are illustrative.
+if runs hcads; then
 "$ppsim" mc "$src/configs/hcads.toml" --dispersions "$src/configs/hcads_dispersion.toml" --runs 4 --seed 1 \
   --out "$work/hcads.h5" --threads 1 -q
 "$ppsim" report "$work/hcads.h5" -o "$work/hcads" --tests "$src/data/hcads/drop_tests.csv" > /dev/null
@@ -35,8 +52,10 @@ else
 fi
 grep -q "ILLUSTRATIVE, NOT MEASUREMENTS" "$work/hcads/report.html" || fail "no ILLUSTRATIVE banner"
 grep -q "event 'landing'" "$work/hcads/report.html" || fail "the landing scatter does not use the landing event"
+fi
 
 # 3. Bad input: exit code 2 and one line on stderr, no report directory.
+if runs bad; then
 echo "not a study" > "$work/notes.txt"
 "$ppsim" run "$src/configs/examples/sling_swing.toml" --out "$work/one_run.h5" -q
 for bad in "$work/missing.h5" "$work/notes.txt" "$work/one_run.h5"; do
@@ -49,9 +68,5 @@ for bad in "$work/missing.h5" "$work/notes.txt" "$work/one_run.h5"; do
   grep -q "Traceback" "$work/bad.err" && fail "$bad: a traceback"
   [ ! -e "$work/bad" ] || fail "$bad: a report directory was made"
 done
-set +e
-"$ppsim" report "$work/sling.h5" -o "$work/bad" --tests "$work/notes.txt" > /dev/null 2> "$work/bad.err"
-rc=$?
-set -e
-[ "$rc" -eq 2 ] || fail "bad test data: expected exit code 2, found $rc"
-echo "test_report.sh: all reports ok"
+fi
+echo "test_report.sh: $part: all reports ok"
