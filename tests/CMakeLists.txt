@@ -22,11 +22,28 @@ target_compile_definitions(ppsim_test_support PUBLIC
 target_precompile_headers(ppsim_test_support PRIVATE <gtest/gtest.h> <gmock/gmock.h> <Eigen/Dense> <toml++/toml.h>
                           <string> <vector> <cmath>)
 
+# ctest -j starts the tests in descending COST. A fresh build tree (CI) has no measured costs yet, and would
+# start the long tests in the order they are declared: some of the longest last, with one core idle at the
+# end. So the executables whose tests take a long time (seconds under ASan + UBSan) say so.
+set(PPSIM_TEST_COST_test_newton_euler 60)
+set(PPSIM_TEST_COST_test_mc_cli 40)
+set(PPSIM_TEST_COST_test_conservation 30)
+set(PPSIM_TEST_COST_test_case_b 15)
+set(PPSIM_TEST_COST_test_events 14)
+set(PPSIM_TEST_COST_test_lines 13)
+set(PPSIM_TEST_COST_test_cli 12)
+set(PPSIM_TEST_COST_test_shards 12)
+set(PPSIM_TEST_COST_test_stages 12)
+
 function(ppsim_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE ppsim_test_support GTest::gtest_main)
   target_precompile_headers(${name} REUSE_FROM ppsim_test_support)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(cost 0)
+  if(DEFINED PPSIM_TEST_COST_${name})
+    set(cost ${PPSIM_TEST_COST_${name}})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 COST ${cost})
 endfunction()
 
 foreach(t dynamics kinematics_fd closed_form conservation newton_euler validation config integrator cli environment dopri5 aero body_aero events stages
@@ -92,8 +109,10 @@ endforeach()
 set_tests_properties(Report.PythonStatistics Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine.Sling
                      Report.CommandLine.Hcads Report.CommandLine.BadInput
                      PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+set_tests_properties(Report.CommandLine.Sling Report.CommandLine.Hcads PROPERTIES COST 70)
+set_tests_properties(Report.SyntheticFull Report.SyntheticDegenerate PROPERTIES COST 10)
 
 # The HCADS study end to end (issue 5): ppsim mc -> compare -> check -> report on 8 runs.
 add_test(NAME Hcads.StudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hcads_study.sh $<TARGET_FILE:ppsim>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hcads_study)
-set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1 COST 60)
