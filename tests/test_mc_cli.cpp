@@ -133,6 +133,15 @@ std::vector<std::string> studyArgs(const std::string& out, int runs) {
           "0.05"};
 }
 
+// The sizes of the signalled studies: long enough that the signal, sent at the first flushed batch, arrives
+// part-way. Under AddressSanitizer a run takes ~15 times longer, so a quarter of the runs still keeps the
+// study running about four times as long as the full size does in the Release build.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kKillRuns = 150, kTermRuns = 100;
+#else
+constexpr int kKillRuns = 600, kTermRuns = 400;
+#endif
+
 std::string joined(const std::vector<std::string>& a) {
   std::string s;
   for (const auto& x : a) s += " " + x;
@@ -171,7 +180,7 @@ TEST(Hdf5, AFileKilledBeforeItsFirstFlushIsLostAndOneKilledAfterItOpens) {
 }
 
 TEST(McCli, KillNineKeepsEveryFinishedBatchAndResumeCompletesTheStudy) {
-  constexpr int kRuns = 600;
+  constexpr int kRuns = kKillRuns;
   const std::string ref = tmp("ref.h5"), cut = tmp("cut.h5"), err = tmp("err.log");
   const auto [status, flushed] = signalPartWay(studyArgs(cut, kRuns), cut, err, SIGKILL);
   ASSERT_GT(flushed, 0) << slurp(err);
@@ -212,7 +221,7 @@ TEST(McCli, KillNineKeepsEveryFinishedBatchAndResumeCompletesTheStudy) {
 
 TEST(McCli, SigtermStopsBetweenRunsAndTheFileIsReadyToResume) {
   const std::string f = tmp("s.h5"), err = tmp("err.log");
-  const auto [status, flushed] = signalPartWay(studyArgs(f, 400), f, err, SIGTERM);
+  const auto [status, flushed] = signalPartWay(studyArgs(f, kTermRuns), f, err, SIGTERM);
   ASSERT_GT(flushed, 0) << slurp(err);
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
@@ -224,10 +233,10 @@ TEST(McCli, SigtermStopsBetweenRunsAndTheFileIsReadyToResume) {
     EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "false");
     EXPECT_FALSE(h5::exists(file.id(), "statistics"));
   }
-  const Result again = run(joined(studyArgs(f, 400)));
+  const Result again = run(joined(studyArgs(f, kTermRuns)));
   EXPECT_EQ(again.code, 2);  // neither --resume nor --force
   EXPECT_NE(again.err.find("use --resume"), std::string::npos) << again.err;
-  ASSERT_EQ(run(joined(studyArgs(f, 400)) + " --resume -q").code, 0);
+  ASSERT_EQ(run(joined(studyArgs(f, kTermRuns)) + " --resume -q").code, 0);
   OpenFile file(f);
   h5::Handle meta = h5::openGroup(file.id(), "meta");
   EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
