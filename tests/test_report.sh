@@ -57,7 +57,8 @@ fi
 # 3. Bad input: exit code 2 and one line on stderr, no report directory.
 if runs bad; then
 echo "not a study" > "$work/notes.txt"
-"$ppsim" run "$src/configs/examples/sling_swing.toml" --out "$work/one_run.h5" -q
+# A file of one `ppsim run` (not a study): the small bungee model of the process tests writes one in a blink.
+"$ppsim" run "$src/tests/configs/mc/bungee_fast.toml" --out "$work/one_run.h5" -q
 for bad in "$work/missing.h5" "$work/notes.txt" "$work/one_run.h5"; do
   set +e
   "$ppsim" report "$bad" -o "$work/bad" > /dev/null 2> "$work/bad.err"
