@@ -11,30 +11,6 @@ const std::vector<std::string>& bodyAeroKeys() {
   return keys;
 }
 
-namespace {
-
-// An array of finite numbers, at least one; empty if absent and not required.
-std::vector<double> readColumn(const Reader& r, const std::string& key, bool required, const std::string& unit) {
-  const std::string expected = "an array of numbers [" + unit + "]";
-  const toml::node* n = r.node(key);
-  if (!n) {
-    if (required) r.missing(key, expected);
-    return {};
-  }
-  const toml::array* a = n->as_array();
-  if (!a || a->empty()) r.fail(key, expected, describe(*n));
-  std::vector<double> out;
-  for (std::size_t i = 0; i < a->size(); ++i) {
-    const toml::node& e = *a->get(i);
-    if (!e.is_number() || !std::isfinite(*e.value<double>()))
-      r.failAt(e.source(), r.full(key) + "[" + std::to_string(i) + "]", "a finite number [" + unit + "]", describe(e));
-    out.push_back(*e.value<double>());
-  }
-  return out;
-}
-
-}  // namespace
-
 void readBodyAero(const std::string& file, const Reader& r, const RealBody& b, Model& m) {
   const toml::table* t = r.table("aero", "a table [body.aero] { reference_area = .., alpha_deg = [..], axial = [..], … }");
   if (!t) return;
@@ -53,7 +29,7 @@ void readBodyAero(const std::string& file, const Reader& r, const RealBody& b, M
   ba.axis.normalize();
   ba.point = b.com + a.vec3("reference_point", Vector3d::Zero(), "m, from the body's CoM, body axes");
   // The columns: alpha_deg, and C_A (required), C_N, C_m (optional) of as many rows.
-  const std::vector<double> alpha = readColumn(a, "alpha_deg", true, "deg, in [0, 180], increasing");
+  const std::vector<double> alpha = a.numbers("alpha_deg", true, "deg, in [0, 180], increasing");
   for (std::size_t i = 0; i < alpha.size(); ++i) {
     const std::string at = a.full("alpha_deg") + "[" + std::to_string(i) + "]";
     if (!(alpha[i] >= 0.0 && alpha[i] <= 180.0)) a.failAt(a.elementRegion("alpha_deg", i), at, "an angle of attack in [0, 180] deg", num(alpha[i]));
@@ -61,7 +37,7 @@ void readBodyAero(const std::string& file, const Reader& r, const RealBody& b, M
       a.failAt(a.elementRegion("alpha_deg", i), at, "an angle above the previous one (" + num(alpha[i - 1]) + " deg)", num(alpha[i]));
   }
   const auto column = [&](const char* key, bool required, CoefficientTable& table) {
-    const std::vector<double> v = readColumn(a, key, required, "1, one per alpha_deg row");
+    const std::vector<double> v = a.numbers(key, required, "1, one per alpha_deg row");
     if (v.empty()) return;
     if (v.size() != alpha.size())
       a.fail(key, "as many values as alpha_deg has rows (" + std::to_string(alpha.size()) + ")", std::to_string(v.size()));

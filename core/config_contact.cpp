@@ -16,23 +16,6 @@ const std::vector<std::string>& lineTableKeys() {
 
 namespace {
 
-// An array of finite numbers (at least one).
-std::vector<double> readNumbers(const Reader& r, const std::string& key, const std::string& unit) {
-  const std::string expected = "an array of numbers [" + unit + "]";
-  const toml::node* n = r.node(key);
-  if (!n) r.missing(key, expected);
-  const toml::array* a = n->as_array();
-  if (!a || a->empty()) r.fail(key, expected, describe(*n));
-  std::vector<double> out;
-  for (std::size_t i = 0; i < a->size(); ++i) {
-    const toml::node& e = *a->get(i);
-    if (!e.is_number() || !std::isfinite(*e.value<double>()))
-      r.failAt(e.source(), r.full(key) + "[" + std::to_string(i) + "]", "a finite number [" + unit + "]", describe(e));
-    out.push_back(*e.value<double>());
-  }
-  return out;
-}
-
 std::string indexed(const Reader& r, const std::string& key, std::size_t i) { return r.full(key) + "[" + std::to_string(i) + "]"; }
 
 }  // namespace
@@ -53,8 +36,8 @@ void readLineElasticity(const std::string& file, const Reader& r, Line& line) {
   if (!t.has("elongation") && !t.has("strain")) t.missing("elongation", "an array of elongations [m] (or strain = [..])");
   const bool strain = t.has("strain");
   const std::string xkey = strain ? "strain" : "elongation";
-  const std::vector<double> x = readNumbers(t, xkey, strain ? "1, (l - l0)/l0" : "m, l - l0");
-  const std::vector<double> f = readNumbers(t, "force", "N");
+  const std::vector<double> x = t.numbers(xkey, true, strain ? "1, (l - l0)/l0" : "m, l - l0");
+  const std::vector<double> f = t.numbers("force", true, "N");
   if (x.size() < 2) t.fail(xkey, "at least 2 rows (the first at 0)", std::to_string(x.size()));
   if (f.size() != x.size())
     t.fail("force", "as many forces as " + xkey + " values (" + std::to_string(x.size()) + ")", std::to_string(f.size()));
@@ -120,7 +103,7 @@ void readContacts(const std::string& file, const Reader& top, const std::map<std
     const std::string per = std::to_string(nb) + " for the " + std::to_string(nb) + " bodies of " + key;
     if (!r.has("radius")) r.missing("radius", "a positive number [m] or an array of " + per);
     if (r.node("radius")->is_array()) {
-      const std::vector<double> v = readNumbers(r, "radius", "m");
+      const std::vector<double> v = r.numbers("radius", true, "m");
       if (v.size() != nb) r.fail("radius", "a positive number [m] or an array of " + per, describe(*r.node("radius")));
       for (std::size_t i = 0; i < nb; ++i) {
         if (!(v[i] > 0.0)) r.failAt(r.elementRegion("radius", i), indexed(r, "radius", i), "a positive number [m]", num(v[i]));

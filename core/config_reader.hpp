@@ -189,6 +189,25 @@ class Reader {
     }
     return v;
   }
+  // An array of finite numbers, at least one; empty if absent and not required.
+  std::vector<double> numbers(const std::string& key, bool required, const std::string& unit) const {
+    const std::string expected = "an array of numbers [" + unit + "]";
+    const toml::node* n = node(key);
+    if (!n) {
+      if (required) missing(key, expected);
+      return {};
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) fail(key, expected, describe(*n));
+    std::vector<double> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = *a->get(i);
+      if (!e.is_number() || !std::isfinite(*e.value<double>()))
+        failAt(e.source(), full(key) + "[" + std::to_string(i) + "]", "a finite number [" + unit + "]", describe(e));
+      out.push_back(*e.value<double>());
+    }
+    return out;
+  }
   const toml::table* table(const std::string& key, const std::string& expected) const {
     const toml::node* n = node(key);
     if (!n) return nullptr;
