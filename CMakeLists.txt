@@ -20,7 +20,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   add_compile_options(-Wno-restrict -Wno-stringop-overflow)
 endif()
 # The right-hand side is arithmetic on 6-vectors and 6 × 6 blocks: AVX2/AVX-512 and FMA make one evaluation of the
-# Fig. 14b tree about 15 % faster than SSE2 (bench/bench_rhs). The binary then runs only on CPUs with the build
+# Fig. 14b tree about 20 % faster than SSE2 (bench/bench_rhs). The binary then runs only on CPUs with the build
 # machine's instruction set: turn it off for one build shared by different machines (a heterogeneous cluster).
 option(PPSIM_NATIVE "Compile for the instruction set of the build machine (-march=native)" ON)
 if(PPSIM_NATIVE)

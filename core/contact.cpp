@@ -17,15 +17,28 @@ int countContactPairs(const Model& model) {
   return n;
 }
 
+namespace {
+
+// Eq. (24) at an overlap δ ≥ 0, from one power: the push F = max(K δⁿ + D δ̇, 0), its elastic part K δⁿ and the
+// elastic potential K δⁿ⁺¹ / (n + 1).
+struct ContactTerms {
+  double force, elastic, potential;
+};
+ContactTerms findContactTerms(const Contact& contact, double depth, double rate) {
+  const double f_el = contact.stiffness * std::pow(depth, contact.exponent);
+  return {std::max(f_el + contact.damping * rate, 0.0), f_el, f_el * depth / (contact.exponent + 1.0)};
+}
+
+}  // namespace
+
 double findContactForce(const Contact& contact, double depth, double rate) {
   if (!(depth >= 0.0)) return 0.0;  // in contact from δ = 0 on: a collision starting at touch feels D·δ̇ at once
-  const double f = contact.stiffness * std::pow(depth, contact.exponent) + contact.damping * rate;  // Eq. (24)
-  return std::max(f, 0.0);  // the canopies push, never pull
+  return findContactTerms(contact, depth, rate).force;  // the canopies push, never pull
 }
 
 double findContactPotential(const Contact& contact, double depth) {
   if (!(depth > 0.0)) return 0.0;
-  return contact.stiffness * std::pow(depth, contact.exponent + 1.0) / (contact.exponent + 1.0);
+  return findContactTerms(contact, depth, 0.0).potential;
 }
 
 namespace {
@@ -49,9 +62,8 @@ void applyContactPair(const Model& model, Data& data, const Contact& contact, in
     fd.contact_force[static_cast<std::size_t>(k)] = 0.0;
     return;
   }
-  // One power for the force, its elastic part and the potential (findContactForce, findContactPotential).
-  const double f_el = contact.stiffness * std::pow(depth, contact.exponent);
-  const double f = std::max(f_el + contact.damping * rate, 0.0);  // Eq. (24)
+  const ContactTerms ct = findContactTerms(contact, depth, rate);
+  const double f = ct.force;
   fd.contact_force[static_cast<std::size_t>(k)] = f;
   // Eq. (25): F acts at the contact point C, so its torque about each centre of mass is (r_C − r_J) × F;
   // Eq. (26): addPointForce maps it through the partial velocities of C.
@@ -60,8 +72,8 @@ void applyContactPair(const Model& model, Data& data, const Contact& contact, in
   addPointForce(data, B.vbody, c - data.kin.p[B.vbody], f * u);
   // The forces' power is f·u·(v_b − v_a) (C − c_a and C − c_b lie along u, so the spin adds none); the
   // elastic potential changes at K δⁿ δ̇. What is left is non-conservative.
-  fd.potential += f_el * depth / (contact.exponent + 1.0);
-  fd.power_nc += f * separation_rate + f_el * rate;
+  fd.potential += ct.potential;
+  fd.power_nc += f * separation_rate + ct.elastic * rate;
 }
 
 }  // namespace
