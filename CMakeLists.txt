@@ -39,7 +39,7 @@ if(PPSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   # The instrumented code makes GCC report false -Wmaybe-uninitialized positives inside libstdc++'s <regex>
-  # (std::regex in tests/test_mc_cli.cpp, test_cluster_cli.cpp); the other builds keep the warning.
+  # (std::regex in tests/cli/test_mc_cli.cpp, test_cluster_cli.cpp); the other builds keep the warning.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_compile_options(-Wno-maybe-uninitialized)
   endif()
@@ -60,10 +60,31 @@ if(PPSIM_WITH_MPI AND NOT MPI_CXX_FOUND)
 endif()
 message(STATUS "ppsim: MPI ${PPSIM_WITH_MPI}")
 
+# The layers, each linking only downward (DESIGN.md; scripts/check_layers enforces the includes):
+# core -> config -> io -> montecarlo -> analysis -> app.
 add_subdirectory(core)
-add_subdirectory(analysis)
 add_subdirectory(montecarlo)
+add_subdirectory(analysis)
 add_subdirectory(app)
+
+# install() and export(): find_package(ppsim) in a program that embeds the simulator (tests/install/ builds one).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS ppsim_core ppsim_config ppsim_io ppsim_montecarlo ppsim_analysis EXPORT ppsimTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS ppsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY core montecarlo analysis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "report" EXCLUDE)
+install(DIRECTORY analysis/report/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ppsim/report
+        PATTERN "tests" EXCLUDE PATTERN "__pycache__" EXCLUDE)
+set(PPSIM_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/ppsim)
+install(EXPORT ppsimTargets NAMESPACE ppsim:: DESTINATION ${PPSIM_CMAKE_DIR})
+export(EXPORT ppsimTargets NAMESPACE ppsim:: FILE ${PROJECT_BINARY_DIR}/ppsimTargets.cmake)
+configure_package_config_file(cmake/ppsimConfig.cmake.in ${PROJECT_BINARY_DIR}/ppsimConfig.cmake
+                              INSTALL_DESTINATION ${PPSIM_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/ppsimConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/ppsimConfig.cmake ${PROJECT_BINARY_DIR}/ppsimConfigVersion.cmake
+        DESTINATION ${PPSIM_CMAKE_DIR})
 
 if(PPSIM_BUILD_TESTS)
   enable_testing()

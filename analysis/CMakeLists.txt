@@ -1,6 +1,6 @@
-# Statistics of studies, the test-data comparison and the regression check: reads HDF5 files, does not
-# link the core (DESIGN.md). It uses two header-only parts of core/ (errors.hpp: ConfigError, the CLI's
-# exit 2; config_reader.hpp: the config's error messages, for the baseline TOML), hence Eigen and TOML++.
+# ppsim::analysis: statistics of studies (moments, quantiles, standard errors, bootstrap, envelopes), the
+# drop-test comparison and the regression check, read from study files through ppsim::io (DESIGN.md); the
+# baseline TOML through ppsim::config's located reader. report/ holds the report's figures (Python).
 add_library(ppsim_analysis
   baseline.cpp
   check.cpp
@@ -9,6 +9,5 @@ add_library(ppsim_analysis
   study_statistics.cpp
   study_view.cpp)
 add_library(ppsim::analysis ALIAS ppsim_analysis)
-target_include_directories(ppsim_analysis PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ppsim_analysis PUBLIC ppsim::h5
-  PRIVATE OpenMP::OpenMP_CXX Boost::headers Eigen3::Eigen tomlplusplus::tomlplusplus)
+set_target_properties(ppsim_analysis PROPERTIES EXPORT_NAME analysis)
+target_link_libraries(ppsim_analysis PUBLIC ppsim::io ppsim::config PRIVATE OpenMP::OpenMP_CXX Boost::headers)

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "analysis/check.hpp"
-#include "core/config_reader.hpp"
+#include "core/config/reader.hpp"
 #include "core/errors.hpp"
 
 namespace ppsim::analysis {

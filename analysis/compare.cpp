@@ -11,9 +11,9 @@
 #include <sstream>
 
 #include "analysis/statistics.hpp"
-#include "core/config_reader.hpp"
+#include "core/config/reader.hpp"
 #include "core/errors.hpp"
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 
 namespace ppsim::analysis {
 

@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "core/errors.hpp"
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 
 namespace ppsim::analysis {
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/study_statistics.hpp"
 #include "app/commands.hpp"
 #include "montecarlo/merge.hpp"
 
@@ -27,6 +28,7 @@ int runMerge(const MergeArgs& a) {
   opt.force = a.force;
   opt.allow_incomplete = a.allow_incomplete;
   opt.threads = a.threads;
+  opt.finish_step = [](hid_t file) { analysis::writeStudyStatistics(file); };  // the statistics, as ppsim mc writes them
   const MergeReport rep = mergeShards(opt);
   if (!rep.complete) {
     std::fprintf(stderr, "ppsim merge: warning: %s lacks %zu of the %zu runs", a.out.c_str(), rep.missing_runs.size(), rep.runs);

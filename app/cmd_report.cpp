@@ -31,8 +31,22 @@ std::string envOr(const char* name, const std::string& fallback) {
   return v && *v ? std::string(v) : fallback;
 }
 
+// The report script: PPSIM_REPORT_SCRIPT if set; beside an installed ppsim, <prefix>/share/ppsim/report; else the
+// source tree's (a build tree's ppsim).
+std::string findReportScript() {
+  const char* env = std::getenv("PPSIM_REPORT_SCRIPT");
+  if (env && *env) return env;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / "share/ppsim/report/make_report.py";
+    if (std::filesystem::is_regular_file(installed, ec)) return installed.string();
+  }
+  return PPSIM_REPORT_SCRIPT_DEFAULT;
+}
+
 int runReport(const ReportArgs& a) {
-  const std::string script = envOr("PPSIM_REPORT_SCRIPT", PPSIM_REPORT_SCRIPT_DEFAULT);
+  const std::string script = findReportScript();
   const std::string python = envOr("PPSIM_REPORT_PYTHON", "/usr/bin/python3");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(script, ec)) {

@@ -10,15 +10,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include "analysis/study_statistics.hpp"
 #include "app/commands.hpp"
-#include "core/config.hpp"
+#include "core/config/config.hpp"
 #include "core/errors.hpp"
 #include "core/run.hpp"
 #include "core/stages.hpp"
 #include "core/simulator.hpp"
 #include "montecarlo/driver.hpp"
 #include "montecarlo/mpi.hpp"
-#include "montecarlo/run_output.hpp"
+#include "montecarlo/io/run_output.hpp"
 #include "montecarlo/study.hpp"
 
 namespace {
@@ -268,6 +269,8 @@ int mcStudy(const McArgs& a, bool quiet) {
   }
   if (a.runs < 1) throw ConfigError("--runs: expected at least 1 run, found " + std::to_string(a.runs));
   const StudyDefinition def = makeStudy(a.config, a.disp, a.seed, static_cast<std::size_t>(a.runs));
+  analysis::StudyStatistics statistics;  // written into the file by the driver when the study is complete
+  opt.finish_step = [&statistics](hid_t file) { statistics = analysis::writeStudyStatistics(file); };
   const StudyReport rep = runStudy(def, opt);
   if (rep.rank > 0) return rep.exit_code;
   if (!quiet) {
@@ -296,9 +299,9 @@ int mcStudy(const McArgs& a, bool quiet) {
       for (const auto& [why, count] : rep.failures) std::printf("    %6zu  %s\n", count, why.c_str());
     }
     if (!rep.interrupted) {
-      printTable("key times", rep.statistics.keytimes, a.target_se);
-      printTable("outputs", rep.statistics.outputs, a.target_se);
-      std::printf("  statistics over the %zu ok runs written to %s:/statistics\n", rep.statistics.ok, a.out.c_str());
+      printTable("key times", statistics.keytimes, a.target_se);
+      printTable("outputs", statistics.outputs, a.target_se);
+      std::printf("  statistics over the %zu ok runs written to %s:/statistics\n", statistics.ok, a.out.c_str());
     }
   }
   if (rep.interrupted) {

@@ -1,7 +1,7 @@
 # Google Benchmark kernels: one right-hand-side evaluation and one RK4 step (bench/README.md).
 # The shared test models are compiled in directly (they need no GoogleTest).
-# Deliberately no -march=native: the numbers are for the portable x86-64 baseline the project ships.
-# For a machine-tuned comparison configure with -DCMAKE_CXX_FLAGS=-march=native.
+# Built with the project's flags: for the build machine's instruction set by default (PPSIM_NATIVE, top-level
+# CMakeLists.txt); configure with -DPPSIM_NATIVE=OFF for the portable x86-64 numbers.
 add_executable(bench_rhs bench_rhs.cpp
   ${PROJECT_SOURCE_DIR}/tests/support/models.cpp
   ${PROJECT_SOURCE_DIR}/tests/support/builders.cpp)

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.hpp"
+#include "core/loaded_model.hpp"
 #include "core/simulator.hpp"
 
 namespace ppsim {

@@ -4,12 +4,12 @@
 // instant become the initial conditions of the next stage's tree (by body name), so the motion is
 // continuous across the switch. Bodies new in a stage appear at a body of the previous one.
 #pragma once
-#include "core/phases.hpp"
 #include <string>
 #include <vector>
 
-#include "core/config.hpp"
 #include "core/data.hpp"
+#include "core/loaded_model.hpp"
+#include "core/phases.hpp"
 #include "core/run.hpp"
 
 namespace ppsim {
@@ -39,10 +39,6 @@ struct StagedModel {
   std::vector<Phase> phases;        // [[phase]]: durations between key times (core/phases.hpp)
   std::string path, text;
 };
-
-// A model file with [[stage]] tables (docs/config.md, "Stages"), or a plain model file (one stage).
-StagedModel loadStagedModelFile(const std::string& path);
-StagedModel loadStagedModelString(const std::string& text, const std::string& name = "<string>");
 
 // For writers and summaries only (not to simulate): the first stage with the bodies, lines and events of
 // the later stages appended (each name once), the file's path and text, so a staged run's output lists

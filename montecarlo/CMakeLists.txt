@@ -1,9 +1,9 @@
-# The HDF5 helpers on their own (no core): the study writer and ppsim_analysis both use them.
-add_library(ppsim_h5 h5.cpp)
-add_library(ppsim::h5 ALIAS ppsim_h5)
-target_include_directories(ppsim_h5 PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ppsim_h5 PUBLIC hdf5::hdf5 PRIVATE ZLIB::ZLIB)
+add_subdirectory(io)
 
+# ppsim::montecarlo: dispersions, sampling, one run of a study, the OpenMP / MPI driver, resume, merge. It writes the
+# study file through ppsim::io and never includes analysis/: the statistics of a finished study are a step the
+# caller hands to the driver and to merge (StudyOptions::finish_step, MergeOptions::finish_step; the app passes
+# analysis::writeStudyStatistics), so they are written inside the file before it is marked complete.
 add_library(ppsim_montecarlo
   distributions.cpp
   dispersion.cpp
@@ -12,12 +12,12 @@ add_library(ppsim_montecarlo
   merge.cpp
   mpi.cpp
   run_codec.cpp
-  run_output.cpp
   sampler.cpp
   study.cpp
   study_file.cpp)
 add_library(ppsim::montecarlo ALIAS ppsim_montecarlo)
-target_link_libraries(ppsim_montecarlo PUBLIC ppsim::core ppsim::h5 ppsim::analysis Boost::headers OpenMP::OpenMP_CXX)
+set_target_properties(ppsim_montecarlo PROPERTIES EXPORT_NAME montecarlo)
+target_link_libraries(ppsim_montecarlo PUBLIC ppsim::config ppsim::io Boost::headers OpenMP::OpenMP_CXX)
 # Eigen must not start threads of its own inside the driver's OpenMP region.
 target_compile_definitions(ppsim_montecarlo PRIVATE EIGEN_DONT_PARALLELIZE)
 if(PPSIM_WITH_MPI)

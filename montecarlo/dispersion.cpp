@@ -6,8 +6,8 @@
 #include <map>
 #include <sstream>
 
-#include "core/config_reader.hpp"
-#include "core/config_units.hpp"
+#include "core/config/reader.hpp"
+#include "core/config/units.hpp"
 #include "core/errors.hpp"
 
 namespace ppsim {

@@ -263,12 +263,12 @@ void BatchWriter::close() {
   progress_->update(done_, failed_, on_disk_, true);
 }
 
-void finishStudy(StudyFile& file, StudyReport& rep) {
+void finishStudy(StudyFile& file, const StudyFinishStep& step, StudyReport& rep) {
   rep.signal = g_signal.load();
   rep.interrupted = rep.signal != 0;
   if (!rep.interrupted) {
     const auto t_fin = std::chrono::steady_clock::now();
-    rep.statistics = file.finish(isoNow());
+    file.finish(isoNow(), step);
     rep.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_fin).count();
   }
   // The failures over the whole file, grouped by kind.
@@ -321,7 +321,7 @@ StudyReport runStudy(const StudyDefinition& def, const StudyOptions& opt) {
     rep.thread_cpu[static_cast<std::size_t>(omp_get_thread_num())] = detail::threadCpuSeconds() - cpu0;
   }
   writer.close();
-  detail::finishStudy(*study.file, rep);
+  detail::finishStudy(*study.file, opt.finish_step, rep);
   rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The master thread (thread 0 of the team) outside the parallel region.
   rep.serial_cpu = detail::threadCpuSeconds() - session_cpu0 - rep.thread_cpu[0];

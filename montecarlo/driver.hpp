@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "analysis/study_statistics.hpp"
 #include "montecarlo/study.hpp"
+#include "montecarlo/study_file.hpp"
 
 namespace ppsim {
 
@@ -32,6 +32,7 @@ struct StudyOptions {
   double progress_seconds = 5.0;                                // plain progress lines when stderr is not a terminal
   bool progress = true;
   std::size_t shard = 0, shards = 0;                            // 1 <= shard <= shards; 0: the whole study
+  StudyFinishStep finish_step;                                  // run on the file when the study is complete (statistics)
 };
 
 // Whether run i belongs to shard k of N (round robin: i mod N = k − 1, so every shard gets runs from the
@@ -57,7 +58,6 @@ struct StudyReport {
   std::vector<int> rank_threads;         // MPI: the compute threads of each rank (thread_cpu holds rank 0's first)
   std::vector<std::size_t> rank_runs;    // MPI: the runs each rank ran this session
   int exit_code = 0;                     // MPI, ranks > 0: the exit code the job has (rank 0 reports it)
-  analysis::StudyStatistics statistics;  // when the study is complete
 };
 
 // Throws ConfigError for bad input (the study file exists without --resume/--force, or does not match).

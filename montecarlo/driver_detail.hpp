@@ -80,7 +80,7 @@ class BatchWriter {
 };
 
 // After the last batch: the statistics (unless a signal stopped the study) and the failures by kind.
-void finishStudy(StudyFile& file, StudyReport& rep);
+void finishStudy(StudyFile& file, const StudyFinishStep& step, StudyReport& rep);
 
 // Runs the study on the ranks of an MPI job (montecarlo/mpi_driver.cpp; only in a build with MPI).
 StudyReport runStudyMpi(const StudyDefinition& def, const StudyOptions& opt);

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/config_reader.hpp"
+#include "core/config/reader.hpp"
 
 namespace ppsim {
 

@@ -11,7 +11,7 @@
 #include <memory>
 
 #include "core/errors.hpp"
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 #include "montecarlo/study.hpp"
 #include "montecarlo/study_file.hpp"
 
@@ -321,7 +321,7 @@ MergeReport mergeShards(const MergeOptions& opt) {
     }
     file->writeBatch(runs);
   }
-  if (rep.complete) rep.statistics = file->finish(isoNow());
+  if (rep.complete) file->finish(isoNow(), opt.finish_step);
   file.reset();
   if (std::rename(guard.partial.c_str(), opt.out.c_str()) != 0)
     throw std::runtime_error("cannot rename " + guard.partial + " to " + opt.out);

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "analysis/study_statistics.hpp"
+#include "montecarlo/study_file.hpp"
 
 namespace ppsim {
 
@@ -28,6 +28,7 @@ struct MergeOptions {
   bool force = false;             // replace an existing out
   bool allow_incomplete = false;  // write a merged file that lacks runs (for --resume)
   int threads = 0;                // OpenMP threads of the statistics (0: the default)
+  StudyFinishStep finish_step;    // run on the merged file when it is complete (the statistics, as ppsim mc does)
 };
 
 struct MergeReport {
@@ -37,7 +38,6 @@ struct MergeReport {
   std::vector<std::size_t> missing_runs;     // runs no input file holds done
   bool complete = false;                     // every run is there: /statistics written
   std::string config_path, dispersion_path, seed_text, keep_trajectories;  // from the shards' /meta
-  analysis::StudyStatistics statistics;
 };
 
 MergeReport mergeShards(const MergeOptions& opt);

@@ -197,7 +197,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   }
   compute.join();
   writer.close();
-  finishStudy(*study.file, rep);
+  finishStudy(*study.file, opt.finish_step, rep);
   rep.thread_cpu = local_cpu;
   rep.rank_threads = {threads};
   rep.rank_runs[0] = local_runs.load();

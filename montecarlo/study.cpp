@@ -5,12 +5,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/config_reader.hpp"
-#include "core/config_table.hpp"
+#include "core/config/config.hpp"
+#include "core/config/reader.hpp"
+#include "core/config/table.hpp"
 #include "core/errors.hpp"
 #include "core/run.hpp"
 #include "core/stages.hpp"
-#include "montecarlo/run_output.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace ppsim {
 

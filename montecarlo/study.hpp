@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "core/config.hpp"
+#include "core/config/config.hpp"
 #include "core/simulator.hpp"
 #include "core/stages.hpp"
 #include "montecarlo/dispersion.hpp"
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 
 namespace ppsim {
 

@@ -7,9 +7,8 @@
 #include <map>
 #include <numeric>
 
-#include "analysis/study_statistics.hpp"
 #include "core/errors.hpp"
-#include "montecarlo/run_output.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace ppsim {
 
@@ -340,7 +339,7 @@ void StudyFile::closeAndReopen() {
   if (file_.id() < 0) throw std::runtime_error("HDF5: cannot reopen " + path_);
 }
 
-analysis::StudyStatistics StudyFile::finish(const std::string& finished_utc) {
+void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& step) {
   const hid_t f = file_.id();
   // The model's events keep their config order; names that only runs reported (none today: every key time
   // is an event of the model) follow, by the first run that reached them, then by time in it, then by name.
@@ -390,12 +389,11 @@ analysis::StudyStatistics StudyFile::finish(const std::string& finished_utc) {
     }
   }
   flush();
-  analysis::StudyStatistics st = analysis::writeStudyStatistics(f);
+  if (step) step(f);
   h5::Handle meta = h5::openGroup(f, "meta");
   h5::writeStringAttribute(meta.id(), "finished_utc", finished_utc);
   h5::writeStringAttribute(meta.id(), "complete", "true");
   flush();
-  return st;
 }
 
 }  // namespace ppsim

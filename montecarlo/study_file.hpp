@@ -12,19 +12,25 @@
 // whatever part of it had reached the file).
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "analysis/study_statistics.hpp"
 #include "core/model.hpp"
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 #include "montecarlo/study.hpp"
 
 namespace ppsim {
 
 // /status/code values.
 enum class RunCode : std::uint8_t { NotRun = 0, Ok = 1, Failed = 2 };
+
+// A step run on the open study file once every run is in it, before the file is marked complete: the caller's
+// post-processing of the finished study. The app hands analysis::writeStudyStatistics (the /statistics group),
+// so montecarlo/ writes studies without depending on analysis/ and a study is never marked complete without
+// its statistics. Empty: no step.
+using StudyFinishStep = std::function<void(hid_t file)>;
 
 struct StudyFileSettings {
   long keep_trajectories = 100;      // runs 0 … K−1 keep theirs; -1 all
@@ -52,8 +58,8 @@ class StudyFile {
   // Writes finished runs (any order of indices), then flushes as described above.
   void writeBatch(std::vector<RunResult>& batch);
   // Puts the key-time columns in their canonical order (by the first run that reaches them, then by time
-  // in it, then by name), writes /statistics and marks the study complete.
-  analysis::StudyStatistics finish(const std::string& finished_utc);
+  // in it, then by name), runs `step` (the statistics) and marks the study complete.
+  void finish(const std::string& finished_utc, const StudyFinishStep& step);
   hid_t id() const { return file_.id(); }
   const std::vector<std::string>& keytimeNames() const { return keytime_names_; }
 

@@ -11,7 +11,7 @@ get_filename_component(PPSIM_VALIDATION_DIR "${PROJECT_SOURCE_DIR}/../shared/val
 
 add_library(ppsim_test_support STATIC support/models.cpp support/newton_euler.cpp support/builders.cpp)
 # OpenMP for all: the tests of montecarlo/ compile with it, and one precompiled header needs one set of flags.
-target_link_libraries(ppsim_test_support PUBLIC ppsim::core GTest::gtest OpenMP::OpenMP_CXX)
+target_link_libraries(ppsim_test_support PUBLIC ppsim::config GTest::gtest OpenMP::OpenMP_CXX)
 target_compile_definitions(ppsim_test_support PUBLIC
   PPSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PPSIM_VALIDATION_DIR="${PPSIM_VALIDATION_DIR}"
@@ -46,46 +46,46 @@ function(ppsim_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 COST ${cost})
 endfunction()
 
-foreach(t dynamics kinematics_fd closed_form conservation newton_euler validation config integrator cli environment dopri5 aero body_aero events stages
-          contact lines parachute deployment case_b hcads)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.cpp)
-    ppsim_add_test(test_${t} test_${t}.cpp)
-  endif()
+# One executable per test file, in folders that mirror the layers (DESIGN.md).
+foreach(t aero body_aero case_b closed_form conservation contact deployment dopri5 dynamics environment events hcads
+          integrator kinematics_fd lines newton_euler parachute stages validation)
+  ppsim_add_test(test_${t} core/test_${t}.cpp)
 endforeach()
-
-foreach(t config lines parachute deployment case_b)
-  if(TARGET test_${t})
-    target_link_libraries(test_${t} PRIVATE GTest::gmock)
-  endif()
+foreach(t config config_units)
+  ppsim_add_test(test_${t} config/test_${t}.cpp)
 endforeach()
-# The dispersion driver and the statistics (montecarlo/, analysis/).
-ppsim_add_test(test_config_units test_config_units.cpp)
-target_link_libraries(test_config_units PRIVATE GTest::gmock)
-ppsim_add_test(test_statistics test_statistics.cpp)
+foreach(t config config_units lines parachute deployment case_b)
+  target_link_libraries(test_${t} PRIVATE GTest::gmock)
+endforeach()
+# The dispersion driver (montecarlo/) and the statistics (analysis/).
+ppsim_add_test(test_statistics analysis/test_statistics.cpp)
 target_link_libraries(test_statistics PRIVATE ppsim::analysis)
-foreach(t sampling dispersion montecarlo mc_cli shards cluster_cli)
-  ppsim_add_test(test_${t} test_${t}.cpp)
-  target_link_libraries(test_${t} PRIVATE ppsim::montecarlo GTest::gmock)
+foreach(t sampling dispersion montecarlo shards)
+  ppsim_add_test(test_${t} montecarlo/test_${t}.cpp)
+  target_link_libraries(test_${t} PRIVATE ppsim::montecarlo ppsim::analysis GTest::gmock)
 endforeach()
-add_dependencies(test_mc_cli ppsim)
-add_dependencies(test_cluster_cli ppsim)
+# The command line end to end (app/).
+ppsim_add_test(test_cli cli/test_cli.cpp)
+add_dependencies(test_cli ppsim)
+foreach(t mc_cli cluster_cli)
+  ppsim_add_test(test_${t} cli/test_${t}.cpp)
+  target_link_libraries(test_${t} PRIVATE ppsim::montecarlo ppsim::analysis GTest::gmock)
+  add_dependencies(test_${t} ppsim)
+endforeach()
 # The mpirun tests of test_cluster_cli exist only in a build with MPI.
 if(PPSIM_WITH_MPI)
   target_compile_definitions(test_cluster_cli PRIVATE PPSIM_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 endif()
-if(TARGET test_cli)
-  add_dependencies(test_cli ppsim)
-endif()
 
 # The hot path must not allocate: every heap allocation in the test's brackets is counted
 # (support/alloc_counter replaces operator new and malloc in this binary only).
-add_executable(test_no_malloc test_no_malloc.cpp support/alloc_counter.cpp support/models.cpp support/builders.cpp)
-target_link_libraries(test_no_malloc PRIVATE ppsim::core GTest::gtest_main)
+add_executable(test_no_malloc core/test_no_malloc.cpp support/alloc_counter.cpp support/models.cpp support/builders.cpp)
+target_link_libraries(test_no_malloc PRIVATE ppsim::config GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
 
 # `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
 foreach(t compare check)
-  ppsim_add_test(test_${t} test_${t}.cpp)
+  ppsim_add_test(test_${t} analysis/test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE ppsim::analysis Boost::headers GTest::gmock)
   add_dependencies(test_${t} ppsim)
 endforeach()
@@ -103,7 +103,7 @@ foreach(part Sling Hcads BadInput)
   if(part STREQUAL "BadInput")
     set(arg bad)
   endif()
-  add_test(NAME Report.CommandLine.${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_report.sh $<TARGET_FILE:ppsim>
+  add_test(NAME Report.CommandLine.${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_report.sh $<TARGET_FILE:ppsim>
            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_cli_${arg} ${arg})
 endforeach()
 set_tests_properties(Report.PythonStatistics Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine.Sling
@@ -113,6 +113,18 @@ set_tests_properties(Report.CommandLine.Sling Report.CommandLine.Hcads PROPERTIE
 set_tests_properties(Report.SyntheticFull Report.SyntheticDegenerate PROPERTIES COST 10)
 
 # The HCADS study end to end (issue 5): ppsim mc -> compare -> check -> report on 8 runs.
-add_test(NAME Hcads.StudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hcads_study.sh $<TARGET_FILE:ppsim>
+add_test(NAME Hcads.StudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_hcads_study.sh $<TARGET_FILE:ppsim>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hcads_study)
 set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1 COST 60)
+
+# The layers of DESIGN.md: every #include goes downward (scripts/check_layers), and the check catches what it must.
+add_test(NAME Layers.IncludesGoDownward COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers ${PROJECT_SOURCE_DIR})
+add_test(NAME Layers.CheckCatchesViolations COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers --self-test)
+
+# find_package(ppsim) from the install tree: a tiny consumer built and run against it. Not in sanitizer builds:
+# the instrumented static libraries need the sanitizer runtime, which the package does not hand to a consumer.
+if(NOT PPSIM_SANITIZE)
+  add_test(NAME Install.FindPackageConsumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR}
+           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_test)
+  set_tests_properties(Install.FindPackageConsumer PROPERTIES TIMEOUT 300 COST 30)
+endif()

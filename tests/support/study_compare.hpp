@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 
 namespace ppsim::test {
 

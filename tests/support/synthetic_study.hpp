@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "analysis/study_statistics.hpp"
-#include "montecarlo/h5.hpp"
+#include "montecarlo/io/h5.hpp"
 
 namespace ppsim::test {
 

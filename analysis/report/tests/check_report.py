@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Checks a report directory written by `ppsim report` (used by tests/test_report.sh and the Python tests).
+"""Checks a report directory written by `ppsim report` (used by tests/cli/test_report.sh and the Python tests).
 
 Usage: check_report.py DIR [--expect 1,2,4] [--absent 3] [--illustrative]
 Exit 0 when DIR/report.html exists, is self-contained (no script, no remote URL), every <img> it references

@@ -1,0 +1,515 @@
+#include "montecarlo/io/h5.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include <zlib.h>
+
+namespace ppsim::h5 {
+
+namespace {
+hid_t check(hid_t id, const std::string& what) {
+  if (id < 0) throw std::runtime_error("HDF5: cannot " + what);
+  return id;
+}
+}  // namespace
+
+Handle::Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+Handle::Handle(Handle&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
+Handle& Handle::operator=(Handle&& o) noexcept {
+  if (this != &o) {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = o.id_;
+    close_ = o.close_;
+    o.id_ = -1;
+  }
+  return *this;
+}
+Handle::~Handle() {
+  if (id_ >= 0 && close_) close_(id_);
+}
+
+Handle makeGroup(hid_t parent, const std::string& path) {
+  // Walk the path one component at a time (H5Lexists needs every parent to exist).
+  Handle cur;
+  hid_t at = parent;
+  std::size_t start = 0;
+  while (start < path.size()) {
+    std::size_t end = path.find('/', start);
+    if (end == std::string::npos) end = path.size();
+    const std::string name = path.substr(start, end - start);
+    start = end + 1;
+    if (name.empty()) continue;
+    Handle next = H5Lexists(at, name.c_str(), H5P_DEFAULT) > 0
+                      ? Handle(check(H5Gopen2(at, name.c_str(), H5P_DEFAULT), "open group " + path), H5Gclose)
+                      : Handle(check(H5Gcreate2(at, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + path),
+                               H5Gclose);
+    cur = std::move(next);
+    at = cur.id();
+  }
+  return cur;
+}
+
+namespace {
+void dropAttribute(hid_t obj, const std::string& name) {
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+}
+Handle stringType() {
+  Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
+  H5Tset_size(type.id(), H5T_VARIABLE);
+  H5Tset_cset(type.id(), H5T_CSET_UTF8);
+  return type;
+}
+}  // namespace
+
+void writeStringAttribute(hid_t obj, const std::string& name, const std::string& value) {
+  dropAttribute(obj, name);
+  // Variable-length UTF-8, so h5py reads it as str.
+  Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
+  H5Tset_size(type.id(), H5T_VARIABLE);
+  H5Tset_cset(type.id(), H5T_CSET_UTF8);
+  Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
+  Handle attr(check(H5Acreate2(obj, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
+              H5Aclose);
+  const char* ptr = value.c_str();
+  if (H5Awrite(attr.id(), type.id(), &ptr) < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
+}
+
+void writeDoubleAttribute(hid_t obj, const std::string& name, double value) {
+  dropAttribute(obj, name);
+  Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
+  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
+              H5Aclose);
+  if (H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, &value) < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
+}
+
+void writeDoubles(hid_t parent, const std::string& name, const std::vector<hsize_t>& dims, const double* data,
+                  const std::string& units) {
+  Handle space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), "create a dataspace"), H5Sclose);
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                    "create dataset " + name),
+              H5Dclose);
+  if (H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+    throw std::runtime_error("HDF5: cannot write dataset " + name);
+  writeStringAttribute(dset.id(), "units", units);
+}
+
+void writeStrings(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
+  Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
+  H5Tset_size(type.id(), H5T_VARIABLE);
+  H5Tset_cset(type.id(), H5T_CSET_UTF8);
+  const hsize_t n = values.size();
+  Handle space(check(H5Screate_simple(1, &n, nullptr), "create a dataspace"), H5Sclose);
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                    "create dataset " + name),
+              H5Dclose);
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  if (H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
+    throw std::runtime_error("HDF5: cannot write dataset " + name);
+  writeStringAttribute(dset.id(), "units", "1");
+}
+
+void writeU64Attribute(hid_t obj, const std::string& name, std::uint64_t value) {
+  dropAttribute(obj, name);
+  Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
+  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_STD_U64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
+              H5Aclose);
+  if (H5Awrite(attr.id(), H5T_NATIVE_UINT64, &value) < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
+}
+
+bool exists(hid_t loc, const std::string& path) {
+  std::string sofar;
+  std::size_t start = 0;
+  while (start < path.size()) {
+    std::size_t end = path.find('/', start);
+    if (end == std::string::npos) end = path.size();
+    const std::string part = path.substr(start, end - start);
+    start = end + 1;
+    if (part.empty()) continue;
+    sofar += (sofar.empty() ? "" : "/") + part;
+    if (H5Lexists(loc, sofar.c_str(), H5P_DEFAULT) <= 0) return false;
+  }
+  return true;
+}
+
+Handle openGroup(hid_t loc, const std::string& path) {
+  return Handle(check(H5Gopen2(loc, path.c_str(), H5P_DEFAULT), "open group " + path), H5Gclose);
+}
+
+Handle openDataset(hid_t loc, const std::string& path) {
+  return Handle(check(H5Dopen2(loc, path.c_str(), H5P_DEFAULT), "open dataset " + path), H5Dclose);
+}
+
+namespace {
+std::vector<hsize_t> dimsOf(hid_t dset) {
+  Handle space(check(H5Dget_space(dset), "get a dataspace"), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.id());
+  std::vector<hsize_t> d(static_cast<std::size_t>(std::max(rank, 0)));
+  if (rank > 0) H5Sget_simple_extent_dims(space.id(), d.data(), nullptr);
+  return d;
+}
+hsize_t count(const std::vector<hsize_t>& d) {
+  hsize_t n = 1;
+  for (hsize_t x : d) n *= x;
+  return n;
+}
+template <class T>
+std::vector<T> readAll(hid_t loc, const std::string& path, hid_t mem, std::vector<hsize_t>* dims) {
+  Handle d = openDataset(loc, path);
+  const auto shape = dimsOf(d.id());
+  if (dims) *dims = shape;
+  std::vector<T> out(count(shape));
+  if (!out.empty() && H5Dread(d.id(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    throw std::runtime_error("HDF5: cannot read " + path);
+  return out;
+}
+hid_t memType(Type t) {
+  switch (t) {
+    case Type::F64: return H5T_NATIVE_DOUBLE;
+    case Type::U8: return H5T_NATIVE_UINT8;
+    case Type::I64: return H5T_NATIVE_INT64;
+    case Type::U64: return H5T_NATIVE_UINT64;
+    case Type::String: break;
+  }
+  throw std::logic_error("memType: strings have no fixed memory type");
+}
+hid_t fileType(Type t) {
+  switch (t) {
+    case Type::F64: return H5T_IEEE_F64LE;
+    case Type::U8: return H5T_STD_U8LE;
+    case Type::I64: return H5T_STD_I64LE;
+    case Type::U64: return H5T_STD_U64LE;
+    case Type::String: break;
+  }
+  throw std::logic_error("fileType: strings have no fixed file type");
+}
+}  // namespace
+
+std::vector<hsize_t> shapeOf(hid_t loc, const std::string& path) { return dimsOf(openDataset(loc, path).id()); }
+
+std::vector<double> readDoubles(hid_t loc, const std::string& path, std::vector<hsize_t>* dims) {
+  return readAll<double>(loc, path, H5T_NATIVE_DOUBLE, dims);
+}
+
+std::vector<std::uint8_t> readU8(hid_t loc, const std::string& path) { return readAll<std::uint8_t>(loc, path, H5T_NATIVE_UINT8, nullptr); }
+
+std::vector<std::int64_t> readI64(hid_t loc, const std::string& path) { return readAll<std::int64_t>(loc, path, H5T_NATIVE_INT64, nullptr); }
+
+std::vector<std::string> readStrings(hid_t loc, const std::string& path) {
+  Handle d = openDataset(loc, path);
+  const hsize_t n = count(dimsOf(d.id()));
+  Handle type = stringType();
+  std::vector<char*> ptrs(n, nullptr);
+  if (n > 0 && H5Dread(d.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
+    throw std::runtime_error("HDF5: cannot read " + path);
+  std::vector<std::string> out;
+  for (char* p : ptrs) out.emplace_back(p ? p : "");
+  if (n > 0) {
+    Handle space(check(H5Dget_space(d.id()), "get a dataspace"), H5Sclose);
+    H5Dvlen_reclaim(type.id(), space.id(), H5P_DEFAULT, ptrs.data());
+  }
+  return out;
+}
+
+bool hasAttribute(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
+
+std::string readStringAttribute(hid_t obj, const std::string& name) {
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
+  Handle type = stringType();
+  char* p = nullptr;
+  if (H5Aread(attr.id(), type.id(), &p) < 0) throw std::runtime_error("HDF5: cannot read attribute " + name);
+  std::string s = p ? p : "";
+  H5free_memory(p);
+  return s;
+}
+
+double readDoubleAttribute(hid_t obj, const std::string& name) {
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
+  double v = 0.0;
+  if (H5Aread(attr.id(), H5T_NATIVE_DOUBLE, &v) < 0) throw std::runtime_error("HDF5: cannot read attribute " + name);
+  return v;
+}
+
+std::uint64_t readU64Attribute(hid_t obj, const std::string& name) {
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
+  std::uint64_t v = 0;
+  if (H5Aread(attr.id(), H5T_NATIVE_UINT64, &v) < 0) throw std::runtime_error("HDF5: cannot read attribute " + name);
+  return v;
+}
+
+void writeScalar(hid_t parent, const std::string& name, double value, const std::string& units) {
+  Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                    "create dataset " + name),
+              H5Dclose);
+  if (H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value) < 0)
+    throw std::runtime_error("HDF5: cannot write dataset " + name);
+  writeStringAttribute(dset.id(), "units", units);
+}
+
+bool isGroup(hid_t loc, const std::string& path) {
+  Handle obj(check(H5Oopen(loc, path.c_str(), H5P_DEFAULT), "open " + path), H5Oclose);
+  return H5Iget_type(obj.id()) == H5I_GROUP;
+}
+
+std::vector<std::string> listGroup(hid_t loc, const std::string& path) {
+  Handle g = openGroup(loc, path);
+  std::vector<std::string> out;
+  H5Literate(
+      g.id(), H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+        static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+        return 0;
+      },
+      &out);
+  return out;
+}
+
+void removeLink(hid_t loc, const std::string& path) {
+  if (H5Ldelete(loc, path.c_str(), H5P_DEFAULT) < 0) throw std::runtime_error("HDF5: cannot remove " + path);
+}
+
+void copyObject(hid_t src, const std::string& from, hid_t dst, const std::string& to) {
+  if (H5Ocopy(src, from.c_str(), dst, to.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+    throw std::runtime_error("HDF5: cannot copy " + from + " to " + to);
+}
+
+void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows, hsize_t cols, const std::string& units,
+                 bool growable_cols, hsize_t chunk_rows, hsize_t inner) {
+  const int rank = inner > 0 ? 3 : cols == 0 && !growable_cols ? 1 : 2;
+  const hsize_t dims[3] = {rows, cols, inner};
+  const hsize_t maxdims[3] = {rows, growable_cols ? H5S_UNLIMITED : cols, inner};
+  Handle space(check(H5Screate_simple(rank, dims, maxdims), "create a dataspace"), H5Sclose);
+  Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
+  H5Pset_obj_track_times(dcpl.id(), false);
+  Handle strtype;
+  hid_t ftype;
+  if (type == Type::String) {
+    strtype = stringType();
+    ftype = strtype.id();
+  } else {
+    ftype = fileType(type);
+  }
+  if (type == Type::F64) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    H5Pset_fill_value(dcpl.id(), H5T_NATIVE_DOUBLE, &nan);
+  }
+  if (growable_cols) {
+    const hsize_t chunk[3] = {std::max<hsize_t>(1, std::min(rows, chunk_rows)), 1, std::max<hsize_t>(inner, 1)};
+    H5Pset_chunk(dcpl.id(), rank, chunk);
+  } else {
+    H5Pset_layout(dcpl.id(), H5D_CONTIGUOUS);
+  }
+  H5Pset_alloc_time(dcpl.id(), H5D_ALLOC_TIME_EARLY);
+  H5Pset_fill_time(dcpl.id(), H5D_FILL_TIME_ALLOC);
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), ftype, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
+              H5Dclose);
+  writeStringAttribute(dset.id(), "units", units);
+}
+
+void growColumns(hid_t parent, const std::string& name, hsize_t cols) {
+  Handle d = openDataset(parent, name);
+  auto dims = dimsOf(d.id());
+  if (dims.size() < 2) throw std::logic_error("growColumns: not a table");
+  if (dims[1] >= cols) return;
+  dims[1] = cols;
+  if (H5Dset_extent(d.id(), dims.data()) < 0) throw std::runtime_error("HDF5: cannot extend " + name);
+}
+
+void createGrowingStrings(hid_t parent, const std::string& name) {
+  const hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = 64;
+  Handle space(check(H5Screate_simple(1, &dims, &maxdims), "create a dataspace"), H5Sclose);
+  Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
+  H5Pset_obj_track_times(dcpl.id(), false);
+  H5Pset_chunk(dcpl.id(), 1, &chunk);
+  Handle type = stringType();
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
+              H5Dclose);
+  writeStringAttribute(dset.id(), "units", "1");
+}
+
+void appendStrings(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
+  if (values.empty()) return;
+  hsize_t n = 0;
+  {
+    Handle d = openDataset(parent, name);
+    n = dimsOf(d.id())[0];
+    const hsize_t grown = n + values.size();
+    if (H5Dset_extent(d.id(), &grown) < 0) throw std::runtime_error("HDF5: cannot extend " + name);
+  }
+  writeStringRows(parent, name, n, values);
+}
+
+void writeRows(hid_t parent, const std::string& name, Type type, hsize_t row0, hsize_t nrows, const void* data) {
+  if (nrows == 0) return;
+  Handle d = openDataset(parent, name);
+  const auto dims = dimsOf(d.id());
+  std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
+  start[0] = row0;
+  cnt[0] = nrows;
+  Handle fspace(check(H5Dget_space(d.id()), "get a dataspace"), H5Sclose);
+  H5Sselect_hyperslab(fspace.id(), H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr);
+  Handle mspace(check(H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr), "create a dataspace"), H5Sclose);
+  if (H5Dwrite(d.id(), memType(type), mspace.id(), fspace.id(), H5P_DEFAULT, data) < 0)
+    throw std::runtime_error("HDF5: cannot write rows of " + name);
+}
+
+void writeStringRows(hid_t parent, const std::string& name, hsize_t row0, const std::vector<std::string>& values) {
+  if (values.empty()) return;
+  Handle d = openDataset(parent, name);
+  const hsize_t start = row0, cnt = values.size();
+  Handle fspace(check(H5Dget_space(d.id()), "get a dataspace"), H5Sclose);
+  H5Sselect_hyperslab(fspace.id(), H5S_SELECT_SET, &start, nullptr, &cnt, nullptr);
+  Handle mspace(check(H5Screate_simple(1, &cnt, nullptr), "create a dataspace"), H5Sclose);
+  Handle type = stringType();
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  if (H5Dwrite(d.id(), type.id(), mspace.id(), fspace.id(), H5P_DEFAULT, ptrs.data()) < 0)
+    throw std::runtime_error("HDF5: cannot write rows of " + name);
+}
+
+namespace {
+constexpr int kDeflateLevel = 4;
+std::vector<hsize_t> trajectoryChunk(const std::vector<hsize_t>& dims) {
+  std::vector<hsize_t> chunk = dims;
+  chunk[0] = std::min<hsize_t>(dims[0], 4096);
+  return chunk;
+}
+}  // namespace
+
+void writeCompressedDoubles(hid_t parent, const std::string& name, const std::vector<hsize_t>& dims, const double* data,
+                            const std::string& units) {
+  Handle space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), "create a dataspace"), H5Sclose);
+  Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
+  H5Pset_obj_track_times(dcpl.id(), false);
+  if (count(dims) > 0) {
+    const std::vector<hsize_t> chunk = trajectoryChunk(dims);
+    H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data());
+    H5Pset_shuffle(dcpl.id());
+    H5Pset_filter(dcpl.id(), H5Z_FILTER_DEFLATE, H5Z_FLAG_OPTIONAL, 1, std::vector<unsigned>{kDeflateLevel}.data());
+  }
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
+                    "create dataset " + name),
+              H5Dclose);
+  if (count(dims) > 0 && H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+    throw std::runtime_error("HDF5: cannot write dataset " + name);
+  writeStringAttribute(dset.id(), "units", units);
+}
+
+PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
+                                    const std::string& units) {
+  PackedDataset p;
+  p.path = path;
+  p.dims = dims;
+  p.units = units;
+  if (count(dims) == 0) return p;
+  p.chunk = trajectoryChunk(dims);
+  hsize_t row = 1;  // elements per row
+  for (std::size_t k = 1; k < dims.size(); ++k) row *= dims[k];
+  const hsize_t chunk_rows = p.chunk[0], chunk_elems = chunk_rows * row;
+  std::vector<double> block(chunk_elems);
+  std::vector<unsigned char> shuffled(chunk_elems * 8);
+  for (hsize_t r0 = 0; r0 < dims[0]; r0 += chunk_rows) {
+    // An edge chunk is stored whole: the rows past the end are zero.
+    const hsize_t n = std::min(chunk_rows, dims[0] - r0) * row;
+    std::fill(block.begin(), block.end(), 0.0);
+    std::copy(data + r0 * row, data + r0 * row + n, block.begin());
+    // H5Z shuffle: byte j of element i goes to j * n_elements + i.
+    const auto* bytes = reinterpret_cast<const unsigned char*>(block.data());
+    for (hsize_t i = 0; i < chunk_elems; ++i)
+      for (hsize_t j = 0; j < 8; ++j) shuffled[j * chunk_elems + i] = bytes[i * 8 + j];
+    uLongf size = compressBound(static_cast<uLong>(shuffled.size()));
+    std::vector<unsigned char> z(size);
+    if (compress2(z.data(), &size, shuffled.data(), static_cast<uLong>(shuffled.size()), kDeflateLevel) != Z_OK)
+      throw std::runtime_error("zlib: cannot compress a chunk of " + path);
+    std::vector<hsize_t> off(dims.size(), 0);
+    off[0] = r0;
+    p.offsets.push_back(off);
+    if (size < shuffled.size()) {
+      z.resize(size);
+      p.chunks.push_back(std::move(z));
+      p.masks.push_back(0);
+    } else {  // deflate skipped for this chunk (filter 1 of the pipeline): as HDF5 does with an optional filter
+      p.chunks.push_back(shuffled);
+      p.masks.push_back(2);
+    }
+  }
+  return p;
+}
+
+void writePacked(hid_t parent, const PackedDataset& p) {
+  const std::size_t slash = p.path.rfind('/');
+  Handle group;
+  hid_t at = parent;
+  if (slash != std::string::npos) {
+    group = makeGroup(parent, p.path.substr(0, slash));
+    at = group.id();
+  }
+  const std::string name = slash == std::string::npos ? p.path : p.path.substr(slash + 1);
+  Handle space(check(H5Screate_simple(static_cast<int>(p.dims.size()), p.dims.data(), nullptr), "create a dataspace"), H5Sclose);
+  Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
+  H5Pset_obj_track_times(dcpl.id(), false);
+  if (!p.chunk.empty()) {
+    H5Pset_chunk(dcpl.id(), static_cast<int>(p.chunk.size()), p.chunk.data());
+    H5Pset_shuffle(dcpl.id());
+    H5Pset_filter(dcpl.id(), H5Z_FILTER_DEFLATE, H5Z_FLAG_OPTIONAL, 1, std::vector<unsigned>{kDeflateLevel}.data());
+  }
+  Handle dset(check(H5Dcreate2(at, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
+                    "create dataset " + p.path),
+              H5Dclose);
+  for (std::size_t c = 0; c < p.chunks.size(); ++c)
+    if (H5Dwrite_chunk(dset.id(), H5P_DEFAULT, p.masks[c], p.offsets[c].data(), p.chunks[c].size(), p.chunks[c].data()) < 0)
+      throw std::runtime_error("HDF5: cannot write a chunk of " + p.path);
+  writeStringAttribute(dset.id(), "units", p.units);
+}
+
+Handle makeFileAccess() {
+  Handle fapl(check(H5Pcreate(H5P_FILE_ACCESS), "create file-access properties"), H5Pclose);
+  H5AC_cache_config_t mdc;
+  mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  H5Pget_mdc_config(fapl.id(), &mdc);
+  // No metadata reaches the file between two flushes: a fixed-size cache that never evicts (it grows
+  // while a batch is written; the writer closes and reopens the file after each batch to empty it).
+  mdc.set_initial_size = true;
+  mdc.initial_size = 32 * 1024 * 1024;
+  mdc.max_size = std::max<std::size_t>(mdc.max_size, mdc.initial_size);
+  mdc.min_size = std::min<std::size_t>(mdc.min_size, mdc.initial_size);
+  mdc.incr_mode = H5C_incr__off;
+  mdc.flash_incr_mode = H5C_flash_incr__off;
+  mdc.decr_mode = H5C_decr__off;
+  mdc.evictions_enabled = false;
+  if (H5Pset_mdc_config(fapl.id(), &mdc) < 0) throw std::runtime_error("HDF5: cannot configure the metadata cache");
+  return fapl;
+}
+
+Handle makeFileCreate() {
+  Handle fcpl(check(H5Pcreate(H5P_FILE_CREATE), "create file-creation properties"), H5Pclose);
+  // Space is never reused: what the last flush left on disk is never overwritten by a later allocation.
+  if (H5Pset_file_space_strategy(fcpl.id(), H5F_FSPACE_STRATEGY_AGGR, false, 1) < 0)
+    throw std::runtime_error("HDF5: cannot set the file-space strategy");
+  return fcpl;
+}
+
+AtomicFile::AtomicFile(const std::string& path) : path_(path), partial_(path + ".partial") {
+  file_ = Handle(check(H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + partial_), H5Fclose);
+}
+
+AtomicFile::~AtomicFile() {
+  if (!committed_) {
+    file_ = Handle();
+    std::remove(partial_.c_str());
+  }
+}
+
+void AtomicFile::commit() {
+  if (H5Fflush(file_.id(), H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("HDF5: cannot flush " + partial_);
+  file_ = Handle();
+  if (std::rename(partial_.c_str(), path_.c_str()) != 0) throw std::runtime_error("cannot rename " + partial_ + " to " + path_);
+  committed_ = true;
+}
+
+}  // namespace ppsim::h5

@@ -1,0 +1,339 @@
+// Events (§IV): trigger instants located inside the step, against closed forms; actions (cut, end);
+// the key times a run reports. Models come from config strings, so the [[event]] loader is exercised too.
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/config/config.hpp"
+#include "core/parachute.hpp"
+#include "core/run.hpp"
+#include "core/simulator.hpp"
+
+namespace ppsim {
+namespace {
+
+constexpr double kG = 9.80665;
+
+// A point mass dropped from rest at 100 m in vacuum (no drag).
+std::string freeFall(const std::string& integrator, double step, const std::string& events) {
+  return R"(
+[simulation]
+end_time = 10.0
+step = )" + std::to_string(step) + R"(
+output_interval = 0.01
+integrator = ")" + integrator + "\"\n" + (integrator == "dopri5" ? "rtol = 1e-10\natol = 1e-12\nmax_step = 0.05\n" : "") + R"(
+
+[[virtual_body]]
+name = "mass"
+type = "cartesian"
+
+[[body]]
+name = "mass"
+virtual_body = "mass"
+mass = 2.0
+position = [0.0, 100.0, 0.0]
+)" + events;
+}
+
+const char* kFallEvents = R"(
+[[event]]
+name = "half_way"
+trigger = "altitude"
+body = "mass"
+altitude = 50.0
+
+[[event]]
+name = "a_bit_later"
+trigger = "after"
+after = "half_way"
+delay = 0.1234
+
+[[event]]
+name = "clock"
+trigger = "time"
+time = 1.23456
+
+[[event]]
+name = "landing"
+trigger = "ground_contact"
+body = "mass"
+height = 0.5
+end = true
+)";
+
+const KeyTime* find(const std::vector<KeyTime>& kts, const std::string& name) {
+  for (const auto& k : kts)
+    if (k.name == name) return &k;
+  return nullptr;
+}
+
+class FreeFallEvents : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FreeFallEvents, FireAtTheClosedFormInstantsAndLandingEndsTheRun) {
+  const LoadedModel lm = loadModelString(freeFall(GetParam(), 1e-2, kFallEvents));
+  const RunOutcome out = simulate(lm);
+  ASSERT_TRUE(out.ok) << out.reason;
+  ASSERT_EQ(out.key_times.size(), 4u);
+  const double t_half = std::sqrt(2.0 * 50.0 / kG), t_land = std::sqrt(2.0 * 99.5 / kG);
+  // y(t) is a parabola: rk4 integrates it exactly and its Hermite interpolant is exact too, so the error
+  // is the root finder's.
+  EXPECT_NEAR(find(out.key_times, "half_way")->time, t_half, 1e-10);
+  EXPECT_NEAR(find(out.key_times, "a_bit_later")->time, t_half + 0.1234, 1e-10);
+  EXPECT_NEAR(find(out.key_times, "clock")->time, 1.23456, 1e-14);
+  const KeyTime& land = *find(out.key_times, "landing");
+  EXPECT_NEAR(land.time, t_land, 1e-10);
+  EXPECT_NEAR(land.position.y(), 0.5, 1e-9);
+  EXPECT_NEAR(land.velocity.y(), -kG * t_land, 1e-8);
+  // Firing order is time order; the run ends at the landing and its last row is the landing.
+  for (std::size_t i = 1; i < out.key_times.size(); ++i) EXPECT_LE(out.key_times[i - 1].time, out.key_times[i].time);
+  EXPECT_NEAR(out.end_time, t_land, 1e-10);
+  const Trajectory& tr = out.trajectory;
+  ASSERT_GT(tr.rows(), 2u);
+  EXPECT_NEAR(tr.at(tr.rows() - 1, 0), t_land, 1e-10);
+  EXPECT_NEAR(tr.at(tr.rows() - 1, static_cast<std::size_t>(tr.column("mass.y"))), 0.5, 1e-9);
+  std::printf("[measured] %s: |t_half error| = %.2e s, |t_land error| = %.2e s, |v_impact error| = %.2e m/s\n",
+              GetParam().c_str(), std::abs(find(out.key_times, "half_way")->time - t_half), std::abs(land.time - t_land),
+              std::abs(land.velocity.y() + kG * t_land));
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, FreeFallEvents, ::testing::Values("rk4", "dopri5"));
+
+TEST(Events, ATriggerMetAtTheStartFiresAtTheStart) {
+  const LoadedModel lm = loadModelString(freeFall("rk4", 1e-3, R"(
+[[event]]
+name = "below_200"
+trigger = "altitude"
+body = "mass"
+altitude = 200.0
+
+[[event]]
+name = "stop"
+trigger = "after"
+after = "below_200"
+end = true
+)"));
+  const RunOutcome out = simulate(lm);
+  ASSERT_EQ(out.key_times.size(), 2u);
+  EXPECT_EQ(out.key_times[0].time, 0.0);
+  EXPECT_EQ(out.key_times[1].name, "stop");
+  EXPECT_EQ(out.end_time, 0.0);  // "after" with no delay fires at the same instant, and ends the run
+}
+
+// A 10 kg mass in zero gravity moving at 10 m/s away from a ground anchor on a slack tension-only line
+// (5 m, k = 1e4 N/m). It reaches the end at t = 0.5 s, then the line stretches as x = L + (v/ω) sin ωτ:
+// the tension k(v/ω) sin ωτ peaks at v√(km); once it is slack again the mass flies back at v.
+std::string snatch(const std::string& integrator, double step, const std::string& events) {
+  return R"(
+[simulation]
+end_time = 0.8
+step = )" + std::to_string(step) + R"(
+integrator = ")" + integrator + "\"\n" + (integrator == "dopri5" ? "rtol = 1e-11\natol = 1e-13\nmax_step = 0.01\n" : "") + R"(
+
+[environment]
+gravity = [0.0, 0.0, 0.0]
+
+[[virtual_body]]
+name = "mass"
+type = "cartesian"
+
+[[body]]
+name = "mass"
+virtual_body = "mass"
+mass = 10.0
+position = [0.0, 0.0, 0.0]
+velocity = [10.0, 0.0, 0.0]
+
+[[line]]
+name = "tether"
+from = { ground = [0.0, 0.0, 0.0] }
+to = { body = "mass" }
+stiffness = 1.0e4
+length = 5.0
+)" + events;
+}
+
+constexpr double kV = 10.0, kM = 10.0, kK = 1.0e4, kL = 5.0;
+const double kOmega = std::sqrt(kK / kM);
+
+const char* kSnatchEvents = R"(
+[[event]]
+name = "stretch"
+trigger = "line_stretch"
+line = "tether"
+
+[[event]]
+name = "near_peak"
+trigger = "line_force"
+line = "tether"
+force = 3130.0
+
+[[event]]
+name = "slowed"
+trigger = "speed"
+body = "mass"
+speed = 5.0
+direction = "below"
+)";
+
+struct SnatchCase {
+  std::string integrator;
+  double step;
+};
+class SnatchEvents : public ::testing::TestWithParam<SnatchCase> {};
+
+TEST_P(SnatchEvents, StretchForceAndSpeedTriggersMatchTheClosedForm) {
+  const LoadedModel lm = loadModelString(snatch(GetParam().integrator, GetParam().step, kSnatchEvents));
+  const RunOutcome out = simulate(lm);
+  ASSERT_TRUE(out.ok) << out.reason;
+  ASSERT_EQ(out.key_times.size(), 3u);
+  const double t_s = kL / kV;
+  const double peak = kV * std::sqrt(kK * kM);  // the closed form of issue 3 §7
+  const double t_force = t_s + std::asin(3130.0 / peak) / kOmega;
+  const double t_slow = t_s + std::acos(0.5) / kOmega;  // v cos ωτ = v/2
+  const double e1 = std::abs(find(out.key_times, "stretch")->time - t_s);
+  const double e2 = std::abs(find(out.key_times, "near_peak")->time - t_force);
+  const double e3 = std::abs(find(out.key_times, "slowed")->time - t_slow);
+  std::printf("[measured] %s h=%g: key-time errors stretch %.2e, line force %.2e, speed %.2e s\n",
+              GetParam().integrator.c_str(), GetParam().step, e1, e2, e3);
+  EXPECT_LT(e1, 1e-9);
+  EXPECT_LT(e2, 1e-7);
+  EXPECT_LT(e3, 1e-7);
+  // The tension peaks at v√(km): sampled finely around the peak from the trajectory.
+  double fmax = 0.0;
+  for (std::size_t r = 0; r < out.trajectory.rows(); ++r)
+    fmax = std::max(fmax, out.trajectory.at(r, static_cast<std::size_t>(out.trajectory.column("tether.tension"))));
+  EXPECT_LT(fmax, peak * (1.0 + 1e-6));
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, SnatchEvents,
+                         ::testing::Values(SnatchCase{"rk4", 1e-4}, SnatchCase{"rk4", 1e-3}, SnatchCase{"dopri5", 1e-4}),
+                         [](const ::testing::TestParamInfo<SnatchCase>& p) {
+                           return p.param.integrator + (p.param.step < 5e-4 ? "_fine" : "_coarse");
+                         });
+
+TEST(Events, CuttingTheLineAtItsForceLetsTheMassFlyOnAtItsVelocity) {
+  // Cut at 90 % of the peak tension: the mass then keeps x_c + v_c (t − t_c), with x_c, v_c from the
+  // closed-form stretch.
+  for (const std::string integ : {"rk4", "dopri5"}) {
+    const LoadedModel lm = loadModelString(snatch(integ, 1e-4, R"(
+[[event]]
+name = "cut"
+trigger = "line_force"
+line = "tether"
+force = 2846.05
+cut = ["tether"]
+)"));
+    const RunOutcome out = simulate(lm);
+    ASSERT_TRUE(out.ok) << out.reason;
+    ASSERT_EQ(out.key_times.size(), 1u);
+    const double peak = kV * std::sqrt(kK * kM);
+    const double tau = std::asin(2846.05 / peak) / kOmega;
+    const double t_c = kL / kV + tau;
+    const double x_c = kL + kV / kOmega * std::sin(kOmega * tau), v_c = kV * std::cos(kOmega * tau);
+    EXPECT_NEAR(out.key_times[0].time, t_c, 1e-8);
+    const Trajectory& tr = out.trajectory;
+    const std::size_t last = tr.rows() - 1;
+    const double t_end = tr.at(last, 0);
+    EXPECT_NEAR(t_end, 0.8, 1e-12);
+    const double x_expect = x_c + v_c * (t_end - t_c);
+    const double x = tr.at(last, static_cast<std::size_t>(tr.column("mass.x")));
+    std::printf("[measured] %s: cut at %.9f s (closed form %.9f), final x error %.2e m, tension after cut %g N\n",
+                integ.c_str(), out.key_times[0].time, t_c, std::abs(x - x_expect),
+                tr.at(last, static_cast<std::size_t>(tr.column("tether.tension"))));
+    EXPECT_NEAR(x, x_expect, 1e-6);
+    EXPECT_EQ(tr.at(last, static_cast<std::size_t>(tr.column("tether.tension"))), 0.0);
+    EXPECT_NEAR(tr.at(last, static_cast<std::size_t>(tr.column("mass.vx"))), v_c, 1e-6);
+  }
+}
+
+TEST(Events, Rk4AndDopri5KeyTimesAgreeWithinAMillisecond) {
+  const RunOutcome a = simulate(loadModelString(snatch("rk4", 1e-4, kSnatchEvents)));
+  const RunOutcome b = simulate(loadModelString(snatch("dopri5", 1e-4, kSnatchEvents)));
+  ASSERT_EQ(a.key_times.size(), b.key_times.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.key_times.size(); ++i) {
+    EXPECT_EQ(a.key_times[i].name, b.key_times[i].name);
+    worst = std::max(worst, std::abs(a.key_times[i].time - b.key_times[i].time));
+  }
+  std::printf("[measured] rk4 (h = 1e-4) vs dopri5 (rtol 1e-11): largest key-time difference %.2e s; steps %ld vs %ld\n",
+              worst, a.steps, b.steps);
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(Events, AWallTimeLimitFailsTheRunWithItsReason) {
+  RunLimits lim;
+  lim.wall_time = 0.0;
+  const RunOutcome out = simulate(loadModelString(snatch("rk4", 1e-5, "")), lim);
+  EXPECT_FALSE(out.ok);
+  EXPECT_NE(out.reason.find("wall-time limit"), std::string::npos) << out.reason;
+  EXPECT_LT(out.end_time, 0.8);
+}
+
+}  // namespace
+}  // namespace ppsim
+
+namespace ppsim {
+namespace {
+
+std::string readExample(const std::string& name) {
+  std::ifstream in(std::string(PPSIM_SOURCE_DIR) + "/configs/examples/" + name);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Events, StartInflationByAnEventEqualsTheScheduledStartAndInflationCompleteFiresAtItsEnd) {
+  // configs/examples/parachute_drop.toml starts inflation at 1 s by its schedule (inflation_start); the
+  // same model with the start made by a time event instead must give the same motion, and its
+  // inflation_complete key time must be the end of filling the scheduled run computes.
+  const std::string scheduled = readExample("parachute_drop.toml");
+  std::string evented = scheduled;
+  const std::string key = "inflation_start = 1.0";
+  const auto at = evented.find(key);
+  ASSERT_NE(at, std::string::npos);
+  evented.erase(at, evented.find('\n', at) - at);
+  evented += R"(
+[[event]]
+name = "open"
+trigger = "time"
+time = 1.0
+start_inflation = ["main"]
+
+[[event]]
+name = "main_full"
+trigger = "inflation_complete"
+parachute = "main"
+)";
+  const LoadedModel a = loadModelString(scheduled, "parachute_drop.toml");
+  const LoadedModel b = loadModelString(evented, "evented.toml");
+  Simulator sa(a.model, a.settings, a.initial_state);
+  Trajectory ta;
+  sa.run(&ta);
+  const RunOutcome ob = simulate(b);
+  ASSERT_TRUE(ob.ok) << ob.reason;
+  ASSERT_EQ(ob.key_times.size(), 2u);
+  EXPECT_EQ(ob.key_times[0].time, 1.0);
+  const double t_full = findInflationCompleteTime(a.model, sa.state(), 0);
+  EXPECT_GT(t_full, 1.5);
+  EXPECT_NEAR(ob.key_times[1].time, t_full, 1e-9);
+  const Trajectory& tb = ob.trajectory;
+  ASSERT_EQ(ta.rows(), tb.rows());
+  // Up to the end of filling the runs are the same computation. There the inflation thrust stops at once:
+  // the evented run ends a step on that instant (a time-like trigger), the scheduled one steps across the
+  // jump, which costs it O(h) afterwards.
+  double worst = 0.0, after = 0.0;
+  const auto cy = static_cast<std::size_t>(ta.column("payload.vy"));
+  for (std::size_t r = 0; r < ta.rows(); ++r) {
+    const double d = std::abs(ta.at(r, cy) - tb.at(r, cy));
+    (ta.at(r, 0) < t_full ? worst : after) = std::max(ta.at(r, 0) < t_full ? worst : after, d);
+  }
+  std::printf("[measured] scheduled vs evented inflation start: largest payload vy difference %.2e m/s before full "
+              "inflation at %.6f s, %.2e after\n", worst, ob.key_times[1].time, after);
+  EXPECT_LT(worst, 1e-9);
+}
+
+}  // namespace
+}  // namespace ppsim
