@@ -18,6 +18,7 @@
 #include "montecarlo/study.hpp"
 #include "montecarlo/study_file.hpp"
 #include "tests/support/study_compare.hpp"
+#include "tests/support/study_run.hpp"
 
 using namespace ppsim;
 using ppsim::test::OpenFile;
@@ -43,6 +44,7 @@ StudyOptions quietOptions(const std::string& out, int threads) {
   o.progress = false;
   o.keep_trajectories = 5;
   o.flush_seconds = 0.0;  // a batch after every run: the most flushing the writer can do
+  o.finish_step = test::statisticsStep();
   return o;
 }
 
@@ -131,7 +133,10 @@ TEST(Study, LhsAndSobolStudiesReplayTooAndKeepTheirStratification) {
 TEST(Study, FailuresAreRecordedWithTheirReasonAndTheStudyGoesOn) {
   const StudyDefinition def = makeStudy(kMc + "spring_rk4.toml", kMc + "diverge.disp.toml", 3, 40);
   const std::string f = tmp("s.h5");
-  const StudyReport rep = runStudy(def, quietOptions(f, 2));
+  analysis::StudyStatistics statistics;
+  StudyOptions o = quietOptions(f, 2);
+  o.finish_step = test::statisticsStep(&statistics);
+  const StudyReport rep = runStudy(def, o);
   EXPECT_EQ(rep.ok + rep.failed, 40u);
   EXPECT_FALSE(rep.interrupted);
   OpenFile file(f);
@@ -158,9 +163,9 @@ TEST(Study, FailuresAreRecordedWithTheirReasonAndTheStudyGoesOn) {
   EXPECT_GT(diverged, 0u);
   EXPECT_GT(rejected, 0u);
   EXPECT_EQ(rep.failed, diverged + rejected);
-  EXPECT_EQ(rep.statistics.ok, rep.ok);
+  EXPECT_EQ(statistics.ok, rep.ok);
   // The statistics are over the ok runs only.
-  for (const auto& c : rep.statistics.outputs) EXPECT_EQ(c.summary.moments.n, rep.ok) << c.name;
+  for (const auto& c : statistics.outputs) EXPECT_EQ(c.summary.moments.n, rep.ok) << c.name;
   RecordProperty("diverged", static_cast<int>(diverged));
   RecordProperty("rejected", static_cast<int>(rejected));
 }
@@ -411,6 +416,8 @@ TEST(Study, ARunPastItsWallTimeLimitFailsAndTheStudyStillFinishes) {
   const std::string f = tmp("s.h5");
   StudyOptions o = quietOptions(f, 2);
   o.wall_limit = 1e-9;
+  analysis::StudyStatistics statistics;
+  o.finish_step = test::statisticsStep(&statistics);
   const StudyReport rep = runStudy(def, o);
   EXPECT_EQ(rep.failed, 6u);
   ASSERT_EQ(rep.failures.size(), 1u);
@@ -421,7 +428,7 @@ TEST(Study, ARunPastItsWallTimeLimitFailsAndTheStudyStillFinishes) {
   for (double t : end) EXPECT_LT(t, 1.5);  // stopped early
   h5::Handle meta = h5::openGroup(file.id(), "meta");
   EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
-  EXPECT_EQ(rep.statistics.ok, 0u);
+  EXPECT_EQ(statistics.ok, 0u);
 }
 
 TEST(Study, ARunThatReachesEndTimeBeforeItsEndEventFailsItsSimulatedTimeLimit) {

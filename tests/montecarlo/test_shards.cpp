@@ -17,6 +17,7 @@
 #include "montecarlo/study.hpp"
 #include "montecarlo/study_file.hpp"
 #include "tests/support/study_compare.hpp"
+#include "tests/support/study_run.hpp"
 
 using namespace ppsim;
 using ppsim::test::OpenFile;
@@ -45,6 +46,7 @@ StudyOptions options(const std::string& out, std::size_t shard = 0, std::size_t 
   o.flush_seconds = 0.0;
   o.shard = shard;
   o.shards = shards;
+  o.finish_step = test::statisticsStep();
   return o;
 }
 
@@ -148,7 +150,10 @@ TEST(RunCodec, ATruncatedOrCorruptMessageThrows) {
 TEST(Shard, AShardRunsOnlyItsRunsAndIsMarked) {
   const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 9, 11);
   const std::string f = tmp("s.h5");
-  const StudyReport rep = runStudy(def, options(f, 2, 3));
+  analysis::StudyStatistics statistics;
+  StudyOptions o = options(f, 2, 3);
+  o.finish_step = test::statisticsStep(&statistics);
+  const StudyReport rep = runStudy(def, o);
   EXPECT_EQ(rep.shard_runs, 4u);  // 1, 4, 7, 10
   EXPECT_EQ(rep.ok, 4u);
   OpenFile file(f);
@@ -159,8 +164,8 @@ TEST(Shard, AShardRunsOnlyItsRunsAndIsMarked) {
   EXPECT_EQ(h5::readU64Attribute(meta.id(), "shard_index"), 2u);
   EXPECT_EQ(h5::readU64Attribute(meta.id(), "shard_count"), 3u);
   EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
-  EXPECT_EQ(rep.statistics.ok, 4u);
-  EXPECT_EQ(rep.statistics.not_run, 7u);
+  EXPECT_EQ(statistics.ok, 4u);
+  EXPECT_EQ(statistics.not_run, 7u);
   // Every row the shard holds equals the row of the whole study.
   const std::string whole = tmp("whole.h5");
   (void)runStudy(def, options(whole));
