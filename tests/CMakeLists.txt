@@ -6,15 +6,19 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   add_compile_options(-Wno-array-bounds)
 endif()
 
-# The validation data nobody here wrote lives beside the repository: ../shared/validation.
-get_filename_component(PPSIM_VALIDATION_DIR "${PROJECT_SOURCE_DIR}/../shared/validation" ABSOLUTE)
+# The validation data nobody here wrote (MSC ADAMS, NASA NESC): the files the tests read, copied into
+# tests/data/validation/ (provenance: adams/README.md and nesc/README.md there). A clone is self-contained.
+set(PPSIM_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/tests/data/validation")
+# A corrupted copy fails the suite: the files must be the bytes upstream published (SHA256SUMS there).
+add_test(NAME ValidationData.Sha256sums COMMAND sha256sum --check --strict SHA256SUMS
+         WORKING_DIRECTORY ${PPSIM_TEST_DATA_DIR})
 
 add_library(ppsim_test_support STATIC support/models.cpp support/newton_euler.cpp support/builders.cpp)
 # OpenMP for all: the tests of montecarlo/ compile with it, and one precompiled header needs one set of flags.
 target_link_libraries(ppsim_test_support PUBLIC ppsim::core GTest::gtest OpenMP::OpenMP_CXX)
 target_compile_definitions(ppsim_test_support PUBLIC
   PPSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PPSIM_VALIDATION_DIR="${PPSIM_VALIDATION_DIR}"
+  PPSIM_TEST_DATA_DIR="${PPSIM_TEST_DATA_DIR}"
   PPSIM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 # One precompiled header for every test: GoogleTest, GoogleMock, Eigen and toml++ cost 5-8 s of parsing in

@@ -187,33 +187,40 @@ struct NescRow {
   double altitude_ft = 0, gravity_ft_s2 = 0, sound_ft_s = 0, density_slug_ft3 = 0, pressure_psf = 0,
          temperature_R = 0;
 };
-NescRow readNescFirstRow(const std::string& path) {
+// The file is one of tests/data/validation/nesc (provenance: its README.md). A file that cannot be read, or lacks a
+// column, is a fatal failure naming it: call under ASSERT_NO_FATAL_FAILURE.
+void readNescFirstRow(const std::string& rel, NescRow& out) {
+  const std::string path = std::string(PPSIM_TEST_DATA_DIR) + "/" + rel;
   std::ifstream f(path);
-  if (!f) throw std::runtime_error("cannot read " + path);
+  ASSERT_TRUE(f.good()) << "validation data " << path << ": cannot open";
   std::string header, row;
   std::getline(f, header);
   std::getline(f, row);
   const auto split = [](const std::string& s) {
-    std::vector<std::string> out;
+    std::vector<std::string> cells;
     std::stringstream ss(s);
-    for (std::string cell; std::getline(ss, cell, ',');) out.push_back(cell);
-    return out;
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    return cells;
   };
   const auto names = split(header), values = split(row);
-  const auto get = [&](const std::string& name) {
+  ASSERT_EQ(values.size(), names.size()) << "validation data " << path << ": no first row of " << names.size() << " cells";
+  const std::pair<const char*, double*> columns[] = {
+      {"altitudeMsl_ft", &out.altitude_ft},           {"localGravity_ft_s2", &out.gravity_ft_s2},
+      {"speedOfSound_ft_s", &out.sound_ft_s},         {"airDensity_slug_ft3", &out.density_slug_ft3},
+      {"ambientPressure_lbf_ft2", &out.pressure_psf}, {"ambientTemperature_dgR", &out.temperature_R}};
+  for (const auto& [name, value] : columns) {
     const auto it = std::find(names.begin(), names.end(), name);
-    if (it == names.end()) throw std::runtime_error(path + ": no column " + name);
-    return std::stod(values.at(static_cast<std::size_t>(it - names.begin())));
-  };
-  return {get("altitudeMsl_ft"),    get("localGravity_ft_s2"),    get("speedOfSound_ft_s"),
-          get("airDensity_slug_ft3"), get("ambientPressure_lbf_ft2"), get("ambientTemperature_dgR")};
+    ASSERT_NE(it, names.end()) << "validation data " << path << ": no column " << name;
+    *value = std::stod(values[static_cast<std::size_t>(it - names.begin())]);
+  }
 }
 
 TEST(Us1976, MatchesNescCase4InitialAtmosphere) {
   for (const char* sim : {"04", "05", "06"}) {
     SCOPED_TRACE(std::string("sim ") + sim);
-    const NescRow r = readNescFirstRow(std::string(PPSIM_VALIDATION_DIR) +
-                                       "/nesc/Atmos_04_DroppedSphereRoundNonRotation/Atmos_04_sim_" + sim + ".csv");
+    NescRow r;
+    ASSERT_NO_FATAL_FAILURE(
+        readNescFirstRow(std::string("nesc/Atmos_04_DroppedSphereRoundNonRotation/Atmos_04_sim_") + sim + ".csv", r));
     const AtmosphereState s = findUs1976(r.altitude_ft * kFt);
     EXPECT_LE(relErr(s.temperature, r.temperature_R * kRankine), kTableTol);
     EXPECT_LE(relErr(s.pressure, r.pressure_psf * kLbf / (kFt * kFt)), kTableTol);
@@ -313,8 +320,9 @@ TEST(Gravity, NescCase4InitialGravity) {
   EXPECT_NEAR(-g.at(Vector3d(0, h, 0), h).y(), want, kSameFormulaTol * want);
   constexpr double kNescGravityTol = 1e-9;  // the tools print 12 digits and agree to 1e-12
   for (const char* sim : {"04", "05", "06"}) {
-    const NescRow r = readNescFirstRow(std::string(PPSIM_VALIDATION_DIR) +
-                                       "/nesc/Atmos_04_DroppedSphereRoundNonRotation/Atmos_04_sim_" + sim + ".csv");
+    NescRow r;
+    ASSERT_NO_FATAL_FAILURE(
+        readNescFirstRow(std::string("nesc/Atmos_04_DroppedSphereRoundNonRotation/Atmos_04_sim_") + sim + ".csv", r));
     ASSERT_DOUBLE_EQ(r.altitude_ft, 30000.0);
     const double e = relErr(-g.at(Vector3d(0, h, 0), h).y(), r.gravity_ft_s2 * kFt);
     EXPECT_LE(e, kNescGravityTol) << "sim " << sim;

@@ -2,8 +2,9 @@
 //  - the paper's example A (§V.A, Table 3) against an independent event-located Cartesian solution made here;
 //  - MSC ADAMS results shipped by Project Chrono (elastic, rigid and compound pendulums);
 //  - NASA NESC 6-DOF check case 2 (torque-free tumbling brick), against the tools NASA compared.
-// The external data are read from PPSIM_VALIDATION_DIR (= shared/validation beside the repository); see the
-// README.md files there for their provenance, and configs/validation/README.md for the modelling choices.
+// The external data are read from PPSIM_TEST_DATA_DIR (= tests/data/validation, the files these tests use, copied
+// byte for byte); see adams/README.md and nesc/README.md there for their provenance, and configs/validation/README.md
+// for the modelling choices. A data file that cannot be read is a fatal failure naming it, and the test returns.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,7 +31,13 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kG0 = 9.80665;  // standard gravity [m/s^2], the value of every ADAMS deck (ACCGRAV)
 
 std::string configPath(const std::string& name) { return std::string(PPSIM_SOURCE_DIR) + "/configs/validation/" + name; }
-std::string dataPath(const std::string& rel) { return std::string(PPSIM_VALIDATION_DIR) + "/" + rel; }
+std::string dataPath(const std::string& rel) { return std::string(PPSIM_TEST_DATA_DIR) + "/" + rel; }
+
+// A fatal failure of the running test, naming the data file. The readers below return an empty table after it, and
+// every test that reads one returns (`if (HasFatalFailure()) return;`) before indexing it.
+void failData(const std::string& rel, const std::string& why) {
+  FAIL() << "validation data " << dataPath(rel) << ": " << why;
+}
 
 // A table of numbers with named columns.
 struct Table {
@@ -45,9 +52,13 @@ struct Table {
 };
 
 // ADAMS request output as Chrono ships it: '#' comment lines, a header line, then whitespace-separated rows.
+// A table it returns has at least one row and the Time column plus three (Quat files: four).
 Table readAdams(const std::string& rel) {
   std::ifstream in(dataPath(rel));
-  EXPECT_TRUE(in.good()) << "cannot open " << dataPath(rel);
+  if (!in.good()) {
+    failData(rel, "cannot open");
+    return {};
+  }
   Table t;
   std::string line;
   while (std::getline(in, line)) {
@@ -61,13 +72,22 @@ Table readAdams(const std::string& rel) {
     for (double v; ls >> v;) r.push_back(v);
     if (r.size() == t.names.size()) t.rows.push_back(r);
   }
+  if (t.names.size() < 4 || t.rows.empty()) {
+    failData(rel, "no ADAMS header of four or more columns, or no rows: " + std::to_string(t.names.size()) + " columns, " +
+                      std::to_string(t.rows.size()) + " rows");
+    return {};
+  }
   return t;
 }
 
 // A CSV file with a header row (the NESC check-case files).
+// A table it returns has at least one row; the callers check the columns they use.
 Table readCsv(const std::string& rel) {
   std::ifstream in(dataPath(rel));
-  EXPECT_TRUE(in.good()) << "cannot open " << dataPath(rel);
+  if (!in.good()) {
+    failData(rel, "cannot open");
+    return {};
+  }
   Table t;
   std::string line;
   while (std::getline(in, line)) {
@@ -81,6 +101,10 @@ Table readCsv(const std::string& rel) {
     std::vector<double> r;
     for (const auto& c : cells) r.push_back(std::stod(c));
     if (r.size() == t.names.size()) t.rows.push_back(r);
+  }
+  if (t.names.empty() || t.rows.empty()) {
+    failData(rel, "no header or no rows");
+    return {};
   }
   return t;
 }
@@ -335,7 +359,7 @@ Deviation compareAdams(const std::vector<Sample>& run, const Table& adams, F f) 
 // Three rounded components: |Δ| ≤ √3 · 5e-7 ≈ 8.7e-7 in [1, 10).
 // TranSpring_Case02 and Distance_Case01: positions (|p| ≤ 2.3 m) and velocities (≤ 6.0 m/s) are in [1, 10); ADAMS's
 // own error is below the print rounding (an independent DOP853 solution reproduces TranSpring to 5.0e-7 m,
-// shared/validation/adams/README.md), our RK4 error at h = 1e-4 s (ω ≤ 10 rad/s) is ~1e-10. 1e-6.
+// tests/data/validation/adams/README.md), our RK4 error at h = 1e-4 s (ω ≤ 10 rad/s) is ~1e-10. 1e-6.
 constexpr double kPrint7Tol = 1e-6;  // [m], [m/s]
 // The spring force reaches 27.4 N: rounded to ±5e-6 N per component, √3 · 5e-6 ≈ 8.7e-6 N. 2e-5 N.
 constexpr double kSpringForceTol = 2e-5;  // [N]
@@ -357,6 +381,7 @@ TEST(AdamsTranSpring, Case02ElasticPendulumOnCableVgc) {
   const Table pos = readAdams("adams/transpring_force/TranSpring_Case02_ADAMS_Pos.txt");
   const Table vel = readAdams("adams/transpring_force/TranSpring_Case02_ADAMS_Vel.txt");
   const Table frc = readAdams("adams/transpring_force/TranSpring_Case02_ADAMS_Rforce.txt");
+  if (HasFatalFailure()) return;
   // The spring must really push at some samples (README: 37 of 501), or two-sidedness is not tested.
   int compressed = 0;
   for (const Sample& s : run) compressed += s.tension < 0.0;
@@ -383,6 +408,8 @@ TEST(AdamsTranSpring, Case02ElasticPendulumOnCartesianVgcWithLine) {
   const Table vel = readAdams("adams/transpring_force/TranSpring_Case02_ADAMS_Vel.txt");
   const Table frc = readAdams("adams/transpring_force/TranSpring_Case02_ADAMS_Rforce.txt");
   const Table quat = readAdams("adams/transpring_force/TranSpring_Case02_ADAMS_Quat.txt");
+  if (HasFatalFailure()) return;
+  ASSERT_GE(quat.names.size(), 5u);  // Time, e0, e1, e2, e3
   const Deviation dp = compareAdams(run, pos, [](const Sample& s) { return s.p; });
   const Deviation dv = compareAdams(run, vel, [](const Sample& s) { return s.v; });
   const Deviation df = compareAdams(run, frc, [](const Sample& s) { return Vector3d(s.tension * s.p.normalized()); });
@@ -422,6 +449,7 @@ TEST(AdamsDistance, Case01RigidPendulumOnCableVgcWithLockedLength) {
   const Table pos = readAdams(stem + "_ADAMS_Pos.txt");
   const Table vel = readAdams(stem + "_ADAMS_Vel.txt");
   const Table frc = readAdams(stem + "_ADAMS_Rforce.txt");
+  if (HasFatalFailure()) return;
   const double m = lm.model.bodies[0].mass;
   const Deviation dp = compareAdams(run, pos, [](const Sample& s) { return s.p; });
   const Deviation dv = compareAdams(run, vel, [](const Sample& s) { return s.v; });
@@ -467,6 +495,7 @@ constexpr const char* kSphericalStem = "adams/spherical_joint/Spherical_Case01";
 
 TEST(AdamsRevolute, Case01CompoundPendulumOnCableVgcWithLockedLengthAndRoll) {
   const PendulumResult r = runCompoundPendulum("adams_revolute_case01.toml", kRevoluteStem);
+  if (HasFatalFailure()) return;
   const double force_tol = kAdamsAccelerationFactor * 1.0 * adamsRadialInconsistency(kRevoluteStem);
   std::cout << "[ ADAMS Revolute_Case01 ] max |dp| = " << r.dp.max << " m at t = " << r.dp.at << " s, max |dv| = " << r.dv.max
             << " m/s, max |dR| = " << r.df.max << " N at t = " << r.df.at << " s (tolerance " << force_tol << " N)\n";
@@ -478,9 +507,11 @@ TEST(AdamsRevolute, Case01CompoundPendulumOnCableVgcWithLockedLengthAndRoll) {
 // plus ADAMS's own spread between the two files (triangle inequality: |ours − S| ≤ |ours − R| + |R − S|).
 TEST(AdamsSpherical, Case01CompoundPendulumOnEulerVgc) {
   const PendulumResult r = runCompoundPendulum("adams_spherical_case01.toml", kSphericalStem);
+  if (HasFatalFailure()) return;
   const std::string rev = kRevoluteStem, sph = kSphericalStem;
   const Table rp = readAdams(rev + "_ADAMS_Pos.txt"), sp = readAdams(sph + "_ADAMS_Pos.txt");
   const Table rf = readAdams(rev + "_ADAMS_Rforce.txt"), sf = readAdams(sph + "_ADAMS_Rforce.txt");
+  if (HasFatalFailure()) return;
   double spread_p = 0.0, spread_f = 0.0;
   for (std::size_t k = 0; k < std::min(rp.rows.size(), sp.rows.size()); ++k) {
     spread_p = std::max(spread_p, (row3(rp, k, 1) - row3(sp, k, 1)).norm());
@@ -491,6 +522,8 @@ TEST(AdamsSpherical, Case01CompoundPendulumOnEulerVgc) {
   // Identity mount and attitude: our body axes are ADAMS's CM-marker axes, so the quaternions compare directly;
   // the CM moves by d = 2 m times an attitude error about an axis normal to the link.
   const Table quat = readAdams(sph + "_ADAMS_Quat.txt");
+  if (HasFatalFailure()) return;
+  ASSERT_GE(quat.names.size(), 5u);  // Time, e0, e1, e2, e3
   double dang = 0.0;
   for (std::size_t k = 0; k < std::min(quat.rows.size(), r.run.size()); ++k) {
     const Eigen::Quaterniond qa(quat.rows[k][1], quat.rows[k][2], quat.rows[k][3], quat.rows[k][4]);
@@ -542,6 +575,7 @@ TEST(NescCheckCase2, TumblingBrickBodyRatesWithinTheToolsSpread) {
   std::vector<Table> tools;
   for (const auto& k : kNescTools)
     tools.push_back(readCsv("nesc/Atmos_02_TumblingBrickNoDamping/Atmos_02_sim_" + k + ".csv"));
+  if (HasFatalFailure()) return;
   const std::array<std::string, 3> cols = {"bodyAngularRateWrtEi_deg_s_Roll", "bodyAngularRateWrtEi_deg_s_Pitch",
                                            "bodyAngularRateWrtEi_deg_s_Yaw"};
   auto toolRate = [&](const Table& t, double time) {
@@ -695,7 +729,7 @@ TEST(InitialStateUnderMount, MountedCableVgcAcceptsAnInitialVelocity) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------
-// NASA NESC check case 4 (data read from PPSIM_VALIDATION_DIR/nesc): dropped sphere with drag, US76,
+// NASA NESC check case 4 (data: tests/data/validation/nesc): dropped sphere with drag, US76,
 // inverse-square gravity over a round non-rotating Earth. NASA gives no tolerance; the reference is the
 // spread of its tools (sims 02, 04, 05, 06 have this case). Pass: at every 1-s mark, our altitude and
 // downward speed deviate from the tools' mean by no more than the tools' own largest deviation from it,
@@ -708,6 +742,9 @@ TEST(NescCheckCase4, DroppedSphereWithDragWithinTheToolsSpread) {
   std::vector<Table> tools;
   for (const std::string k : {"02", "04", "05", "06"})
     tools.push_back(readCsv("nesc/Atmos_04_DroppedSphereRoundNonRotation/Atmos_04_sim_" + k + ".csv"));
+  if (HasFatalFailure()) return;
+  for (const Table& tb : tools)
+    for (const char* c : {"time", "altitudeMsl_ft", "feVelocity_ft_s_Z"}) ASSERT_GE(tb.column(c), 0) << c;
   const int cy = traj.column("sphere.y"), cvy = traj.column("sphere.vy");
   double worst_alt = 0.0, worst_v = 0.0;
   for (int sec = 1; sec <= 30; ++sec) {
