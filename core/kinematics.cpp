@@ -97,6 +97,77 @@ JointTerms computeJointTerms(const VirtualBody& vb, const Vector3d& q, const Vec
   return computeJointTermsAndSingularCos(vb, q, qd, cos_singular);
 }
 
+namespace {
+
+// The motion of a joint relative to its parent, in global axes: R H^Ω q̇, R (dH^Ω/dt) q̇, R h and R H^h q̇.
+struct RelativeMotion {
+  Vector3d w = Vector3d::Zero(), dw = Vector3d::Zero(), rh = Vector3d::Zero(), v = Vector3d::Zero();
+};
+
+// RelativeMotion from the sparsity of Table 2 (no 3 × 3 products for cable and cartesian VGCs).
+inline RelativeMotion findRelativeMotion(VgcType type, const Matrix3d& R, const JointTerms& jt, const Vector3d& q,
+                                         const Vector3d& qd) {
+  RelativeMotion m;
+  switch (type) {
+    case VgcType::Cable: {  // H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ), h = d e_y
+      const double sg = jt.HO(1, 2), cg = jt.HO(2, 2);
+      m.w = R.col(0) * qd[0] + (R.col(1) * sg + R.col(2) * cg) * qd[2];
+      m.dw = (qd[0] * qd[2]) * (R.col(1) * cg - R.col(2) * sg);
+      m.rh = R.col(1) * q[1];
+      m.v = R.col(1) * qd[1];
+      break;
+    }
+    case VgcType::Euler:  // h = 0
+      m.w.noalias() = R * (jt.HO * qd);
+      m.dw.noalias() = R * (jt.dHO * qd);
+      break;
+    case VgcType::Cartesian:  // H^Ω = 0, h = q, H^h = I
+      m.rh.noalias() = R * q;
+      m.v.noalias() = R * qd;
+      break;
+  }
+  return m;
+}
+
+// The motion subspace at the joint point, S_J = [R H^Ω; R H^h], and at the origin, S = [1, 0; −S(r_h), 1] S_J
+// (KANE.md, "The fast path"), column by column from the sparsity of Table 2; a locked column is zero in H^Ω and
+// H^h, hence in S and S_J.
+inline void computeMotionSubspace(const VirtualBody& vb, const Matrix3d& R, const JointTerms& jt, const Vector3d& rh,
+                                  Matrix63d& SJ, Matrix63d& S) {
+  switch (vb.type) {
+    case VgcType::Cable: {  // H^Ω = [e_x, 0, sin γ e_y + cos γ e_z], H^h = [0, e_y, 0]
+      const Vector3d w2 = R.col(1) * jt.HO(1, 2) + R.col(2) * jt.HO(2, 2);
+      SJ.setZero();
+      SJ.col(0).head<3>() = R.col(0);
+      SJ.col(1).tail<3>() = R.col(1);
+      SJ.col(2).head<3>() = w2;
+      S.col(0).head<3>() = R.col(0);
+      S.col(0).tail<3>() = R.col(0).cross(rh);
+      S.col(1) = SJ.col(1);
+      S.col(2).head<3>() = w2;
+      S.col(2).tail<3>() = w2.cross(rh);
+      break;
+    }
+    case VgcType::Euler:  // h = 0: S = S_J
+      SJ.topRows<3>().noalias() = R * jt.HO;
+      SJ.bottomRows<3>().setZero();
+      S = SJ;
+      break;
+    case VgcType::Cartesian:  // H^Ω = 0, H^h = I: S = S_J
+      SJ.topRows<3>().setZero();
+      SJ.bottomRows<3>() = R;
+      S = SJ;
+      break;
+  }
+  for (int c = 0; c < 3; ++c)
+    if (vb.locked[c]) {
+      SJ.col(c).setZero();
+      S.col(c).setZero();
+    }
+}
+
+}  // namespace
+
 void computeKinematics_BaseToTip(const Model& model, Data& data, const State& state) {
   auto& k = data.kin;
   const int n = model.numVirtualBodies();
@@ -121,27 +192,9 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
 
     Matrix3d& R = k.R[i];
     R.noalias() = Rp * jt.RJ;
-    // R H^Ω q̇, R (dH^Ω/dt) q̇, R h and R H^h q̇ from the sparsity of Table 2 (no 3 × 3 products).
-    Vector3d wrel = zero, dwrel = zero, rh = zero, vrel = zero;
-    switch (vb.type) {
-      case VgcType::Cable: {  // H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ), h = d e_y
-        const double sg = jt.HO(1, 2), cg = jt.HO(2, 2);
-        wrel = R.col(0) * qd[0] + (R.col(1) * sg + R.col(2) * cg) * qd[2];
-        dwrel = (qd[0] * qd[2]) * (R.col(1) * cg - R.col(2) * sg);
-        rh = R.col(1) * q[1];
-        vrel = R.col(1) * qd[1];
-        break;
-      }
-      case VgcType::Euler:  // h = 0
-        wrel.noalias() = R * (jt.HO * qd);
-        dwrel.noalias() = R * (jt.dHO * qd);
-        break;
-      case VgcType::Cartesian:  // H^Ω = 0, h = q, H^h = I
-        rh.noalias() = R * q;
-        vrel.noalias() = R * qd;
-        break;
-    }
-    const Vector3d w = wp + wrel;  // Eq. (1)
+    const RelativeMotion rel = findRelativeMotion(vb.type, R, jt, q, qd);
+    const Vector3d& rh = rel.rh;
+    const Vector3d w = wp + rel.w;  // Eq. (1)
     // Terms in r_a vanish for a joint at its parent's origin, and terms in h for an euler VGC (Table 2).
     const bool attached = vb.attach.x() != 0.0 || vb.attach.y() != 0.0 || vb.attach.z() != 0.0;
     const bool offset = vb.type != VgcType::Euler;
@@ -154,8 +207,8 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
       cJ_v += wp.cross(wp.cross(ra));
     }
     if (offset) {
-      v += w.cross(rh) + vrel;
-      cJ_v += w.cross(w.cross(rh)) + 2.0 * w.cross(vrel);
+      v += w.cross(rh) + rel.v;
+      cJ_v += w.cross(w.cross(rh)) + 2.0 * w.cross(rel.v);
     }
 
     k.r_a[i] = ra;
@@ -170,7 +223,7 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     //   c_ω = ω_p × (R H^Ω q̇) + R (dH^Ω/dt) q̇,
     //   c_v = ω_p × (ω_p × r_a) + ω × (ω × r_h) + 2 ω × (R H^h q̇)   at the joint point (c_J),
     //   c_v + c_ω × r_h                                             at the origin (c).
-    const Vector3d c_w = wp.cross(wrel) + dwrel;
+    const Vector3d c_w = wp.cross(rel.w) + rel.dw;
     const Vector3d c_v = offset ? Vector3d(cJ_v + c_w.cross(rh)) : cJ_v;
     k.sigma[i] = sp + c_w;
     k.eta[i] = ep + sp.cross(ra + rh) + c_v;
@@ -178,40 +231,7 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     k.c[i].tail<3>() = c_v;
     k.c_J[i].head<3>() = c_w;
     k.c_J[i].tail<3>() = cJ_v;
-    // Motion subspace at the joint point, S_J = [R H^Ω; R H^h], and at the origin, S = [1, 0; −S(r_h), 1] S_J,
-    // column by column from the sparsity of Table 2; a locked column is zero in H^Ω and H^h, hence in S and S_J.
-    Matrix63d& SJ = k.S_J[i];
-    Matrix63d& S = k.S[i];
-    switch (vb.type) {
-      case VgcType::Cable: {  // H^Ω = [e_x, 0, sin γ e_y + cos γ e_z], H^h = [0, e_y, 0]
-        const Vector3d w2 = R.col(1) * jt.HO(1, 2) + R.col(2) * jt.HO(2, 2);
-        SJ.setZero();
-        SJ.col(0).head<3>() = R.col(0);
-        SJ.col(1).tail<3>() = R.col(1);
-        SJ.col(2).head<3>() = w2;
-        S.col(0).head<3>() = R.col(0);
-        S.col(0).tail<3>() = R.col(0).cross(rh);
-        S.col(1) = SJ.col(1);
-        S.col(2).head<3>() = w2;
-        S.col(2).tail<3>() = w2.cross(rh);
-        break;
-      }
-      case VgcType::Euler:  // h = 0: S = S_J
-        SJ.topRows<3>().noalias() = R * jt.HO;
-        SJ.bottomRows<3>().setZero();
-        S = SJ;
-        break;
-      case VgcType::Cartesian:  // H^Ω = 0, H^h = I: S = S_J
-        SJ.topRows<3>().setZero();
-        SJ.bottomRows<3>() = R;
-        S = SJ;
-        break;
-    }
-    for (int c = 0; c < 3; ++c)
-      if (vb.locked[c]) {
-        SJ.col(c).setZero();
-        S.col(c).setZero();
-      }
+    computeMotionSubspace(vb, R, jt, rh, k.S_J[i], k.S[i]);
   }
 }
 

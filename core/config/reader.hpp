@@ -1,6 +1,7 @@
-// Internal to the config loader: reading one TOML table with file/line/key error messages.
-// Every section parser (config.cpp and the config_*.cpp files of the model parts) uses the same Reader,
-// so every message reads "<file>:<line>:<col>: <key.path>: expected <X>, found <Y>".
+// Reading one TOML table with file/line/key error messages: part of ppsim::config's interface. Every section
+// parser of the model (core/config/*.cpp) and the other TOML files of ppsim (dispersion files, montecarlo/;
+// regression baselines, analysis/) use the same Reader, so every message reads
+// "<file>:<line>:<col>: <key.path>: expected <X>, found <Y>".
 #pragma once
 #include <algorithm>
 #include <cmath>
