@@ -110,11 +110,9 @@ void applyDeployments(const Model& model, Data& data, const State& state) {
   }
 }
 
-bool applyDeploymentSchedule(const Model& model, Data& data, State& state) {
-  if (model.deployments.empty()) return false;
+bool applyLineStretches(const Model& model, Data& data, State& state) {
   auto& done = state.discrete.deployment_done;
-  bool fired = done.size() != model.deployments.size(), kinematics = false;
-  if (fired) done.resize(model.deployments.size(), 0);  // once, before the first step
+  bool fired = false, kinematics = false;
   for (std::size_t k = 0; k < model.deployments.size(); ++k) {
     const Deployment& dp = model.deployments[k];
     if (done[k] || !hasReachedLineStretch(model, state, static_cast<int>(k))) continue;

@@ -48,7 +48,7 @@
 // Line stretch. At ℓ = L the pay-out ends: the masses are constant from then on and the thrust is zero. A
 // tension-only [[line]] along the same cable with length d0 + L is slack while paying out and then carries the
 // snatch load; an event `line_stretch` on it records (and locates) the instant. `inflate` names the parachute
-// (the bag's canopy) whose inflation starts at line stretch (applyDeploymentSchedule, between steps).
+// (the bag's canopy) whose inflation starts at line stretch (applyLineStretches, between steps).
 // Until line stretch the model is reversible in d (a bag that moves back takes its line in; it is meant for a bag
 // moving away). Line stretch is final: from the end of the step that reaches it (the located instant of a
 // line_stretch event), State::discrete.deployment_done holds the pay-out over, so the masses stay the final ones
@@ -100,11 +100,12 @@ void applyDeploymentMasses(const Model& model, Data& data, const State& state);
 // resistance), and their power with the mass-transfer terms (see above). Needs data.kin and data.body.
 void applyDeployments(const Model& model, Data& data, const State& state);
 
-// Between steps: marks each deployment whose line has stretched as done and starts the inflation of its
-// `inflate` parachute (at the located instant when a line_stretch event brought the state there, otherwise at
-// the end of the step that crossed it). Sizes state.discrete.deployment_done on first use. Computes data.kin
-// for `state` when an inflation starts. Returns whether the discrete state changed.
-bool applyDeploymentSchedule(const Model& model, Data& data, State& state);
+// Marks each deployment whose line has stretched as done and starts the inflation of its `inflate` parachute
+// there. The Simulator calls it whenever it fires the events that are ready (at a step's end, or at the
+// located instant of an event, such as a line_stretch event's): so without such an event, at the end of the
+// step that crossed line stretch. Needs state.discrete sized from the model. Computes data.kin for `state`
+// when an inflation starts. Returns whether the discrete state changed.
+bool applyLineStretches(const Model& model, Data& data, State& state);
 
 // Model::finalize's checks of model.deployments (std::invalid_argument naming the deployment); sets vbody.
 void finalizeDeployments(Model& model);

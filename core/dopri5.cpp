@@ -163,6 +163,7 @@ double Dopri5::step(OdeFunction& f, double& t, Eigen::VectorXd& x, double t_max)
       const double fac_max = after_rejection ? 1.0 : opt_.fac_max;
       h_ = h * std::clamp(fac, opt_.fac_min, fac_max);
       err_old_ = std::max(err, 1e-4);
+      err_last_ = err;
       // Continuous extension x(t_old + θh) = r1 + θ(r2 + (1−θ)(r3 + θ(r4 + (1−θ) r5))) (dopri5.f CONTD5).
       r1_ = x;
       r2_ = x_trial_ - x;
@@ -212,31 +213,8 @@ std::optional<double> Dopri5::locateEvent(const EventFunction& g, double g_at_st
       continue;
     }
     if (gb == 0.0) return tb;
-    // Illinois (modified regula falsi): halve the retained end's g when the same end is kept twice.
-    // A trial within tol/2 of an end is moved tol/2 inward, so the bracket can close from both sides.
     const double tol = std::max(opt_.event_tol, 8.0 * std::numeric_limits<double>::epsilon() * std::abs(tb));
-    double a = ta, fa = ga, b = tb, fb = gb;
-    int kept = 0;  // −1: a was kept last, +1: b was kept last
-    for (int it = 0; it < 200 && b - a > tol; ++it) {
-      double c = (a * fb - b * fa) / (fb - fa);
-      if (!(c > a && c < b)) c = 0.5 * (a + b);
-      c = std::clamp(c, a + 0.5 * tol, b - 0.5 * tol);
-      if (b - a <= 2.0 * tol) c = 0.5 * (a + b);
-      const double fc = gAt(c);
-      if (fc == 0.0) return c;
-      if ((fc < 0.0) == (fa < 0.0)) {
-        a = c;
-        fa = fc;
-        if (kept == 1) fb *= 0.5;
-        kept = 1;
-      } else {
-        b = c;
-        fb = fc;
-        if (kept == -1) fa *= 0.5;
-        kept = -1;
-      }
-    }
-    return b;
+    return locateCrossing(gAt, ta, ga, tb, gb, tol);
   }
   return std::nullopt;
 }

@@ -297,12 +297,14 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
   auto& dy = data.dyn;
   const int n = model.numVirtualBodies();
   // Everything about the joint points J_i = p_i − r_h, where each column of S_J is purely angular or purely
-  // linear; a child's J is r_a + r_h(parent) from its parent's.
-  for (int i = 0; i < n; ++i) {
+  // linear; a child's J is r_a + r_h(parent) from its parent's. Featherstone, Rigid Body Dynamics Algorithms,
+  // §7.3, Table 7.1: pass 1's v_i, c_i are the kinematics' (S_J, c_J); its last two lines are this loop.
+  for (int i = 0; i < n; ++i) {  // initArticulated_BaseToTip (any order: no recursion)
+    // Table 7.1 pass 1: I^A_i = I_i;  p^A_i = v_i ×* I_i v_i − f^x_i (bias − applied, moved to J_i)
     dy.Ia[i] = dy.M_J[i];
     setShiftedWrench(dy.pa[i], dy.bias[i] - data.forces.wrench[i], k.r_h[i]);
   }
-  for (int i = n - 1; i >= 0; --i) {  // tip to base
+  for (int i = n - 1; i >= 0; --i) {  // articulatedInertias_TipToBase: Table 7.1 pass 2
     const VirtualBody& vb = model.vbodies[i];
     const Matrix63d& S = k.S_J[i];
     const Matrix6d& Ia = dy.Ia[i];
@@ -311,12 +313,12 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     Vector3d& u = dy.u[i];
     int half[3];  // first row of the non-zero half of each column of S_J: 0 angular, 3 linear
     for (int c = 0; c < 3; ++c) half[c] = isAngularColumn(vb.type, c) ? 0 : 3;
-    for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < 3; ++c) {  // Table 7.1 pass 2: U_i = I^A_i S_i;  u_i = τ_i − S_iᵀ p^A_i
       const auto s = S.col(c).segment<3>(half[c]);
       U.col(c).noalias() = Ia.middleCols<3>(half[c]) * s;
       u(c) = data.forces.tau(3 * i + c) - s.dot(pa.segment<3>(half[c]));
     }
-    Matrix3d D;  // Sᵀ Ia S
+    Matrix3d D;  // Table 7.1 pass 2: D_i = S_iᵀ U_i
     for (int c = 0; c < 3; ++c)
       for (int r = c; r < 3; ++r)
         D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(U.col(c).segment<3>(half[r]));
@@ -340,6 +342,7 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     const int par = vb.parent;
     if (par < 0) continue;
     // What the subtree passes on through the joint: Iaa = Ia − U D⁻¹ Uᵀ, paa = pa + Iaa c + U D⁻¹ u.
+    // Table 7.1 pass 2, if λ(i) ≠ 0: I^a = I^A_i − U_i D_i⁻¹ U_iᵀ;  p^a = p^A_i + I^a c_i + U_i D_i⁻¹ u_i
     const Vector3d r = k.r_a[i] + k.r_h[par];
     Matrix63d K;  // U D⁻¹
     K.noalias() = U * Dinv;
@@ -357,17 +360,17 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     Vector6d paa = pa;
     paa.noalias() += K * u;
     paa.noalias() += Iaa * k.c_J[i];
-    addShiftedInertia(dy.Ia[par], Iaa, r);
-    addShiftedWrench(dy.pa[par], paa, r);
+    addShiftedInertia(dy.Ia[par], Iaa, r);  // Table 7.1 pass 2: I^A_λ(i) += λX_i* I^a iX_λ(i)
+    addShiftedWrench(dy.pa[par], paa, r);   // Table 7.1 pass 2: p^A_λ(i) += λX_i* p^a
   }
-  for (int i = 0; i < n; ++i) {  // base to tip
+  for (int i = 0; i < n; ++i) {  // accelerations_BaseToTip: Table 7.1 pass 3
     const int par = model.vbodies[i].parent;
-    Vector6d a = k.c_J[i];
+    Vector6d a = k.c_J[i];  // Table 7.1 pass 3: a'_i = iX_λ(i) a_λ(i) + c_i (a_0 = 0: gravity is a force here)
     if (par >= 0) addShiftedMotion(a, dy.A_J[par], k.r_a[i] + k.r_h[par]);
     Vector3d rhs = dy.u[i];
     rhs.noalias() -= dy.U[i].transpose() * a;
-    const Vector3d qdd = dy.Dinv[i] * rhs;
-    a.noalias() += k.S_J[i] * qdd;
+    const Vector3d qdd = dy.Dinv[i] * rhs;  // Table 7.1 pass 3: q̈_i = D_i⁻¹ (u_i − U_iᵀ a'_i)
+    a.noalias() += k.S_J[i] * qdd;          // Table 7.1 pass 3: a_i = a'_i + S_i q̈_i
     dy.A_J[i] = a;
     dy.qdd.segment<3>(3 * i) = qdd;
     setShiftedMotion(dy.A[i], a, k.r_h[i]);

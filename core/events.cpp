@@ -64,10 +64,8 @@ double findTriggerValue(const Model& model, const Data& data, const State& state
 
 void applyEvent(const Model& model, const Data& data, State& state, int e) {
   DiscreteState& d = state.discrete;
-  if (d.event_time.size() != model.events.size()) d.event_time.assign(model.events.size(), std::nan(""));
   d.event_time[static_cast<std::size_t>(e)] = state.t;
   const Event& ev = model.events[static_cast<std::size_t>(e)];
-  if (!ev.cut_lines.empty() && d.line_cut.size() != model.lines.size()) d.line_cut.assign(model.lines.size(), 0);
   for (int l : ev.cut_lines) d.line_cut[static_cast<std::size_t>(l)] = 1;
   for (int p : ev.start_inflation) startInflation(model, data, state, p);
   for (int p : ev.disreef) disreef(model, data, state, p);

@@ -25,7 +25,7 @@ double findTriggerValue(const Model& model, const Data& data, const State& state
 
 // Records the firing of event e at state.t and applies its actions to the discrete state (cut lines,
 // start inflation, disreef). Needs the kinematics of `state` in data (a canopy's airspeed at its start).
-// Sizes the discrete vectors on first use. Whether the run ends is ev.end, for the caller.
+// Needs state.discrete sized from the model (DiscreteState(model)). Whether the run ends is ev.end, for the caller.
 void applyEvent(const Model& model, const Data& data, State& state, int e);
 
 // Whether an action of e changes the equations of motion (so the integrator must restart there).

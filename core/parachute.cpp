@@ -101,13 +101,7 @@ double findSegmentFillTime(const Parachute& par, int s, double airspeed, double 
   return n * par.nominal_diameter / airspeed;
 }
 
-void sizeCanopies(const Model& model, State& state) {
-  auto& cs = state.discrete.canopies;
-  for (std::size_t i = cs.size(); i < model.parachutes.size(); ++i) cs.push_back(makeInitialCanopyState(model.parachutes[i]));
-}
-
 bool startInflationAt(const Model& model, const Data& data, State& state, int p, double t0) {
-  sizeCanopies(model, state);
   CanopyState& c = state.discrete.canopies[static_cast<std::size_t>(p)];
   if (c.phase != CanopyPhase::Packed) return false;
   const Parachute& par = parachuteAt(model, p);
@@ -123,7 +117,6 @@ bool startInflationAt(const Model& model, const Data& data, State& state, int p,
 }
 
 bool disreefAt(const Model& model, const Data& data, State& state, int p, double td) {
-  sizeCanopies(model, state);
   CanopyState& c = state.discrete.canopies[static_cast<std::size_t>(p)];
   const Parachute& par = parachuteAt(model, p);
   if (c.phase == CanopyPhase::Packed || c.segment >= static_cast<int>(par.reef.size())) return false;
@@ -191,31 +184,21 @@ bool startInflation(const Model& model, const Data& data, State& state, int p) {
 
 bool disreef(const Model& model, const Data& data, State& state, int p) { return disreefAt(model, data, state, p, state.t); }
 
-bool applyCanopySchedule(const Model& model, Data& data, State& state) {
-  if (model.parachutes.empty()) return false;
-  sizeCanopies(model, state);
-  bool fired = false, kinematics = false;
-  auto due = [&](double at) { return at <= state.t + 1e-9 * std::max(1.0, std::abs(at)); };
-  auto needKinematics = [&] {
-    if (!kinematics) computeKinematics_BaseToTip(model, data, state);
-    kinematics = true;
-  };
-  for (std::size_t i = 0; i < model.parachutes.size(); ++i) {
-    const Parachute& par = model.parachutes[i];
-    const int p = static_cast<int>(i);
-    CanopyState& c = state.discrete.canopies[i];
-    if (c.phase == CanopyPhase::Packed && std::isfinite(par.inflation_start) && due(par.inflation_start)) {
-      needKinematics();
-      if (startInflationAt(model, data, state, p, par.inflation_start)) fired = true;
-    }
-    while (c.phase != CanopyPhase::Packed && c.segment < static_cast<int>(par.reef.size()) &&
-           due(c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time)) {
-      needKinematics();
-      if (disreefAt(model, data, state, p, c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time)) fired = true;
-    }
-    c.phase = findCanopyInflation(par, c, state.t).phase;  // the end of a filling: no change of forces
-  }
-  return fired;
+double findScheduledTransitionTime(const Model& model, const State& state, int p) {
+  const Parachute& par = parachuteAt(model, p);
+  const CanopyState& c = state.discrete.canopies[static_cast<std::size_t>(p)];
+  const double none = std::numeric_limits<double>::infinity();
+  if (c.phase == CanopyPhase::Packed) return std::isfinite(par.inflation_start) ? par.inflation_start : none;
+  if (c.segment < static_cast<int>(par.reef.size())) return c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time;
+  return none;
+}
+
+bool applyScheduledTransition(const Model& model, const Data& data, State& state, int p) {
+  const double at = findScheduledTransitionTime(model, state, p);
+  if (!std::isfinite(at)) return false;
+  return state.discrete.canopies[static_cast<std::size_t>(p)].phase == CanopyPhase::Packed
+             ? startInflationAt(model, data, state, p, at)
+             : disreefAt(model, data, state, p, at);
 }
 
 void addCanopyApparentMass(const Model& model, Data& data, const State& state) {

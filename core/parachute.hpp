@@ -59,10 +59,9 @@
 //
 // The packed → inflating → reefed → inflated state of each canopy is discrete state (CanopyState in
 // State::discrete). Transitions are made by startInflation and disreef (the event system's actions);
-// between them the phase and drag area are functions of time. Until the events exist, a parachute's
-// `inflation_start` and its reef stages' `disreef_time` are applied by applyCanopySchedule at the end of
-// each step: at the configured instant when it is a step boundary, otherwise up to one step late (the
-// start time recorded is the configured one, the airspeed the one at the step's end).
+// between them the phase and drag area are functions of time. A parachute's `inflation_start` and its reef
+// stages' `disreef_time` are configured transitions: time triggers (findScheduledTransitionTime) that the
+// Simulator ends a step on and fires like an event's, without a key time (applyScheduledTransition).
 #pragma once
 #include <limits>
 #include <string>
@@ -170,11 +169,12 @@ Matrix3d makeAxialTensor(const Vector3d& axis, double axial, double normal);
 bool startInflation(const Model& model, const Data& data, State& state, int p);
 bool disreef(const Model& model, const Data& data, State& state, int p);
 
-// Until the events exist: applies every scheduled transition (inflation_start, disreef timers) whose time
-// is ≤ state.t, recording the scheduled instant, and commits the phase reached at the end of a filling.
-// Sizes state.discrete.canopies if needed. Computes data.kin for `state` when a transition fires.
-// Returns whether a transition fired (the caller's derivative function changed).
-bool applyCanopySchedule(const Model& model, Data& data, State& state);
+// The instant of canopy p's next configured transition: its inflation_start while packed, then each reef
+// stage's inflation start + disreef_time; +inf when none is left.
+double findScheduledTransitionTime(const Model& model, const State& state, int p);
+// Makes that transition (inflation start or disreef), recorded at its configured instant. Needs data.kin of
+// `state` (the airspeed). Returns whether the canopy changed (false if none was left).
+bool applyScheduledTransition(const Model& model, const Data& data, State& state, int p);
 
 // The contact sphere (Eq. 24) of a canopy grows with it: a parachute whose body has a configured contact
 // radius r0 (RealBody::contact_radius, that of the fully inflated canopy) gets r = r0 sqrt(A/A_full), the

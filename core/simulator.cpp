@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/deployment.hpp"
+#include "core/dopri5.hpp"
 #include "core/errors.hpp"
 #include "core/events.hpp"
 #include "core/forces.hpp"
@@ -65,43 +66,40 @@ void appendTrajectoryRow(const Model& model, const Data& data, const State& stat
 }
 
 Simulator::Simulator(const Model& model, const SimulationSettings& settings, const State& initial)
-    : model_(model), settings_(settings), data_(model), state_(initial), scratch_(initial), x_(2 * model.nq() + 1) {
+    : model_(model),
+      settings_(settings),
+      on_grid_(settings.integrator != "dopri5"),
+      data_(model),
+      state_(initial),
+      scratch_(initial),
+      x_(2 * model.nq() + 1) {
   if (!(settings.step > 0.0)) throw std::invalid_argument("the step must be positive");
   const int nq = model.nq();
   x_.head(nq) = initial.q;
   x_.segment(nq, nq) = initial.qd;
   x_[2 * nq] = 0.0;
-  t0_ = initial.t;
-  // Every event fires at most once: its key time's slot and name are made here, so a firing allocates nothing.
-  key_times_.reserve(model.events.size());
-  for (const Event& ev : model.events) pending_names_.push_back(ev.name);
-  g_prev_.assign(model.events.size(), std::nan(""));
-  state_.discrete.event_time.resize(model.events.size(), std::nan(""));  // kept: what fired before (a stage)
-  state_.discrete.line_cut.resize(model.lines.size(), 0);
-  scratch_.discrete = state_.discrete;
   dense_ = Eigen::VectorXd::Zero(x_.size());
-  x_start_ = f_start_ = f_end_ = dense_;
-  if (settings.integrator == "dopri5") {
+  t0_ = initial.t;
+  const int dim = static_cast<int>(x_.size());
+  if (on_grid_) {
+    integrator_ = makeIntegrator(settings.integrator, dim, settings.step);
+  } else {
     Dopri5Options o;
     o.rtol = settings.rtol;
     o.atol = settings.atol;
     o.h_max = settings.max_step;
-    adaptive_ = std::make_unique<Dopri5>(static_cast<int>(x_.size()), o);
-  } else {
-    integrator_ = makeIntegrator(settings.integrator, static_cast<int>(x_.size()));
+    integrator_ = std::make_unique<Dopri5>(dim, o);
   }
-  applySchedule();
-}
-
-// The parachutes' scheduled transitions (inflation_start, disreef timers, inflation at a deployment's line
-// stretch), until the events exist.
-void Simulator::applySchedule() {
-  const bool started = applyDeploymentSchedule(model_, data_, state_);
-  const bool fired = applyCanopySchedule(model_, data_, state_) || started;
-  if (!fired && scratch_.discrete.canopies.size() == state_.discrete.canopies.size()) return;
-  scratch_.discrete = state_.discrete;  // the vectors keep their size: no allocation after the first
-  if (fired && adaptive_) adaptive_->refreshLastStage(*this);
-  if (fired) f_start_valid_ = false;  // rk4: the cached ẋ at the step start predates the transition
+  // Every event fires at most once: its key time's slot and name are made here, so a firing allocates nothing.
+  key_times_.reserve(model.events.size());
+  for (const Event& ev : model.events) pending_names_.push_back(ev.name);
+  g_start_.assign(model.events.size(), std::nan(""));
+  g_end_ = g_start_;
+  // The discrete state, sized once: from here on every copy of it is a plain assignment.
+  state_.discrete = DiscreteState(model, initial.discrete);
+  applyScheduledTransitions();  // those configured at or before the initial instant are part of the initial state
+  scratch_.discrete = state_.discrete;
+  step_start_.discrete = state_.discrete;
 }
 
 void Simulator::unpack(const Eigen::VectorXd& x, double t, State& s) const {
@@ -134,62 +132,130 @@ void Simulator::checkFinite(double t) const {
   throw SimulationError(os.str());
 }
 
-bool Simulator::hasMotionEvents() const {
+namespace {
+// A time trigger is met within round-off of its instant.
+double findTimeTolerance(double t) { return -1e-12 * std::max(1.0, std::abs(t)); }
+}  // namespace
+
+void Simulator::step() {
+  if (ended_) return;
+  if (!initial_events_fired_) {
+    initial_events_fired_ = true;
+    fireReadyEvents(false);
+    if (ended_) return;
+  }
+  const bool motion = hasMotionTriggers();
+  step_start_.discrete = state_.discrete;  // the vectors keep their size: no allocation
+  step_start_.released = released_;
+  advance(findNextTimeTrigger());
+  const Crossing first = motion ? locateEarliestCrossing() : Crossing{};
+  if (first.event >= 0 && first.time < state_.t) {
+    rewindTo(first.time);  // the rest of the step was computed without the event
+    fireReadyEvents(false);
+  } else {
+    fireReadyEvents(motion && first.event < 0);  // data_ holds the step's end unless the locator evaluated others
+  }
+  checkWallTime();
+}
+
+bool Simulator::hasMotionTriggers() const {
   for (std::size_t e = 0; e < model_.events.size(); ++e)
     if (!isTimeTrigger(model_.events[e]) && !state_.discrete.hasFired(e)) return true;
   return false;
 }
 
-double Simulator::nextTimeEvent() const {
+double Simulator::findNextTimeTrigger() const {
   double t = std::numeric_limits<double>::infinity();
   for (std::size_t e = 0; e < model_.events.size(); ++e)
     if (isTimeTrigger(model_.events[e]) && !state_.discrete.hasFired(e))
       t = std::min(t, findTriggerTime(model_, state_, static_cast<int>(e)));
+  for (std::size_t p = 0; p < model_.parachutes.size(); ++p)
+    t = std::min(t, findScheduledTransitionTime(model_, state_, static_cast<int>(p)));
   return t;
 }
 
-void Simulator::interpolate(double t, Eigen::VectorXd& out) const {
-  if (adaptive_) {
-    adaptive_->denseOutput(t, out);
-    return;
+void Simulator::advance(double t_trigger) {
+  double t = state_.t;
+  if (on_grid_) {
+    // rk4 steps on the grid t0 + k h (no drift from summing h) and shortens a step only to end on a trigger.
+    const double h = settings_.step;
+    const double grid = t0_ + static_cast<double>(grid_index_ + 1) * h;
+    if (t_trigger < grid - 1e-9 * h) {
+      integrator_->step(*this, t, x_, t_trigger);
+    } else {
+      integrator_->step(*this, t, x_, grid);
+      ++grid_index_;
+    }
+  } else {
+    integrator_->step(*this, t, x_, std::min(settings_.end_time, t_trigger));
   }
-  // Cubic Hermite on (x, ẋ) at both ends of the RK4 step: error O(h⁴), ample for locating an event.
-  const double h = t_end_ - t_start_, th = (t - t_start_) / h;
-  const double h00 = (1 + 2 * th) * (1 - th) * (1 - th), h10 = th * (1 - th) * (1 - th);
-  const double h01 = th * th * (3 - 2 * th), h11 = th * th * (th - 1);
-  out = h00 * x_start_ + (h10 * h) * f_start_ + h01 * x_ + (h11 * h) * f_end_;
+  checkFinite(t);
+  unpack(x_, t, state_);
 }
 
-double Simulator::triggerAt(int e, double t) {
-  interpolate(t, dense_);
+double Simulator::findTriggerAt(int e, double t) {
+  integrator_->interpolate(t, dense_);
   unpack(dense_, t, scratch_);
   evaluate(model_, data_, scratch_, settings_.solver);
   return findTriggerValue(model_, data_, scratch_, e);
 }
 
-double Simulator::locate(int e, double ga, double gb) {
-  // Illinois (modified regula falsi) on [t_start, t_end], g(t_start) = ga < 0 ≤ gb = g(t_end): returns
-  // a time on the far side of the crossing (g ≥ 0 there) within 1e-12 s (relative) of the root.
-  double a = t_start_, b = t_end_;
+Simulator::Crossing Simulator::locateEarliestCrossing() {
+  evaluate(model_, data_, state_, settings_.solver);  // g at the step's end needs its forces
+  const std::size_t ne = model_.events.size();
+  for (std::size_t e = 0; e < ne; ++e)
+    g_end_[e] = state_.discrete.hasFired(e) || isTimeTrigger(model_.events[e])
+                    ? std::nan("")
+                    : findTriggerValue(model_, data_, state_, static_cast<int>(e));
+  const double a = integrator_->lastStepStart(), b = integrator_->lastStepEnd();
   const double tol = 1e-12 * std::max(1.0, std::abs(b));
-  int side = 0;
-  for (int it = 0; it < 200 && b - a > tol; ++it) {
-    double c = b - gb * (b - a) / (gb - ga);
-    if (!(c > a && c < b)) c = 0.5 * (a + b);
-    const double gc = triggerAt(e, c);
-    if (gc >= 0.0) {
-      b = c;
-      gb = gc;
-      if (side == 1) ga *= 0.5;
-      side = 1;
-    } else {
-      a = c;
-      ga = gc;
-      if (side == -1) gb *= 0.5;
-      side = -1;
+  Crossing first;
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (!(g_end_[e] >= 0.0) || !(g_start_[e] < 0.0)) continue;  // a rise through zero inside the step
+    const int ev = static_cast<int>(e);
+    const double te = g_end_[e] == 0.0 ? b
+                                       : locateCrossing([&](double t) { return findTriggerAt(ev, t); }, a, g_start_[e], b, g_end_[e], tol);
+    if (te < first.time) first = {ev, te};
+  }
+  return first;
+}
+
+void Simulator::rewindTo(double t) {
+  integrator_->interpolate(t, dense_);
+  x_ = dense_;
+  unpack(x_, t, state_);
+  if (on_grid_) grid_index_ = static_cast<long>(std::floor((t - t0_) / settings_.step + 1e-9));
+  integrator_->restart();
+}
+
+void Simulator::fireReadyEvents(bool data_current) {
+  // Fires, at state_.t, every unfired event whose trigger is met (g ≥ 0), until none is: an event can make
+  // another ready (After with no delay); then the configured transitions that are due. Leaves g of the
+  // events left in g_start_, for the next step.
+  const std::size_t ne = model_.events.size();
+  std::fill(g_start_.begin(), g_start_.end(), std::nan(""));
+  for (bool again = true; again && !ended_;) {
+    again = false;
+    if (hasMotionTriggers() && !data_current) evaluate(model_, data_, state_, settings_.solver);
+    data_current = false;  // a firing changes the state's forces
+    for (std::size_t e = 0; e < ne && !ended_; ++e) {
+      if (state_.discrete.hasFired(e)) continue;
+      const Event& ev = model_.events[e];
+      const double g = isTimeTrigger(ev) ? state_.t - findTriggerTime(model_, state_, static_cast<int>(e))
+                                         : findTriggerValue(model_, data_, state_, static_cast<int>(e));
+      if (g >= (isTimeTrigger(ev) ? findTimeTolerance(state_.t) : 0.0)) {
+        fire(static_cast<int>(e));
+        again = true;
+        break;  // re-evaluate: the firing may have changed the forces
+      }
+      g_start_[e] = g;
+    }
+    if (!again && !ended_ && applyScheduledTransitions()) {
+      scratch_.discrete = state_.discrete;
+      integrator_->restart();
+      again = true;
     }
   }
-  return b;
 }
 
 void Simulator::fire(int e) {
@@ -213,131 +279,35 @@ void Simulator::fire(int e) {
       released_ += findLineStoredEnergy(model_, data_, state_, ev.cut_lines[k]);
   applyEvent(model_, data_, state_, e);
   scratch_.discrete = state_.discrete;
-  if (changesDynamics(ev)) {
-    if (adaptive_) adaptive_->restart(adaptive_->nextStepSize());
-    f_start_valid_ = false;
-  }
+  if (changesDynamics(ev)) integrator_->restart();
   if (ev.end || !ev.next_stage.empty()) ended_ = true;
 }
 
-void Simulator::fireReadyEvents(bool data_current) {
-  // Fires, at state_.t, every unfired event whose trigger is already met (g ≥ 0), until none is: an
-  // event can make another ready (After with no delay). Then stores g of the rest for the next step.
-  const std::size_t ne = model_.events.size();
-  g_prev_.assign(ne, std::nan(""));
-  for (bool again = true; again && !ended_;) {
-    again = false;
-    const bool motion = hasMotionEvents();
-    if (motion && !data_current) evaluate(model_, data_, state_, settings_.solver);
-    data_current = false;  // a firing changes the state's forces
-    for (std::size_t e = 0; e < ne && !ended_; ++e) {
-      if (state_.discrete.hasFired(e)) continue;
-      const Event& ev = model_.events[e];
-      const double g = isTimeTrigger(ev) ? state_.t - findTriggerTime(model_, state_, static_cast<int>(e))
-                                         : findTriggerValue(model_, data_, state_, static_cast<int>(e));
-      const double tol = isTimeTrigger(ev) ? -1e-12 * std::max(1.0, std::abs(state_.t)) : 0.0;
-      if (g >= tol) {
-        fire(static_cast<int>(e));
-        again = true;
-        break;  // re-evaluate: the firing may have changed the forces
-      }
-      g_prev_[e] = g;
+bool Simulator::applyScheduledTransitions() {
+  // The deployments' line stretch (not located: at the end of the step that crossed it, or at a located
+  // event's instant), then the parachutes' configured transitions that are due (time triggers).
+  bool changed = applyLineStretches(model_, data_, state_), kinematics = false;
+  for (std::size_t i = 0; i < model_.parachutes.size(); ++i) {
+    const int p = static_cast<int>(i);
+    while (state_.t - findScheduledTransitionTime(model_, state_, p) >= findTimeTolerance(state_.t)) {
+      if (!kinematics) computeKinematics_BaseToTip(model_, data_, state_);  // the airspeed at the transition
+      kinematics = true;
+      if (!applyScheduledTransition(model_, data_, state_, p)) break;
+      changed = true;
     }
+    // The phase reached at the end of a filling is recorded (no change of forces).
+    CanopyState& c = state_.discrete.canopies[i];
+    c.phase = findCanopyInflation(model_.parachutes[i], c, state_.t).phase;
   }
+  return changed;
 }
 
-void Simulator::step() {
-  if (ended_) return;
-  if (!events_ready_) {
-    events_ready_ = true;
-    if (!model_.events.empty()) fireReadyEvents(false);
-    if (ended_) return;
-  }
-  const bool motion = hasMotionEvents();
-  // rk4 steps on the grid t0 + k h and shortens a step only to end on a time event; dopri5 also stops
-  // at end_time.
-  const double t_event = nextTimeEvent();
-  const double target = adaptive_ ? std::min(settings_.end_time, t_event) : t_event;
-  double t = state_.t;
-  discrete_step_ = state_.discrete;  // what this step integrates with (run() samples inside the step with it)
-  released_step_ = released_;
-  if (motion) {
-    t_start_ = t;
-    x_start_ = x_;
-    if (!adaptive_ && !f_start_valid_) derivative(t, x_, f_start_);
-  }
-  if (adaptive_) {
-    adaptive_->step(*this, t, x_, target);
-  } else {
-    const double h = settings_.step;
-    const double grid = t0_ + static_cast<double>(step_count_ + 1) * h;
-    if (target < grid - 1e-9 * h) {  // a shortened step that ends on a time event
-      integrator_->step(*this, t, x_, target - t);
-      t = target;
-    } else {  // back on (or along) the grid t0 + k h: no drift from summing h
-      integrator_->step(*this, t, x_, grid - t);
-      ++step_count_;
-      t = grid;
-    }
-    ++rk4_steps_;
-  }
-  checkFinite(t);
-  unpack(x_, t, state_);
-  if (!model_.events.empty()) handleEvents(motion);
-  applySchedule();
-  if (++steps_since_clock_ >= 64 && wall_limit_ < std::numeric_limits<double>::infinity()) {
-    steps_since_clock_ = 0;
-    const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
-    if (used > wall_limit_)
-      throw SimulationError("wall-time limit of " + std::to_string(wall_limit_) + " s exceeded at t = " + std::to_string(state_.t) + " s");
-  }
-}
-
-void Simulator::handleEvents(bool motion) {
-  t_end_ = state_.t;
-  int first = -1;
-  double t_first = std::numeric_limits<double>::infinity();
-  if (motion) {
-    // The data at the step's end: dopri5's last stage (FSAL) was evaluated there already; rk4 needs ẋ there
-    // for its interpolant anyway.
-    if (adaptive_) {
-      evaluate(model_, data_, state_, settings_.solver);
-    } else {
-      derivative(state_.t, x_, f_end_);
-    }
-    g_new_.assign(model_.events.size(), std::nan(""));
-    for (std::size_t e = 0; e < model_.events.size(); ++e) {
-      if (state_.discrete.hasFired(e) || isTimeTrigger(model_.events[e])) continue;
-      g_new_[e] = findTriggerValue(model_, data_, state_, static_cast<int>(e));
-    }
-    for (std::size_t e = 0; e < model_.events.size(); ++e) {
-      if (!(g_new_[e] >= 0.0) || !(g_prev_[e] < 0.0)) continue;
-      const double te = locate(static_cast<int>(e), g_prev_[e], g_new_[e]);
-      if (te < t_first) {
-        t_first = te;
-        first = static_cast<int>(e);
-      }
-    }
-  }
-  if (first >= 0 && t_first < t_end_) {
-    // Back to the located instant: the rest of the step was computed without the event.
-    interpolate(t_first, dense_);
-    x_ = dense_;
-    unpack(x_, t_first, state_);
-    if (!adaptive_) {
-      step_count_ = static_cast<long>(std::floor((t_first - t0_) / settings_.step + 1e-9));
-      f_start_valid_ = false;
-    } else {
-      adaptive_->restart(adaptive_->nextStepSize());
-    }
-    fireReadyEvents(false);
-    return;
-  }
-  if (!adaptive_ && motion) {
-    f_start_.swap(f_end_);  // the end of this step is the start of the next
-    f_start_valid_ = true;
-  }
-  fireReadyEvents(motion && first < 0);  // data_ holds this state (the g_new_ pass) unless locate() evaluated others
+void Simulator::checkWallTime() {
+  if (++steps_since_clock_ < 64 || !(wall_limit_ < std::numeric_limits<double>::infinity())) return;
+  steps_since_clock_ = 0;
+  const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  if (used > wall_limit_)
+    throw SimulationError("wall-time limit of " + std::to_string(wall_limit_) + " s exceeded at t = " + std::to_string(state_.t) + " s");
 }
 
 void Simulator::setWallTimeLimit(double seconds) {
@@ -363,8 +333,8 @@ void Simulator::run(Trajectory* traj) {
     appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
   }
   double last_out = state_.t;
-  if (adaptive_) {
-    // Samples at t0 + k·output_interval from the dense output of each accepted step, and the last instant.
+  if (!on_grid_) {
+    // Samples at t0 + k·output_interval from the interpolant of each accepted step, and the last instant.
     const double dt = settings_.output_interval;
     const int nq = model_.nq();
     long next = 1;
@@ -374,15 +344,15 @@ void Simulator::run(Trajectory* traj) {
       for (double ts = t0_ + static_cast<double>(next) * dt; ts <= state_.t + 1e-9 * dt;
            ts = t0_ + static_cast<double>(++next) * dt) {
         const double tc = std::min(ts, state_.t);
-        if (tc < adaptive_->lastStepStart()) continue;  // before a restart at an event: already sampled
-        adaptive_->denseOutput(tc, dense_);
+        if (tc < integrator_->lastStepStart()) continue;  // before a restart at an event: already sampled
+        integrator_->interpolate(tc, dense_);
         unpack(dense_, tc, scratch_);
         // Before the step's end the discrete state is the one the step was integrated with: an event that
         // fired at the (located) end, e.g. a line that broke, does not reach back to earlier samples.
         const bool inside = tc < state_.t;
-        if (inside) scratch_.discrete = discrete_step_;
+        if (inside) scratch_.discrete = step_start_.discrete;
         evaluate(model_, data_, scratch_, settings_.solver);
-        appendTrajectoryRow(model_, data_, scratch_, dense_[2 * nq] - (inside ? released_step_ : released_), *traj);
+        appendTrajectoryRow(model_, data_, scratch_, dense_[2 * nq] - (inside ? step_start_.released : released_), *traj);
         scratch_.discrete = state_.discrete;
         last_out = ts;
       }
@@ -391,10 +361,10 @@ void Simulator::run(Trajectory* traj) {
     const double h = settings_.step;
     const long every = std::max(1L, std::lround(settings_.output_interval / h));
     while (!ended_ && state_.t < settings_.end_time - 1e-9 * h) {
-      const long before = step_count_;
+      const long before = grid_index_;
       step();
-      const bool on_grid = std::abs(state_.t - (t0_ + static_cast<double>(step_count_) * h)) <= 1e-9 * h;
-      if (traj && on_grid && step_count_ != before && step_count_ % every == 0) {
+      const bool on_grid = std::abs(state_.t - (t0_ + static_cast<double>(grid_index_) * h)) <= 1e-9 * h;
+      if (traj && on_grid && grid_index_ != before && grid_index_ % every == 0) {
         evaluateNow();
         appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
         last_out = state_.t;
@@ -407,7 +377,7 @@ void Simulator::run(Trajectory* traj) {
   }
 }
 
-long Simulator::acceptedSteps() const { return adaptive_ ? adaptive_->acceptedSteps() : rk4_steps_; }
-long Simulator::rejectedSteps() const { return adaptive_ ? adaptive_->rejectedSteps() : 0; }
+long Simulator::acceptedSteps() const { return integrator_->acceptedSteps(); }
+long Simulator::rejectedSteps() const { return integrator_->rejectedSteps(); }
 
 }  // namespace ppsim

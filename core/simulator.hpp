@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "core/data.hpp"
-#include "core/dopri5.hpp"
 #include "core/dynamics.hpp"
 #include "core/integrator.hpp"
 #include "core/model.hpp"
@@ -57,9 +56,11 @@ class Simulator final : public OdeFunction {
  public:
   Simulator(const Model& model, const SimulationSettings& settings, const State& initial);
 
-  // Advances by one step (rk4: h = settings.step; dopri5: one accepted adaptive step, never past
-  // end_time), then handles the model's events: a time event ends a step on it; a motion event is
-  // located inside the step, the state goes back to that instant, and the actions apply there.
+  // One step, in this order: advance the integrator (rk4: h = settings.step on the grid t0 + k h; dopri5: one
+  // accepted adaptive step, never past end_time), never past the next time trigger (an event's, or a
+  // parachute's configured transition); locate the earliest motion trigger crossed inside the step on the
+  // integrator's interpolant; rewind to it; fire every event that is ready there (and the configured
+  // transitions); restart the integrator if that changed the dynamics.
   // Does nothing once an event ended the run (ended()). Throws SimulationError (with body, coordinate and time) if the state stops being finite
   // or a singularity is met.
   void step();
@@ -85,41 +86,51 @@ class Simulator final : public OdeFunction {
   void derivative(double t, const Eigen::VectorXd& x, Eigen::VectorXd& dxdt) override;
 
  private:
+  // The step's pieces, in the order step() runs them.
+  double findNextTimeTrigger() const;  // +inf if none is left
+  bool hasMotionTriggers() const;      // an unfired event with a motion trigger
+  void advance(double t_trigger);
+  struct Crossing {
+    int event = -1;  // -1: none
+    double time = std::numeric_limits<double>::infinity();
+  };
+  Crossing locateEarliestCrossing();  // evaluates the step's end; g of each unfired motion event in g_end_
+  void rewindTo(double t);
+  void fireReadyEvents(bool data_current);  // data_current: data_ already holds state_'s evaluation
+  void fire(int e);
+  bool applyScheduledTransitions();  // the parachutes' configured transitions and the deployments' line stretch
+  void checkWallTime();
+
   void unpack(const Eigen::VectorXd& x, double t, State& s) const;
-  void applySchedule();
+  double findTriggerAt(int e, double t);  // g of event e at t on the interpolant
+  void checkFinite(double t) const;
+
   const Model& model_;
   SimulationSettings settings_;
+  const bool on_grid_;  // rk4: the steps keep to the grid t0 + k h; dopri5 samples its interpolant
   Data data_;
-  State state_, scratch_;
-  DiscreteState discrete_step_;  // the discrete state the current step was integrated with
-  double released_ = 0.0;        // elastic energy of the lines cut so far [J] (nonconservativeWork)
-  double released_step_ = 0.0;   // its value when the current step began
-  Eigen::VectorXd x_;
-  void checkFinite(double t) const;
-  std::unique_ptr<Integrator> integrator_;  // fixed step
-  std::unique_ptr<Dopri5> adaptive_;        // or adaptive
-  Eigen::VectorXd dense_;
-  long step_count_ = 0;
-  long steps_since_clock_ = 0;
-  long rk4_steps_ = 0;
-  // Events.
-  bool hasMotionEvents() const;
-  double nextTimeEvent() const;
-  void interpolate(double t, Eigen::VectorXd& out) const;
-  double triggerAt(int e, double t);
-  double locate(int e, double ga, double gb);
-  void fire(int e);
-  void fireReadyEvents(bool data_current);  // data_current: data_ already holds state_'s evaluation
-  void handleEvents(bool motion);
-  bool events_ready_ = false, ended_ = false, f_start_valid_ = false;
-  double t_start_ = 0.0, t_end_ = 0.0;
-  Eigen::VectorXd x_start_, f_start_, f_end_;
-  std::vector<double> g_prev_, g_new_;
-  double wall_limit_ = std::numeric_limits<double>::infinity();
-  std::chrono::steady_clock::time_point wall_start_;
+  State state_, scratch_;  // the state; the one derivative() and the locator evaluate
+  Eigen::VectorXd x_, dense_;  // (q, q̇, W_nc) of state_; an interpolated one
+  std::unique_ptr<Integrator> integrator_;
+  double t0_ = 0.0;
+  long grid_index_ = 0;  // rk4: the grid point t0 + k h the state is on or last passed
+  double released_ = 0.0;  // elastic energy of the lines cut so far [J] (nonconservativeWork)
+  // What the current step started from and was integrated with (run() samples inside the step with it).
+  struct StepStart {
+    DiscreteState discrete;
+    double released = 0.0;
+  } step_start_;
+  // Per event: g of its trigger at the start of the step (NaN: fired, or not evaluated), and at its end.
+  std::vector<double> g_start_, g_end_;
+  // The events ready at the initial instant fire in the first step (so the first trajectory row is the
+  // initial state as configured); from then on at each step's end. False only before the first step.
+  bool initial_events_fired_ = false;
+  bool ended_ = false;  // an event with `end` or `next_stage` fired
   std::vector<KeyTime> key_times_;
   std::vector<std::string> pending_names_;  // per event: its name, moved into its key time when it fires
-  double t0_ = 0.0;
+  double wall_limit_ = std::numeric_limits<double>::infinity();
+  std::chrono::steady_clock::time_point wall_start_;
+  long steps_since_clock_ = 0;
 };
 
 }  // namespace ppsim

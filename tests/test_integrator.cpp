@@ -2,6 +2,7 @@
 // polynomials, and the same order on a Kane model through the Simulator.
 #include <cmath>
 #include <iostream>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -28,14 +29,16 @@ struct Quartic : OdeFunction {
   void derivative(double t, const Eigen::VectorXd&, Eigen::VectorXd& dx) override { dx[0] = 4 * t * t * t + 3 * t * t; }
 };
 
+constexpr double kNoEnd = std::numeric_limits<double>::infinity();  // t_max: every step takes the full h
+
 double oscillatorError(double h) {
   Oscillator f;
-  Rk4 rk(2);
+  Rk4 rk(2, h);
   Eigen::VectorXd x(2);
   x << 1.0, 0.0;
   double t = 0.0;
   const int n = static_cast<int>(std::lround(2.0 / h));
-  for (int k = 0; k < n; ++k) rk.step(f, t, x, h);
+  for (int k = 0; k < n; ++k) rk.step(f, t, x, kNoEnd);
   return std::hypot(x[0] - std::cos(t), x[1] + std::sin(t));
 }
 
@@ -50,14 +53,14 @@ TEST(Rk4, ObservedOrderIsFour) {
 
 TEST(Rk4, ExactOnQuartic) {
   Quartic f;
-  Rk4 rk(1);
+  Rk4 rk(1, 0.3);
   Eigen::VectorXd y = Eigen::VectorXd::Zero(1);
   double t = 0.0;
-  for (int k = 0; k < 7; ++k) rk.step(f, t, y, 0.3);
+  for (int k = 0; k < 7; ++k) rk.step(f, t, y, kNoEnd);
   EXPECT_NEAR(y[0], std::pow(t, 4) + std::pow(t, 3), 1e-12 * (1.0 + y[0]));
 }
 
-TEST(Rk4, UnknownIntegratorIsRejected) { EXPECT_THROW(makeIntegrator("euler", 3), std::invalid_argument); }
+TEST(Rk4, UnknownIntegratorIsRejected) { EXPECT_THROW(makeIntegrator("euler", 3, 0.1), std::invalid_argument); }
 
 TEST(Rk4, OrderFourOnAKaneChain) {
   // A three-body cable chain under gravity: the error of q at t = 0.3 s against a step 16 × finer than the finest.

@@ -683,8 +683,8 @@ TEST(InflationThrust, OpposesTheAirspeedWithTheSizeOfTheMassRate) {
 }
 
 TEST(InflationThrust, ScheduledInflationGivesTheSameDropWithRk4AndDopri5) {
-  // The scheduled start lands on an RK4 step; dopri5 takes it at the end of the step that reaches it
-  // (until the events locate it) and refreshes its reused stage. The runs agree to the size of that delay.
+  // The scheduled start is a time trigger: RK4 lands on it on its grid, dopri5 ends a step on it and
+  // restarts there. The runs agree to the integrators' errors across the start.
   Parachute p = makeParachute(0);
   p.projected_diameter = 6.0;
   p.added_mass_axial = 1.0;
