@@ -39,6 +39,7 @@ std::string number(double v) {
   return s;
 }
 
+// The baseline file's tables (docs/compare_check.md), named like the study file's groups but its own format.
 const char* tableOf(QuantityKind k) {
   switch (k) {
     case QuantityKind::KeyTime: return "keytimes";
@@ -133,12 +134,11 @@ Baseline readBaseline(const std::string& path) {
   return parseBaseline(ss.str(), path);
 }
 
-std::string formatBaseline(const StudyView& study, const std::vector<std::string>& outputs, const Baseline* previous,
-                           const std::string& made_by) {
-  const Tolerance tol = previous ? previous->tolerance : Tolerance{};
-  const StudyInfo& in = study.info;
+namespace {
+
+// The provenance comment and [tolerance] of a baseline file.
+void writeBaselineHeader(std::ostream& os, const StudyInfo& in, const Tolerance& tol, const std::string& made_by) {
   const auto orUnknown = [](const std::string& s) { return s.empty() ? std::string("(unknown)") : s; };
-  std::ostringstream os;
   os << "# ppsim check baseline (docs/compare_check.md): the mean and sigma of every key time and phase duration of a\n"
      << "# study, and the tolerances a later study is held to.\n"
      << "# made by:     " << made_by << "\n"
@@ -154,42 +154,41 @@ std::string formatBaseline(const StudyView& study, const std::vector<std::string
      << "    # two-sided: sigma_new/sigma_base outside the F(n_new-1, n_base-1) bounds is significant\n"
      << "abs_mean = " << number(tol.abs_mean) << "    # s: engineering tolerance of a mean (key times and phases)\n"
      << "abs_std = " << number(tol.abs_std) << "    # s: engineering tolerance of a sigma\n";
-  const auto findPrevious = [&](QuantityKind kind, const std::string& name) -> const BaselineEntry* {
-    if (!previous) return nullptr;
-    for (const BaselineEntry& e : previous->entries)
-      if (e.kind == kind && e.name == name) return &e;
-    return nullptr;
-  };
-  const auto writeEntry = [&](const StudyQuantity& q, const BaselineEntry* prev, const std::string& output_note) {
-    const SampleSummary s = summarizeSample(q.values);
-    const std::string u = q.unit.empty() ? "1" : q.unit;
-    os << "\n[" << tableOf(q.kind) << "." << tomlKey(q.name) << "]\n";
-    if (q.kind == QuantityKind::Output) os << "unit = " << cfg::inQuotes(q.unit) << "\n";
-    os << "n = " << s.n << "\n"
-       << "mean = " << number(s.mean) << "    # " << u << "\n"
-       << "std = " << number(s.std) << "\n"
-       << "se_mean = " << number(s.se_mean) << "\n";
-    if (prev) {
-      for (const std::string& k : prev->overrides) {
-        const Tolerance& t = prev->tolerance;
-        const double v = k == "mean_z" ? t.mean_z : k == "sigma_confidence" ? t.sigma_confidence : k == "abs_mean" ? t.abs_mean : t.abs_std;
-        os << k << " = " << number(v) << "\n";
-      }
-    } else if (q.kind == QuantityKind::Output) {
-      os << "abs_mean = " << number(0.01 * std::abs(s.mean)) << "    # " << u << output_note << "\n"
-         << "abs_std = " << number(0.1 * s.std) << "\n";
+}
+
+const BaselineEntry* findEntry(const Baseline* b, QuantityKind kind, const std::string& name) {
+  if (!b) return nullptr;
+  for (const BaselineEntry& e : b->entries)
+    if (e.kind == kind && e.name == name) return &e;
+  return nullptr;
+}
+
+// One quantity's table: its summary, the overrides of its previous entry, or (a new output) a tolerance to edit.
+void writeBaselineEntry(std::ostream& os, const StudyQuantity& q, const BaselineEntry* prev, const std::string& output_note) {
+  const SampleSummary s = summarizeSample(q.values);
+  const std::string u = q.unit.empty() ? "1" : q.unit;
+  os << "\n[" << tableOf(q.kind) << "." << tomlKey(q.name) << "]\n";
+  if (q.kind == QuantityKind::Output) os << "unit = " << cfg::inQuotes(q.unit) << "\n";
+  os << "n = " << s.n << "\n"
+     << "mean = " << number(s.mean) << "    # " << u << "\n"
+     << "std = " << number(s.std) << "\n"
+     << "se_mean = " << number(s.se_mean) << "\n";
+  if (prev) {
+    for (const std::string& k : prev->overrides) {
+      const Tolerance& t = prev->tolerance;
+      const double v = k == "mean_z" ? t.mean_z : k == "sigma_confidence" ? t.sigma_confidence : k == "abs_mean" ? t.abs_mean : t.abs_std;
+      os << k << " = " << number(v) << "\n";
     }
-  };
-  std::vector<std::string> skipped;
-  for (const StudyQuantity& q : study.quantities) {
-    if (q.kind == QuantityKind::Output) continue;
-    if (summarizeSample(q.values).n < 2) {
-      skipped.push_back(q.label() + " (" + std::to_string(q.values.size()) + " ok run(s) reached it)");
-      continue;
-    }
-    writeEntry(q, findPrevious(q.kind, q.name), "");
+  } else if (q.kind == QuantityKind::Output) {
+    os << "abs_mean = " << number(0.01 * std::abs(s.mean)) << "    # " << u << output_note << "\n"
+       << "abs_std = " << number(0.1 * s.std) << "\n";
   }
-  // Outputs: those of the previous baseline, then those asked for.
+}
+
+// The outputs: those of the previous baseline, then those asked for. An output asked for that the study lacks
+// is bad input; one only the previous baseline had is left out (in `skipped`).
+void writeBaselineOutputs(std::ostream& os, const StudyView& study, const std::vector<std::string>& outputs,
+                          const Baseline* previous, std::vector<std::string>& skipped) {
   std::vector<std::string> names;
   if (previous)
     for (const BaselineEntry& e : previous->entries)
@@ -209,8 +208,27 @@ std::string formatBaseline(const StudyView& study, const std::vector<std::string
       skipped.push_back("output:" + o + " (of the previous baseline; not in the study)");
       continue;
     }
-    writeEntry(*q, findPrevious(QuantityKind::Output, o), " (1 % of the mean and 10 % of sigma: set your engineering tolerance)");
+    writeBaselineEntry(os, *q, findEntry(previous, QuantityKind::Output, o),
+                       " (1 % of the mean and 10 % of sigma: set your engineering tolerance)");
   }
+}
+
+}  // namespace
+
+std::string formatBaseline(const StudyView& study, const std::vector<std::string>& outputs, const Baseline* previous,
+                           const std::string& made_by) {
+  std::ostringstream os;
+  writeBaselineHeader(os, study.info, previous ? previous->tolerance : Tolerance{}, made_by);
+  std::vector<std::string> skipped;
+  for (const StudyQuantity& q : study.quantities) {
+    if (q.kind == QuantityKind::Output) continue;
+    if (summarizeSample(q.values).n < 2) {
+      skipped.push_back(q.label() + " (" + std::to_string(q.values.size()) + " ok run(s) reached it)");
+      continue;
+    }
+    writeBaselineEntry(os, q, findEntry(previous, q.kind, q.name), "");
+  }
+  writeBaselineOutputs(os, study, outputs, previous, skipped);
   if (!skipped.empty()) {
     os << "\n# Not in the baseline (fewer than 2 ok values in the study):\n";
     for (const std::string& s : skipped) os << "#   " << s << "\n";

@@ -14,6 +14,7 @@
 #include "core/config/reader.hpp"
 #include "core/errors.hpp"
 #include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim::analysis {
 
@@ -278,19 +279,21 @@ void writeComparison(const std::string& study_path, const Comparison& c, const s
   {
     h5::Handle f(H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     if (f.id() < 0) throw std::runtime_error("HDF5: cannot open " + partial);
-    if (h5::exists(f.id(), "comparison")) h5::removeLink(f.id(), "comparison");
-    h5::Handle g = h5::makeGroup(f.id(), "comparison");
-    h5::writeStringAttribute(g.id(), "tests_path", c.tests_path);
-    h5::writeStringAttribute(g.id(), "created_utc", created_utc);
-    h5::writeStringAttribute(g.id(), "illustrative", c.illustrative ? "true" : "false");
-    h5::writeStringAttribute(g.id(), "verdict", c.verdict());
-    h5::writeStringAttribute(g.id(), "envelope", "quantile 0.135-99.865 %");
-    h5::writeStringAttribute(g.id(), "z", "(test_value - mean) / std, over the ok runs (std with n - 1)");
-    h5::writeStringAttribute(g.id(), "percentile", "100 (#runs below + 0.5 #runs equal) / n");
-    h5::writeStringAttribute(g.id(), "quantile_method", "linear interpolation between order statistics (Hyndman-Fan type 7)");
+    using namespace layout;
+    if (h5::exists(f.id(), kComparison)) h5::removeLink(f.id(), kComparison);
+    h5::Handle g = h5::makeGroup(f.id(), kComparison);
+    h5::writeStringAttribute(g.id(), kComparisonTestsPath, c.tests_path);
+    h5::writeStringAttribute(g.id(), kComparisonCreated, created_utc);
+    h5::writeStringAttribute(g.id(), kComparisonIllustrative, c.illustrative ? kTrue : kFalse);
+    h5::writeStringAttribute(g.id(), kComparisonVerdict, c.verdict());
+    h5::writeStringAttribute(g.id(), kComparisonEnvelope, "quantile 0.135-99.865 %");
+    h5::writeStringAttribute(g.id(), kComparisonZ, "(test_value - mean) / std, over the ok runs (std with n - 1)");
+    h5::writeStringAttribute(g.id(), kComparisonPercentile, "100 (#runs below + 0.5 #runs equal) / n");
+    h5::writeStringAttribute(g.id(), kComparisonQuantileMethod,
+                             "linear interpolation between order statistics (Hyndman-Fan type 7)");
     std::string warnings;
     for (const std::string& w : c.warnings) warnings += (warnings.empty() ? "" : "\n") + w;
-    h5::writeStringAttribute(g.id(), "warnings", warnings);
+    h5::writeStringAttribute(g.id(), kComparisonWarnings, warnings);
     const hsize_t R = c.rows.size();
     std::vector<std::string> quantity, drop;
     std::vector<double> n, tv, mean, sd, z, pct, lo3, hi3, qlo, qhi, mn, mx;
@@ -316,16 +319,18 @@ void writeComparison(const std::string& study_path, const Comparison& c, const s
       inq.push_back(r.inside_quantiles);
       inm.push_back(r.inside_minmax);
     }
-    h5::writeStrings(g.id(), "quantity", quantity);
-    h5::writeStrings(g.id(), "drop_id", drop);
-    h5::writeDoubles(g.id(), "n", {R}, n.data(), "1");
-    for (const auto& [name, data] : {std::pair<const char*, const std::vector<double>*>{"test_value", &tv}, {"mean", &mean}, {"std", &sd},
-                                     {"lo_3sigma", &lo3}, {"hi_3sigma", &hi3}, {"q_lo", &qlo}, {"q_hi", &qhi}, {"min", &mn}, {"max", &mx}})
+    h5::writeStrings(g.id(), kComparisonQuantity, quantity);
+    h5::writeStrings(g.id(), kComparisonDropId, drop);
+    h5::writeDoubles(g.id(), kComparisonN, {R}, n.data(), "1");
+    for (const auto& [name, data] :
+         {std::pair<const char*, const std::vector<double>*>{kComparisonTestValue, &tv}, {kComparisonMean, &mean},
+          {kComparisonStd, &sd}, {kComparisonLo3Sigma, &lo3}, {kComparisonHi3Sigma, &hi3}, {kComparisonQuantileLo, &qlo},
+          {kComparisonQuantileHi, &qhi}, {kComparisonMin, &mn}, {kComparisonMax, &mx}})
       h5::writeDoubles(g.id(), name, {R}, data->data(), "s");
-    h5::writeDoubles(g.id(), "z", {R}, z.data(), "1");
-    h5::writeDoubles(g.id(), "percentile", {R}, pct.data(), "%");
-    for (const auto& [name, data] : {std::pair<const char*, const std::vector<std::uint8_t>*>{"inside_3sigma", &in3},
-                                     {"inside_quantiles", &inq}, {"inside_minmax", &inm}}) {
+    h5::writeDoubles(g.id(), kComparisonZ, {R}, z.data(), "1");
+    h5::writeDoubles(g.id(), kComparisonPercentile, {R}, pct.data(), "%");
+    for (const auto& [name, data] : {std::pair<const char*, const std::vector<std::uint8_t>*>{kComparisonInside3Sigma, &in3},
+                                     {kComparisonInsideQuantiles, &inq}, {kComparisonInsideMinMax, &inm}}) {
       h5::createTable(g.id(), name, h5::Type::U8, R, 0, "1");
       h5::writeRows(g.id(), name, h5::Type::U8, 0, R, data->data());
     }

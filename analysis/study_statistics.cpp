@@ -7,13 +7,14 @@
 #include <limits>
 
 #include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim::analysis {
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr std::uint8_t kOk = 1, kFailed = 2;
+constexpr auto kOk = static_cast<std::uint8_t>(RunCode::Ok), kFailed = static_cast<std::uint8_t>(RunCode::Failed);
 
 // FNV-1a: a fixed, portable hash that gives every column its own bootstrap stream.
 std::uint64_t fnv1a(const std::string& s) {
@@ -28,33 +29,44 @@ std::string safeName(std::string s) {
 }
 
 void writeSummary(hid_t parent, const std::string& name, const std::string& unit, const Summary& s) {
+  using namespace layout;
   h5::Handle g = h5::makeGroup(parent, safeName(name));
   const Moments& m = s.moments;
-  h5::writeScalar(g.id(), "n", static_cast<double>(m.n), "1");
-  h5::writeScalar(g.id(), "mean", m.mean, unit);
-  h5::writeScalar(g.id(), "std", m.std, unit);
-  h5::writeScalar(g.id(), "min", m.min, unit);
-  h5::writeScalar(g.id(), "max", m.max, unit);
-  h5::writeScalar(g.id(), "se_mean", s.se_mean, unit);
-  h5::writeScalar(g.id(), "se_std", s.se_std, unit);
+  h5::writeScalar(g.id(), kSummaryN, static_cast<double>(m.n), "1");
+  h5::writeScalar(g.id(), kSummaryMean, m.mean, unit);
+  h5::writeScalar(g.id(), kSummaryStd, m.std, unit);
+  h5::writeScalar(g.id(), kSummaryMin, m.min, unit);
+  h5::writeScalar(g.id(), kSummaryMax, m.max, unit);
+  h5::writeScalar(g.id(), kSummarySeMean, s.se_mean, unit);
+  h5::writeScalar(g.id(), kSummarySeStd, s.se_std, unit);
   const hsize_t L = kQuantileLevels.size();
-  h5::writeDoubles(g.id(), "quantiles", {L}, s.quantiles.data(), unit);
+  h5::writeDoubles(g.id(), kSummaryQuantiles, {L}, s.quantiles.data(), unit);
   std::vector<double> ci;
   for (std::size_t l = 0; l < L; ++l) ci.insert(ci.end(), {s.ci_low[l], s.ci_high[l]});
-  h5::writeDoubles(g.id(), "quantile_ci", {L, 2}, ci.data(), unit);
+  h5::writeDoubles(g.id(), kSummaryQuantileCi, {L, 2}, ci.data(), unit);
 }
 
+// A table of the file: its group, its column names, units (nullptr: all "s") and values [N, C].
+struct Table {
+  const char* group;
+  const char* names;
+  const char* units;
+  const char* values;
+};
+constexpr Table kKeyTimeTable{layout::kKeyTimes, layout::kKeyTimeNames, nullptr, layout::kKeyTimeTime};
+constexpr Table kPhaseTable{layout::kPhases, layout::kPhaseNames, nullptr, layout::kPhaseDuration};
+constexpr Table kOutputTable{layout::kOutputs, layout::kOutputNames, layout::kOutputUnits, layout::kOutputValues};
+
 // Summaries of the columns of an (N × C) table over the rows whose status is ok.
-std::vector<ColumnSummary> summarizeTable(hid_t file, const std::string& group, const std::vector<std::uint8_t>& status,
+std::vector<ColumnSummary> summarizeTable(hid_t file, const Table& table, const std::vector<std::uint8_t>& status,
                                           const BootstrapOptions& bootstrap) {
   std::vector<ColumnSummary> out;
-  if (!h5::exists(file, group + "/names")) return out;
-  const std::vector<std::string> names = h5::readStrings(file, group + "/names");
+  if (!h5::exists(file, table.names)) return out;
+  const std::string group = table.group;
+  const std::vector<std::string> names = h5::readStrings(file, table.names);
   std::vector<std::string> units(names.size(), "s");
-  if (h5::exists(file, group + "/units")) units = h5::readStrings(file, group + "/units");
-  std::string values_path = group + "/time";
-  for (const char* v : {"/values", "/duration"})
-    if (h5::exists(file, group + v)) values_path = group + v;
+  if (table.units && h5::exists(file, table.units)) units = h5::readStrings(file, table.units);
+  const std::string values_path = table.values;
   std::vector<hsize_t> dims;
   const std::vector<double> v = h5::readDoubles(file, values_path, &dims);
   const std::size_t N = dims.empty() ? 0 : dims[0], C = dims.size() > 1 ? dims[1] : 0;
@@ -76,24 +88,26 @@ std::vector<ColumnSummary> summarizeTable(hid_t file, const std::string& group, 
 // /phases/duration [N,F] from /keytimes/time and the /phases definitions, every run (NaN where an event
 // did not fire, or the run has not run).
 void writePhaseDurations(hid_t file) {
-  if (!h5::exists(file, "phases/names")) return;
+  using namespace layout;
+  if (!h5::exists(file, kPhaseNames)) return;
   std::vector<Phase> phases;
   {
-    const auto names = h5::readStrings(file, "phases/names"), start = h5::readStrings(file, "phases/start"),
-               start_pick = h5::readStrings(file, "phases/start_pick"), end = h5::readStrings(file, "phases/end"),
-               end_pick = h5::readStrings(file, "phases/end_pick");
+    const auto names = h5::readStrings(file, kPhaseNames), start = h5::readStrings(file, kPhaseStart),
+               start_pick = h5::readStrings(file, kPhaseStartPick), end = h5::readStrings(file, kPhaseEnd),
+               end_pick = h5::readStrings(file, kPhaseEndPick);
     for (std::size_t k = 0; k < names.size(); ++k)
-      phases.push_back({names[k], splitEvents(start[k]), splitEvents(end[k]), start_pick[k] == "last", end_pick[k] == "last"});
+      phases.push_back(
+          {names[k], splitEvents(start[k]), splitEvents(end[k]), start_pick[k] == kPickLast, end_pick[k] == kPickLast});
   }
-  const std::vector<std::string> events = h5::readStrings(file, "keytimes/names");
+  const std::vector<std::string> events = h5::readStrings(file, kKeyTimeNames);
   std::vector<hsize_t> dims;
-  const std::vector<double> t = h5::readDoubles(file, "keytimes/time", &dims);
+  const std::vector<double> t = h5::readDoubles(file, kKeyTimeTime, &dims);
   const std::size_t N = dims.empty() ? 0 : dims[0], E = dims.size() > 1 ? dims[1] : 0, F = phases.size();
   const std::vector<std::string> used(events.begin(), events.begin() + static_cast<std::ptrdiff_t>(std::min(E, events.size())));
   std::vector<double> d(N * F);
   for (std::size_t r = 0; r < N; ++r)
     for (std::size_t k = 0; k < F; ++k) d[r * F + k] = phaseDuration(phases[k], used, t.data() + r * E);
-  if (N > 0 && F > 0) h5::writeRows(file, "phases/duration", h5::Type::F64, 0, N, d.data());
+  if (N > 0 && F > 0) h5::writeRows(file, kPhaseDuration, h5::Type::F64, 0, N, d.data());
 }
 
 // The dataset paths below a kept run, relative to it ("bodies/platform/position"), quaternions left out.
@@ -102,35 +116,37 @@ void listSignals(hid_t loc, const std::string& prefix, std::vector<std::string>&
     const std::string path = prefix.empty() ? name : prefix + "/" + name;
     if (h5::isGroup(loc, path))
       listSignals(loc, path, out);
-    else if (name != "t" && name != "quaternion")
+    else if (name != layout::kTrajectoryTime && name != layout::kBodyQuaternion)
       out.push_back(path);
   }
 }
 
-void writeEnvelopes(hid_t file, hid_t stats, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
-  if (!h5::exists(file, "trajectories")) return;
+void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
+  using namespace layout;
+  if (!h5::exists(file, kTrajectories)) return;
+  const auto runGroup = [](const std::string& r) { return trajectoryGroup(std::stoul(r)); };
   std::vector<std::string> runs;
-  for (const std::string& r : h5::listGroup(file, "trajectories")) {
+  for (const std::string& r : h5::listGroup(file, kTrajectories)) {
     const std::size_t i = std::stoul(r);
-    if (i < status.size() && status[i] == kOk && h5::exists(file, "trajectories/" + r + "/t")) runs.push_back(r);
+    if (i < status.size() && status[i] == kOk && h5::exists(file, runGroup(r) + "/" + kTrajectoryTime)) runs.push_back(r);
   }
   std::sort(runs.begin(), runs.end(), [](const std::string& a, const std::string& b) { return std::stoul(a) < std::stoul(b); });
   if (runs.empty()) return;
-  h5::Handle env = h5::makeGroup(stats, "envelopes");
+  h5::Handle env = h5::makeGroup(file, kStatisticsEnvelopes);
   // The common grid t_k = t_0 + k·dt: the longest run's.
   std::vector<double> t;
   for (const std::string& r : runs) {
-    std::vector<double> tr = h5::readDoubles(file, "trajectories/" + r + "/t");
+    std::vector<double> tr = h5::readDoubles(file, runGroup(r) + "/" + kTrajectoryTime);
     if (tr.size() > t.size()) t = std::move(tr);
   }
   const std::size_t T = t.size(), K = runs.size();
-  h5::writeDoubles(env.id(), "t", {T}, t.data(), "s");
+  h5::writeDoubles(env.id(), kEnvelopeTime, {T}, t.data(), "s");
   std::vector<double> run_index;
   for (const std::string& r : runs) run_index.push_back(static_cast<double>(std::stoul(r)));
-  h5::writeDoubles(env.id(), "runs", {K}, run_index.data(), "1");
+  h5::writeDoubles(env.id(), kEnvelopeRuns, {K}, run_index.data(), "1");
   std::vector<std::string> signals;
   {
-    h5::Handle first = h5::openGroup(file, "trajectories/" + runs.front());
+    h5::Handle first = h5::openGroup(file, runGroup(runs.front()));
     listSignals(first.id(), "", signals);
   }
   const std::size_t L = kQuantileLevels.size();
@@ -139,14 +155,14 @@ void writeEnvelopes(hid_t file, hid_t stats, const std::vector<std::uint8_t>& st
     std::size_t comps = 1;
     std::string unit = "1";
     for (std::size_t k = 0; k < K; ++k) {
-      const std::string path = "trajectories/" + runs[k] + "/" + sig;
+      const std::string path = runGroup(runs[k]) + "/" + sig;
       if (!h5::exists(file, path)) continue;
       std::vector<hsize_t> dims;
       data[k] = h5::readDoubles(file, path, &dims);
       comps = dims.size() > 1 ? dims[1] : 1;
       if (k == 0) {
         h5::Handle d = h5::openDataset(file, path);
-        unit = h5::readStringAttribute(d.id(), "units");
+        unit = h5::readStringAttribute(d.id(), kUnits);
       }
     }
     std::vector<double> n(T), mean(T * comps), sd(T * comps), q(T * comps * L);
@@ -167,10 +183,10 @@ void writeEnvelopes(hid_t file, hid_t stats, const std::vector<std::uint8_t>& st
     }
     h5::Handle g = h5::makeGroup(env.id(), sig);
     const bool vec = comps > 1;
-    h5::writeDoubles(g.id(), "n", {T}, n.data(), "1");
-    h5::writeDoubles(g.id(), "mean", vec ? std::vector<hsize_t>{T, comps} : std::vector<hsize_t>{T}, mean.data(), unit);
-    h5::writeDoubles(g.id(), "std", vec ? std::vector<hsize_t>{T, comps} : std::vector<hsize_t>{T}, sd.data(), unit);
-    h5::writeDoubles(g.id(), "quantiles", vec ? std::vector<hsize_t>{T, comps, L} : std::vector<hsize_t>{T, L}, q.data(), unit);
+    h5::writeDoubles(g.id(), kSummaryN, {T}, n.data(), "1");
+    h5::writeDoubles(g.id(), kSummaryMean, vec ? std::vector<hsize_t>{T, comps} : std::vector<hsize_t>{T}, mean.data(), unit);
+    h5::writeDoubles(g.id(), kSummaryStd, vec ? std::vector<hsize_t>{T, comps} : std::vector<hsize_t>{T}, sd.data(), unit);
+    h5::writeDoubles(g.id(), kSummaryQuantiles, vec ? std::vector<hsize_t>{T, comps, L} : std::vector<hsize_t>{T, L}, q.data(), unit);
     ++st.envelope_signals;
   }
   st.envelope_runs = K;
@@ -180,7 +196,8 @@ void writeEnvelopes(hid_t file, hid_t stats, const std::vector<std::uint8_t>& st
 
 StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstrap) {
   StudyStatistics st;
-  const std::vector<std::uint8_t> status = h5::readU8(file, "status/code");
+  using namespace layout;
+  const std::vector<std::uint8_t> status = h5::readU8(file, kStatusCode);
   st.runs = status.size();
   for (std::uint8_t s : status) {
     if (s == kOk)
@@ -191,33 +208,33 @@ StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstr
       ++st.not_run;
   }
   writePhaseDurations(file);
-  st.keytimes = summarizeTable(file, "keytimes", status, bootstrap);
-  st.phases = summarizeTable(file, "phases", status, bootstrap);
-  st.outputs = summarizeTable(file, "outputs", status, bootstrap);
-  if (h5::exists(file, "statistics")) h5::removeLink(file, "statistics");
-  h5::Handle stats = h5::makeGroup(file, "statistics");
-  h5::writeStringAttribute(stats.id(), "over", "the runs with status ok; NaN (not reached) entries left out");
-  h5::writeStringAttribute(stats.id(), "quantile_method",
+  st.keytimes = summarizeTable(file, kKeyTimeTable, status, bootstrap);
+  st.phases = summarizeTable(file, kPhaseTable, status, bootstrap);
+  st.outputs = summarizeTable(file, kOutputTable, status, bootstrap);
+  if (h5::exists(file, kStatistics)) h5::removeLink(file, kStatistics);
+  h5::Handle stats = h5::makeGroup(file, kStatistics);
+  h5::writeStringAttribute(stats.id(), kStatisticsOver, "the runs with status ok; NaN (not reached) entries left out");
+  h5::writeStringAttribute(stats.id(), kStatisticsQuantileMethod,
                            "linear interpolation between order statistics (Hyndman-Fan type 7, numpy's default)");
-  h5::writeDoubleAttribute(stats.id(), "bootstrap_resamples", bootstrap.resamples);
-  h5::writeDoubleAttribute(stats.id(), "bootstrap_confidence", bootstrap.confidence);
-  h5::writeU64Attribute(stats.id(), "bootstrap_seed", bootstrap.seed);
-  h5::writeDoubles(stats.id(), "quantile_levels", {kQuantileLevels.size()}, kQuantileLevels.data(), "1");
-  h5::writeScalar(stats.id(), "runs_ok", static_cast<double>(st.ok), "1");
-  h5::writeScalar(stats.id(), "runs_failed", static_cast<double>(st.failed), "1");
+  h5::writeDoubleAttribute(stats.id(), kStatisticsBootstrapResamples, bootstrap.resamples);
+  h5::writeDoubleAttribute(stats.id(), kStatisticsBootstrapConfidence, bootstrap.confidence);
+  h5::writeU64Attribute(stats.id(), kStatisticsBootstrapSeed, bootstrap.seed);
+  h5::writeDoubles(file, kStatisticsQuantileLevels, {kQuantileLevels.size()}, kQuantileLevels.data(), "1");
+  h5::writeScalar(file, kStatisticsRunsOk, static_cast<double>(st.ok), "1");
+  h5::writeScalar(file, kStatisticsRunsFailed, static_cast<double>(st.failed), "1");
   {
-    h5::Handle g = h5::makeGroup(stats.id(), "keytimes");
+    h5::Handle g = h5::makeGroup(file, kStatisticsKeyTimes);
     for (const ColumnSummary& c : st.keytimes) writeSummary(g.id(), c.name, c.unit, c.summary);
   }
-  if (h5::exists(file, "phases")) {
-    h5::Handle g = h5::makeGroup(stats.id(), "phases");
+  if (h5::exists(file, kPhases)) {
+    h5::Handle g = h5::makeGroup(file, kStatisticsPhases);
     for (const ColumnSummary& c : st.phases) writeSummary(g.id(), c.name, c.unit, c.summary);
   }
   {
-    h5::Handle g = h5::makeGroup(stats.id(), "outputs");
+    h5::Handle g = h5::makeGroup(file, kStatisticsOutputs);
     for (const ColumnSummary& c : st.outputs) writeSummary(g.id(), c.name, c.unit, c.summary);
   }
-  writeEnvelopes(file, stats.id(), status, st);
+  writeEnvelopes(file, status, st);
   return st;
 }
 

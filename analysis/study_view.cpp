@@ -2,17 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 
 #include "core/errors.hpp"
 #include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim::analysis {
 
 namespace {
-
-constexpr std::uint8_t kOk = 1;
 
 std::string stringAttribute(hid_t obj, const std::string& name) {
   if (!h5::hasAttribute(obj, name)) return "";
@@ -36,7 +34,7 @@ void readColumns(hid_t f, const std::string& names_path, const std::string& valu
     q.name = names[c];
     q.unit = c < units.size() ? units[c] : "s";
     for (std::size_t r = 0; r < std::min(N, status.size()); ++r)
-      if (status[r] == kOk && std::isfinite(v[r * C + c])) q.values.push_back(v[r * C + c]);
+      if (status[r] == static_cast<std::uint8_t>(RunCode::Ok) && std::isfinite(v[r * C + c])) q.values.push_back(v[r * C + c]);
     out.push_back(std::move(q));
   }
 }
@@ -59,57 +57,52 @@ const StudyQuantity* StudyView::find(QuantityKind kind, const std::string& name)
 }
 
 StudyView readStudyView(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw ConfigError(path + ": expected a study file (made by ppsim mc), found no such file");
-  h5::Handle file;
-  H5E_BEGIN_TRY { file = h5::Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose); }
-  H5E_END_TRY;
-  if (file.id() < 0) throw ConfigError(path + ": expected a study file (made by ppsim mc), found a file HDF5 cannot open");
+  using namespace layout;
+  const h5::Handle file = openStudy(path, StudyAccess::ReadOnly);
   const hid_t f = file.id();
-  if (!h5::exists(f, "status/code") || !h5::exists(f, "keytimes/names") || !h5::exists(f, "keytimes/time"))
-    throw ConfigError(path + ": expected a study file (made by ppsim mc, with /status/code and /keytimes), found another kind of file");
   StudyView sv;
   sv.info.path = path;
   std::string complete;
-  if (h5::exists(f, "meta")) {
-    h5::Handle meta = h5::openGroup(f, "meta");
-    sv.info.ppsim_version = stringAttribute(meta.id(), "ppsim_version");
-    sv.info.config_path = stringAttribute(meta.id(), "config_path");
-    sv.info.dispersion_path = stringAttribute(meta.id(), "dispersion_path");
-    sv.info.seed = stringAttribute(meta.id(), "seed_text");
-    sv.info.runs_text = stringAttribute(meta.id(), "runs_text");
-    sv.info.created_utc = stringAttribute(meta.id(), "created_utc");
-    complete = stringAttribute(meta.id(), "complete");
+  {
+    h5::Handle meta = h5::openGroup(f, kMeta);
+    sv.info.ppsim_version = stringAttribute(meta.id(), kMetaPpsimVersion);
+    sv.info.config_path = stringAttribute(meta.id(), kMetaConfigPath);
+    sv.info.dispersion_path = stringAttribute(meta.id(), kMetaDispersionPath);
+    sv.info.seed = stringAttribute(meta.id(), kMetaSeedText);
+    sv.info.runs_text = stringAttribute(meta.id(), kMetaRunsText);
+    sv.info.created_utc = stringAttribute(meta.id(), kMetaCreated);
+    complete = stringAttribute(meta.id(), kMetaComplete);
   }
-  if (!h5::exists(f, "statistics") || complete == "false")
+  if (!h5::exists(f, kStatistics) || complete == kFalse)
     throw ConfigError(path + ": expected a complete study, found one without /statistics (it was interrupted or is still running); "
                              "finish it with the same `ppsim mc ... --out " + path + " --resume` first");
-  const std::vector<std::uint8_t> status = h5::readU8(f, "status/code");
+  const std::vector<std::uint8_t> status = h5::readU8(f, kStatusCode);
   sv.info.runs = status.size();
-  sv.info.ok = static_cast<std::size_t>(std::count(status.begin(), status.end(), kOk));
+  sv.info.ok = static_cast<std::size_t>(std::count(status.begin(), status.end(), static_cast<std::uint8_t>(RunCode::Ok)));
 
-  readColumns(f, "keytimes/names", "keytimes/time", {}, QuantityKind::KeyTime, status, sv.quantities);
-  if (h5::exists(f, "phases/names") && h5::exists(f, "phases/duration")) {
-    const std::vector<std::string> names = h5::readStrings(f, "phases/names");
-    const auto column = [&](const std::string& name) {
-      return h5::exists(f, "phases/" + name) ? h5::readStrings(f, "phases/" + name) : std::vector<std::string>(names.size());
+  readColumns(f, kKeyTimeNames, kKeyTimeTime, {}, QuantityKind::KeyTime, status, sv.quantities);
+  if (h5::exists(f, kPhaseNames) && h5::exists(f, kPhaseDuration)) {
+    const std::vector<std::string> names = h5::readStrings(f, kPhaseNames);
+    const auto column = [&](const char* dataset) {
+      return h5::exists(f, dataset) ? h5::readStrings(f, dataset) : std::vector<std::string>(names.size());
     };
-    const std::vector<std::string> start = column("start"), end = column("end"), start_pick = column("start_pick"),
-                                   end_pick = column("end_pick");
+    const std::vector<std::string> start = column(kPhaseStart), end = column(kPhaseEnd), start_pick = column(kPhaseStartPick),
+                                   end_pick = column(kPhaseEndPick);
     for (std::size_t i = 0; i < names.size(); ++i) {
       Phase p;
       p.name = names[i];
       if (i < start.size()) p.start = splitEvents(start[i]);
       if (i < end.size()) p.end = splitEvents(end[i]);
-      p.start_last = i < start_pick.size() && start_pick[i] == "last";
-      p.end_last = i < end_pick.size() && end_pick[i] == "last";
+      p.start_last = i < start_pick.size() && start_pick[i] == kPickLast;
+      p.end_last = i < end_pick.size() && end_pick[i] == kPickLast;
       sv.phases.push_back(std::move(p));
     }
-    readColumns(f, "phases/names", "phases/duration", {}, QuantityKind::Phase, status, sv.quantities);
+    readColumns(f, kPhaseNames, kPhaseDuration, {}, QuantityKind::Phase, status, sv.quantities);
   }
-  if (h5::exists(f, "outputs/names") && h5::exists(f, "outputs/values")) {
+  if (h5::exists(f, kOutputNames) && h5::exists(f, kOutputValues)) {
     std::vector<std::string> units;
-    if (h5::exists(f, "outputs/units")) units = h5::readStrings(f, "outputs/units");
-    readColumns(f, "outputs/names", "outputs/values", units, QuantityKind::Output, status, sv.quantities);
+    if (h5::exists(f, kOutputUnits)) units = h5::readStrings(f, kOutputUnits);
+    readColumns(f, kOutputNames, kOutputValues, units, QuantityKind::Output, status, sv.quantities);
   }
   return sv;
 }

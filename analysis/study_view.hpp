@@ -35,7 +35,7 @@ struct StudyView {
 };
 
 // Reads the study at `path`. Bad input (ppsim::ConfigError, exit 2): a file HDF5 cannot open, a file that
-// is not a study (no /status/code, /keytimes), or a study that is not complete (no /statistics, or
+// is not a study (ppsim::openStudy, montecarlo/io/study_layout.hpp), or a study that is not complete (no /statistics, or
 // /meta complete = "false": interrupted; the message says to finish it with --resume).
 StudyView readStudyView(const std::string& path);
 

@@ -273,7 +273,7 @@ void finishStudy(StudyFile& file, const StudyFinishStep& step, StudyReport& rep)
   }
   // The failures over the whole file, grouped by kind.
   const std::vector<RunCode> final_codes = file.codes();
-  const std::vector<std::string> reasons = h5::readStrings(file.id(), "status/reason");
+  const std::vector<std::string> reasons = h5::readStrings(file.id(), layout::kStatusReason);
   for (std::size_t i = 0; i < final_codes.size(); ++i) {
     if (final_codes[i] == RunCode::Ok) ++rep.ok;
     if (final_codes[i] == RunCode::Failed) {

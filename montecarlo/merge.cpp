@@ -34,68 +34,57 @@ struct Field {
   bool show;
 };
 constexpr Field kFields[] = {
-    {"ppsim_version", "ppsim version", true},
-    {"config_text", "model config (its text)", false},
-    {"dispersion_text", "dispersion file (its text)", false},
-    {"seed_text", "seed", true},
-    {"runs_text", "runs", true},
-    {"sampling", "sampling method", true},
-    {"nominal_run", "nominal_run", true},
-    {"keep_trajectories", "--keep-trajectories", true},
-    {"trajectory_interval_s", "trajectory interval (--trajectory-rate)", true},
-    {"shard_count", "shard count (N of --shard k/N)", true},
+    {layout::kMetaPpsimVersion, "ppsim version", true},
+    {layout::kMetaConfigText, "model config (its text)", false},
+    {layout::kMetaDispersionText, "dispersion file (its text)", false},
+    {layout::kMetaSeedText, "seed", true},
+    {layout::kMetaRunsText, "runs", true},
+    {layout::kMetaSampling, "sampling method", true},
+    {layout::kMetaNominalRun, "nominal_run", true},
+    {layout::kMetaKeepTrajectories, "--keep-trajectories", true},
+    {layout::kMetaTrajectoryInterval, "trajectory interval (--trajectory-rate)", true},
+    {layout::kMetaShardCount, "shard count (N of --shard k/N)", true},
 };
 
 struct Shard {
   std::string path;
   h5::Handle file;
-  std::map<std::string, std::string> meta;
+  std::map<std::string, std::string> meta;  // by /meta attribute; seed as its number
   std::size_t k = 1, n = 1;  // a whole study is shard 1 of 1
   std::vector<std::uint8_t> codes;
 };
 
 Shard openShard(const std::string& path) {
+  using namespace layout;
   Shard s;
   s.path = path;
-  if (!std::filesystem::exists(path)) throw ConfigError(path + ": expected a study shard to merge, found no such file");
-  H5E_BEGIN_TRY { s.file = h5::Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose); }
-  H5E_END_TRY;
-  if (s.file.id() < 0) throw ConfigError(path + ": expected a study shard to merge, found a file HDF5 cannot open");
+  s.file = openStudy(path, StudyAccess::ReadOnly, " to merge");
   const hid_t f = s.file.id();
-  bool study = h5::exists(f, "meta") && h5::exists(f, "status/code") && h5::exists(f, "inputs/values");
-  if (study) {
-    h5::Handle meta = h5::openGroup(f, "meta");
-    study = h5::hasAttribute(meta.id(), "kind") && h5::readStringAttribute(meta.id(), "kind") == "dispersion study";
-    for (const Field& fl : kFields) {
-      if (!study) break;
-      const std::string a = fl.attr;
-      if (a == "shard_count") continue;
-      if (!h5::hasAttribute(meta.id(), a)) {
-        study = false;
-        break;
-      }
-      if (a == "trajectory_interval_s") {
-        char buf[40];
-        std::snprintf(buf, sizeof buf, "%.17g", h5::readDoubleAttribute(meta.id(), a));
-        s.meta[a] = buf;
-      } else {
-        s.meta[a] = h5::readStringAttribute(meta.id(), a);
-      }
-    }
-    if (study) {
-      for (const char* a : {"config_path", "dispersion_path", "sessions"})
-        s.meta[a] = h5::hasAttribute(meta.id(), a) ? h5::readStringAttribute(meta.id(), a) : "";
-      s.meta["seed"] = std::to_string(h5::readU64Attribute(meta.id(), "seed"));
-      if (h5::hasAttribute(meta.id(), "shard_count")) {
-        s.k = h5::readU64Attribute(meta.id(), "shard_index");
-        s.n = h5::readU64Attribute(meta.id(), "shard_count");
-      }
-      s.meta["shard_count"] = std::to_string(s.n);
+  h5::Handle meta = h5::openGroup(f, kMeta);
+  const hid_t m = meta.id();
+  for (const Field& fl : kFields) {
+    const std::string a = fl.attr;
+    if (a == kMetaShardCount) continue;
+    if (!h5::hasAttribute(m, a))
+      throw ConfigError(path + ": expected a study shard to merge (a file of ppsim mc … --shard k/N), found a study without /meta " +
+                        a);
+    if (a == kMetaTrajectoryInterval) {
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.17g", h5::readDoubleAttribute(m, a));
+      s.meta[a] = buf;
+    } else {
+      s.meta[a] = h5::readStringAttribute(m, a);
     }
   }
-  if (!study)
-    throw ConfigError(path + ": expected a study shard to merge (a file of ppsim mc … --shard k/N), found another kind of file");
-  s.codes = h5::readU8(f, "status/code");
+  for (const char* a : {kMetaConfigPath, kMetaDispersionPath, kMetaSessions})
+    s.meta[a] = h5::hasAttribute(m, a) ? h5::readStringAttribute(m, a) : "";
+  s.meta[kMetaSeed] = std::to_string(h5::readU64Attribute(m, kMetaSeed));
+  if (h5::hasAttribute(m, kMetaShardCount)) {
+    s.k = h5::readU64Attribute(m, kMetaShardIndex);
+    s.n = h5::readU64Attribute(m, kMetaShardCount);
+  }
+  s.meta[kMetaShardCount] = std::to_string(s.n);
+  s.codes = h5::readU8(f, kStatusCode);
   return s;
 }
 
@@ -107,21 +96,21 @@ std::string shardName(const Shard& s) {
 std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
   const hid_t f = s.file.id();
   const std::size_t N = def.runs, M = def.output_names.size();
-  const std::vector<std::string> reasons = h5::readStrings(f, "status/reason");
-  const std::vector<double> wall = h5::readDoubles(f, "status/wall_time"), end = h5::readDoubles(f, "status/end_time");
-  const std::vector<std::int64_t> steps = h5::readI64(f, "status/steps");
-  const std::vector<std::string> names = h5::readStrings(f, "keytimes/names");
+  const std::vector<std::string> reasons = h5::readStrings(f, layout::kStatusReason);
+  const std::vector<double> wall = h5::readDoubles(f, layout::kStatusWallTime), end = h5::readDoubles(f, layout::kStatusEndTime);
+  const std::vector<std::int64_t> steps = h5::readI64(f, layout::kStatusSteps);
+  const std::vector<std::string> names = h5::readStrings(f, layout::kKeyTimeNames);
   std::vector<hsize_t> dims;
-  const std::vector<double> outputs = h5::readDoubles(f, "outputs/values", &dims);
-  if (dims.size() != 2 || dims[0] != N || dims[1] != M || h5::readStrings(f, "outputs/names") != def.output_names)
+  const std::vector<double> outputs = h5::readDoubles(f, layout::kOutputValues, &dims);
+  if (dims.size() != 2 || dims[0] != N || dims[1] != M || h5::readStrings(f, layout::kOutputNames) != def.output_names)
     throw ConfigError(s.path + ": expected the outputs this ppsim computes for the study, found others in /outputs (made by "
                                "another ppsim version?)");
   const std::size_t E = names.size();
   std::vector<double> times, pos, vel;
   if (E > 0) {
-    times = h5::readDoubles(f, "keytimes/time");
-    pos = h5::readDoubles(f, "keytimes/position");
-    vel = h5::readDoubles(f, "keytimes/velocity");
+    times = h5::readDoubles(f, layout::kKeyTimeTime);
+    pos = h5::readDoubles(f, layout::kKeyTimePosition);
+    vel = h5::readDoubles(f, layout::kKeyTimeVelocity);
   }
   std::vector<RunResult> runs;
   for (std::size_t i = 0; i < N; ++i) {
@@ -183,12 +172,10 @@ std::string describeRuns(const std::vector<std::size_t>& runs, std::size_t limit
   return out;
 }
 
-MergeReport mergeShards(const MergeOptions& opt) {
-  if (opt.inputs.empty()) throw ConfigError("ppsim merge: expected at least one shard file, found none");
-  std::vector<Shard> shards;
-  for (const std::string& p : opt.inputs) shards.push_back(openShard(p));
+namespace {
 
-  // One study: every field as in the first file.
+// The shards are of one study: every field as in the first file, made by this ppsim.
+void requireOneStudy(const std::vector<Shard>& shards) {
   const Shard& first = shards.front();
   for (const Shard& s : shards)
     for (const Field& fl : kFields) {
@@ -201,13 +188,16 @@ MergeReport mergeShards(const MergeOptions& opt) {
              "count and ppsim version)";
       throw ConfigError(msg);
     }
-  if (first.meta.at("ppsim_version") != PPSIM_VERSION)
-    throw ConfigError("cannot merge " + first.path + ": its shards were made by ppsim " + first.meta.at("ppsim_version") +
-                      " and this is ppsim " + PPSIM_VERSION + " (the merge draws the inputs again and computes the statistics: "
+  const std::string& version = first.meta.at(layout::kMetaPpsimVersion);
+  if (version != PPSIM_VERSION)
+    throw ConfigError("cannot merge " + first.path + ": its shards were made by ppsim " + version + " and this is ppsim " +
+                      PPSIM_VERSION + " (the merge draws the inputs again and computes the statistics: "
                       "merge with the ppsim that made the shards)");
-  const std::size_t n = first.n;
-  // Disjoint: each shard index once, each run in one file, and only in its own shard.
-  std::map<std::size_t, std::size_t> by_index;
+}
+
+// Which file holds each run (-1: none), checking that the shards are disjoint: each shard index once, each
+// run in one file, and only in its own shard. `by_index`: shard k -> its file.
+std::vector<int> runHolders(const std::vector<Shard>& shards, std::map<std::size_t, std::size_t>& by_index) {
   for (std::size_t j = 0; j < shards.size(); ++j) {
     const Shard& s = shards[j];
     if (s.k < 1 || s.k > s.n) throw ConfigError(s.path + ": expected a shard k/N with 1 <= k <= N, found " + shardName(s));
@@ -216,14 +206,15 @@ MergeReport mergeShards(const MergeOptions& opt) {
       throw ConfigError("cannot merge " + shards[it->second].path + " and " + s.path + ": both are " + shardName(s) +
                         " (overlapping run sets; each shard once)");
   }
-  const std::size_t N = first.codes.size();
+  const std::size_t N = shards.front().codes.size();
   std::vector<int> holder(N, -1);
   for (std::size_t j = 0; j < shards.size(); ++j) {
     const Shard& s = shards[j];
-    if (s.codes.size() != N) throw ConfigError(s.path + ": expected " + std::to_string(N) + " runs in /status/code, found " +
-                                               std::to_string(s.codes.size()));
+    if (s.codes.size() != N)
+      throw ConfigError(s.path + ": expected " + std::to_string(N) + " runs in /" + layout::kStatusCode + ", found " +
+                        std::to_string(s.codes.size()));
     for (std::size_t i = 0; i < N; ++i) {
-      if (s.codes[i] == 0) continue;
+      if (s.codes[i] == static_cast<std::uint8_t>(RunCode::NotRun)) continue;
       if (s.n > 1 && i % s.n != s.k - 1)
         throw ConfigError(s.path + ": holds run " + std::to_string(i) + ", which is not in its " + shardName(s) +
                           " (run i is in shard k when i mod N = k - 1)");
@@ -233,20 +224,33 @@ MergeReport mergeShards(const MergeOptions& opt) {
       holder[i] = static_cast<int>(j);
     }
   }
+  return holder;
+}
 
-  // The study again, from the text the shards hold; its inputs must be theirs.
-  const StudyDefinition def = makeStudyFromStrings(first.meta.at("config_text"), first.meta.at("config_path"),
-                                                   first.meta.at("dispersion_text"), first.meta.at("dispersion_path"),
-                                                   std::stoull(first.meta.at("seed")), std::stoull(first.meta.at("runs_text")));
-  const std::vector<double> inputs = drawAllInputs(def);
+// The study again, from the text the shards hold; its inputs must be theirs.
+StudyDefinition remakeStudy(const std::vector<Shard>& shards, std::vector<double>& inputs) {
+  using namespace layout;
+  const auto& m = shards.front().meta;
+  StudyDefinition def =
+      makeStudyFromStrings(m.at(kMetaConfigText), m.at(kMetaConfigPath), m.at(kMetaDispersionText), m.at(kMetaDispersionPath),
+                           std::stoull(m.at(kMetaSeed)), std::stoull(m.at(kMetaRunsText)));
+  inputs = drawAllInputs(def);
   for (const Shard& s : shards) {
-    const std::vector<double> stored = h5::readDoubles(s.file.id(), "inputs/values");
+    const std::vector<double> stored = h5::readDoubles(s.file.id(), kInputValues);
     if (stored.size() != inputs.size() || !std::equal(stored.begin(), stored.end(), inputs.begin(), [](double a, double b) {
           return a == b || (std::isnan(a) && std::isnan(b));
         }))
-      throw ConfigError(s.path + ": expected the inputs this ppsim draws for the study, found different ones in /inputs/values");
+      throw ConfigError(s.path + ": expected the inputs this ppsim draws for the study, found different ones in /" + kInputValues);
   }
+  return def;
+}
 
+// What the merge will hold; refuses a merge that lacks runs unless allow_incomplete.
+MergeReport planMerge(const std::vector<Shard>& shards, const std::vector<int>& holder,
+                      const std::map<std::size_t, std::size_t>& by_index, const MergeOptions& opt) {
+  using namespace layout;
+  const Shard& first = shards.front();
+  const std::size_t N = holder.size(), n = first.n;
   MergeReport rep;
   rep.runs = N;
   rep.shards = n;
@@ -255,17 +259,15 @@ MergeReport mergeShards(const MergeOptions& opt) {
   for (std::size_t i = 0; i < N; ++i)
     if (holder[i] < 0) rep.missing_runs.push_back(i);
   rep.complete = rep.missing_runs.empty();
-  rep.config_path = first.meta.at("config_path");
-  rep.dispersion_path = first.meta.at("dispersion_path");
-  rep.seed_text = first.meta.at("seed_text");
-  rep.keep_trajectories = first.meta.at("keep_trajectories");
+  rep.config_path = first.meta.at(kMetaConfigPath);
+  rep.dispersion_path = first.meta.at(kMetaDispersionPath);
+  rep.seed_text = first.meta.at(kMetaSeedText);
+  rep.keep_trajectories = first.meta.at(kMetaKeepTrajectories);
   if (!rep.complete && !opt.allow_incomplete) {
     std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) + " of the " +
                       std::to_string(N) + " runs";
-    if (!rep.missing_shards.empty()) {
-      std::vector<std::size_t> ks = rep.missing_shards;
-      msg += " (no file of shard " + describeRuns(ks) + " of " + std::to_string(n) + ")";
-    }
+    if (!rep.missing_shards.empty())
+      msg += " (no file of shard " + describeRuns(rep.missing_shards) + " of " + std::to_string(n) + ")";
     msg += ": runs " + describeRuns(rep.missing_runs) +
            ". Finish the shards (ppsim mc … --shard k/N --resume), or pass --allow-incomplete to write an incomplete study "
            "and complete it with ppsim mc … --resume on the merged file";
@@ -273,13 +275,64 @@ MergeReport mergeShards(const MergeOptions& opt) {
   }
   if (std::filesystem::exists(opt.out) && !opt.force)
     throw ConfigError(opt.out + ": expected a new merged file, found an existing one (use --force to replace it)");
+  return rep;
+}
 
+// /meta of the merged file: its sessions (the merge's and each shard's) and where it came from.
+void writeMergeMeta(hid_t file, const std::vector<Shard>& shards, const std::string& now) {
+  using namespace layout;
+  std::string sessions = "merged " + now + " from " + std::to_string(shards.size()) + " file(s): ";
+  std::string from;
+  for (const Shard& s : shards) {
+    sessions += (from.empty() ? "" : ", ") + s.path + " (" + s.meta.at(kMetaSessions) + ")";
+    from += (from.empty() ? "" : "\n") + s.path;
+  }
+  h5::Handle meta = h5::openGroup(file, kMeta);
+  h5::writeStringAttribute(meta.id(), kMetaSessions, sessions);
+  h5::writeStringAttribute(meta.id(), kMetaMergedFrom, from);
+  h5::writeU64Attribute(meta.id(), kMetaMergedShardCount, shards.front().n);
+}
+
+// The runs of the shards, in shard order, into `file`: one batch per shard, the kept trajectories copied as
+// stored (compressed chunks and all; only the run's own group changes).
+void copyRuns(StudyFile& file, const std::vector<Shard>& shards, const StudyDefinition& def, MergeReport& rep) {
+  std::vector<std::size_t> order(shards.size());
+  for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return shards[a].k < shards[b].k; });
+  for (std::size_t j : order) {
+    const Shard& s = shards[j];
+    std::vector<RunResult> runs = readRuns(s, def);
+    for (const RunResult& r : runs) (r.ok ? rep.ok : rep.failed) += 1;
+    for (const RunResult& r : runs) {
+      const std::string g = layout::trajectoryGroup(r.index);
+      if (!h5::exists(s.file.id(), g) || h5::listGroup(s.file.id(), g).empty()) continue;
+      if (h5::exists(file.id(), g)) h5::removeLink(file.id(), g);
+      h5::copyObject(s.file.id(), g, file.id(), g);
+    }
+    file.writeBatch(runs);
+  }
+}
+
+}  // namespace
+
+MergeReport mergeShards(const MergeOptions& opt) {
+  if (opt.inputs.empty()) throw ConfigError("ppsim merge: expected at least one shard file, found none");
+  std::vector<Shard> shards;
+  for (const std::string& p : opt.inputs) shards.push_back(openShard(p));
+  requireOneStudy(shards);
+  std::map<std::size_t, std::size_t> by_index;
+  const std::vector<int> holder = runHolders(shards, by_index);
+  std::vector<double> inputs;
+  const StudyDefinition def = remakeStudy(shards, inputs);
+  MergeReport rep = planMerge(shards, holder, by_index, opt);
+
+  const Shard& first = shards.front();
   StudyFileSettings fs;
-  const std::string& keep = first.meta.at("keep_trajectories");
-  fs.keep_trajectories = keep == "all" ? -1 : std::stol(keep);
+  const std::string& keep = first.meta.at(layout::kMetaKeepTrajectories);
+  fs.keep_trajectories = keep == layout::kKeepAll ? -1 : std::stol(keep);
   {
-    h5::Handle meta = h5::openGroup(first.file.id(), "meta");
-    fs.trajectory_interval = h5::readDoubleAttribute(meta.id(), "trajectory_interval_s");
+    h5::Handle meta = h5::openGroup(first.file.id(), layout::kMeta);
+    fs.trajectory_interval = h5::readDoubleAttribute(meta.id(), layout::kMetaTrajectoryInterval);
   }
   const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
   fs.threads = threads;
@@ -293,34 +346,8 @@ MergeReport mergeShards(const MergeOptions& opt) {
   std::filesystem::remove(guard.partial);
   const std::string now = isoNow();
   std::unique_ptr<StudyFile> file = StudyFile::create(guard.partial, def, inputs, fs, now);
-  {
-    std::string sessions = "merged " + now + " from " + std::to_string(shards.size()) + " file(s): ";
-    std::string from;
-    for (const Shard& s : shards) {
-      sessions += (from.empty() ? "" : ", ") + s.path + " (" + s.meta.at("sessions") + ")";
-      from += (from.empty() ? "" : "\n") + s.path;
-    }
-    h5::Handle meta = h5::openGroup(file->id(), "meta");
-    h5::writeStringAttribute(meta.id(), "sessions", sessions);
-    h5::writeStringAttribute(meta.id(), "merged_from", from);
-    h5::writeU64Attribute(meta.id(), "merged_shard_count", n);
-  }
-  std::vector<std::size_t> order(shards.size());
-  for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return shards[a].k < shards[b].k; });
-  for (std::size_t j : order) {
-    const Shard& s = shards[j];
-    std::vector<RunResult> runs = readRuns(s, def);
-    for (const RunResult& r : runs) (r.ok ? rep.ok : rep.failed) += 1;
-    // The kept trajectories, as stored (compressed chunks and all): only the run's own group changes.
-    for (const RunResult& r : runs) {
-      const std::string g = "trajectories/" + std::to_string(r.index);
-      if (!h5::exists(s.file.id(), g) || h5::listGroup(s.file.id(), g).empty()) continue;
-      if (h5::exists(file->id(), g)) h5::removeLink(file->id(), g);
-      h5::copyObject(s.file.id(), g, file->id(), g);
-    }
-    file->writeBatch(runs);
-  }
+  writeMergeMeta(file->id(), shards, now);
+  copyRuns(*file, shards, def, rep);
   if (rep.complete) file->finish(isoNow(), opt.finish_step);
   file.reset();
   if (std::rename(guard.partial.c_str(), opt.out.c_str()) != 0)

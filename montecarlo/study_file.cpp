@@ -15,7 +15,6 @@ namespace ppsim {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const char* kPerColumn = "per column: see the units dataset beside this one";
 
 void requireSame(hid_t meta, const std::string& path, const char* attr, const std::string& now, const std::string& what) {
   const std::string then = h5::readStringAttribute(meta, attr);
@@ -44,6 +43,150 @@ std::string sessionText(const char* what, const std::string& utc, const StudyFil
   return t;
 }
 
+// /meta keep_trajectories: the number of kept runs, or "all".
+std::string keepText(long keep_trajectories) {
+  return keep_trajectories < 0 ? layout::kKeepAll : std::to_string(keep_trajectories);
+}
+
+
+// The parts of a new study file (StudyFile::create), in the order they are written.
+
+void writeMeta(hid_t f, const StudyDefinition& def, const StudyFileSettings& settings, const std::string& created_utc) {
+  using namespace layout;
+  h5::Handle meta = h5::makeGroup(f, kMeta);
+  const hid_t m = meta.id();
+  h5::writeStringAttribute(m, kMetaPpsimVersion, PPSIM_VERSION);
+  h5::writeStringAttribute(m, kMetaKind, kStudyKind);
+  h5::writeStringAttribute(m, kMetaConfigPath, def.config_path);
+  h5::writeStringAttribute(m, kMetaConfigText, def.config_text);
+  h5::writeStringAttribute(m, kMetaDispersionPath, def.spec.path);
+  h5::writeStringAttribute(m, kMetaDispersionText, def.spec.text);
+  h5::writeU64Attribute(m, kMetaSeed, def.seed);
+  h5::writeU64Attribute(m, kMetaRuns, def.runs);
+  h5::writeStringAttribute(m, kMetaSeedText, std::to_string(def.seed));
+  h5::writeStringAttribute(m, kMetaRunsText, std::to_string(def.runs));
+  h5::writeStringAttribute(m, kMetaSampling, samplingMethodName(def.spec.method));
+  h5::writeStringAttribute(m, kMetaNominalRun, def.spec.nominal_run ? kTrue : kFalse);
+  h5::writeU64Attribute(m, kMetaThreads, static_cast<std::uint64_t>(settings.threads));
+  h5::writeU64Attribute(m, kMetaRanks, static_cast<std::uint64_t>(settings.ranks));
+  if (settings.shards > 0) {
+    h5::writeStringAttribute(m, kMetaShard, shardText(settings.shard, settings.shards));
+    h5::writeU64Attribute(m, kMetaShardIndex, settings.shard);
+    h5::writeU64Attribute(m, kMetaShardCount, settings.shards);
+    h5::writeStringAttribute(m, kMetaShardRule, "run i is in shard k of N when i mod N = k - 1 (k from 1)");
+  }
+  h5::writeStringAttribute(m, kMetaKeepTrajectories, keepText(settings.keep_trajectories));
+  h5::writeDoubleAttribute(m, kMetaTrajectoryInterval, settings.trajectory_interval);
+  h5::writeStringAttribute(m, kMetaCreated, created_utc);
+  h5::writeStringAttribute(m, kMetaSessions, sessionText("created", created_utc, settings));
+  h5::writeStringAttribute(m, kMetaComplete, kFalse);
+  h5::writeStringAttribute(m, kMetaAttitudeConvention, kAttitudeConvention);
+}
+
+void writeInputs(hid_t f, const StudyDefinition& def, const std::vector<double>& inputs) {
+  using namespace layout;
+  const hsize_t N = def.runs, P = def.spec.parameters.size();
+  std::vector<std::string> patterns, dists;
+  std::vector<double> config_values, relative;
+  for (const auto& p : def.spec.parameters) {
+    patterns.push_back(p.pattern);
+    dists.push_back((p.relative ? "relative: value = config_value * X, X ~ " : "X ~ ") + describe(p.distribution));
+    config_values.push_back(p.config_value);
+    relative.push_back(p.relative ? 1.0 : 0.0);
+  }
+  h5::makeGroup(f, kInputs);
+  h5::writeStrings(f, kInputNames, def.spec.names());
+  h5::writeStrings(f, kInputUnits, def.spec.units());
+  h5::writeStrings(f, kInputPaths, patterns);
+  h5::writeStrings(f, kInputDistributions, dists);
+  h5::writeDoubles(f, kInputConfigValues, {P}, config_values.data(), kPerColumnUnits);
+  h5::writeDoubles(f, kInputRelative, {P}, relative.data(), "1");
+  h5::writeDoubles(f, kInputValues, {N, P}, inputs.data(), kPerColumnUnits);
+}
+
+void createStatus(hid_t f, const StudyDefinition& def) {
+  using namespace layout;
+  const hsize_t N = def.runs;
+  h5::makeGroup(f, kStatus);
+  h5::createTable(f, kStatusCode, h5::Type::U8, N, 0, "1");
+  {
+    h5::Handle d = h5::openDataset(f, kStatusCode);
+    h5::writeStringAttribute(d.id(), kMeaning, "0 not run (yet), 1 ok, 2 failed (see reason)");
+  }
+  h5::createTable(f, kStatusReason, h5::Type::String, N, 0, "1");
+  h5::createTable(f, kStatusWallTime, h5::Type::F64, N, 0, "s");
+  h5::createTable(f, kStatusEndTime, h5::Type::F64, N, 0, "s");
+  h5::createTable(f, kStatusSteps, h5::Type::I64, N, 0, "1");
+  h5::createTable(f, kStatusStream, h5::Type::U64, N, 0, "1");
+  std::vector<std::int64_t> index(N);
+  std::iota(index.begin(), index.end(), 0);
+  h5::createTable(f, kStatusIndex, h5::Type::I64, N, 0, "1");
+  h5::writeRows(f, kStatusIndex, h5::Type::I64, 0, N, index.data());
+  std::vector<std::uint64_t> streams(N);
+  for (std::size_t i = 0; i < N; ++i) streams[i] = runStreamId(def, i);
+  h5::writeRows(f, kStatusStream, h5::Type::U64, 0, N, streams.data());
+}
+
+void createOutputs(hid_t f, const StudyDefinition& def) {
+  using namespace layout;
+  h5::makeGroup(f, kOutputs);
+  h5::writeStrings(f, kOutputNames, def.output_names);
+  h5::writeStrings(f, kOutputUnits, def.output_units);
+  h5::createTable(f, kOutputValues, h5::Type::F64, def.runs, def.output_names.size(), kPerColumnUnits);
+}
+
+void createKeyTimes(hid_t f, const StudyDefinition& def) {
+  using namespace layout;
+  // One column per event of the model (config order); a name only a run reports would add a column.
+  std::vector<std::string> names;
+  for (const Event& e : def.view.model.events) names.push_back(e.name);
+  const hsize_t N = def.runs, E = names.size();
+  h5::makeGroup(f, kKeyTimes);
+  h5::createGrowingStrings(f, kKeyTimeNames);
+  h5::appendStrings(f, kKeyTimeNames, names);
+  h5::createTable(f, kKeyTimeTime, h5::Type::F64, N, E, "s", true);
+  h5::createTable(f, kKeyTimePosition, h5::Type::F64, N, E, "m", true, 1024, 3);
+  h5::createTable(f, kKeyTimeVelocity, h5::Type::F64, N, E, "m/s", true, 1024, 3);
+  h5::Handle p = h5::openDataset(f, kKeyTimePosition);
+  h5::writeStringAttribute(p.id(), kMeaning, "the mass centre of the event's body at the firing, global; NaN if it has none");
+}
+
+void createPhases(hid_t f, const StudyDefinition& def) {
+  using namespace layout;
+  if (def.phases.empty()) return;
+  // The definitions only; the durations are derived from /keytimes with /statistics.
+  std::vector<std::string> names, start, start_pick, end, end_pick;
+  for (const Phase& p : def.phases) {
+    names.push_back(p.name);
+    start.push_back(joinEvents(p.start));
+    start_pick.push_back(p.start_last ? kPickLast : kPickFirst);
+    end.push_back(joinEvents(p.end));
+    end_pick.push_back(p.end_last ? kPickLast : kPickFirst);
+  }
+  h5::Handle g = h5::makeGroup(f, kPhases);
+  h5::writeStringAttribute(g.id(), kMeaning,
+                           "duration = t(end) - t(start); with several events, the first or last firing (start_pick, "
+                           "end_pick); NaN where an event did not fire");
+  h5::writeStrings(f, kPhaseNames, names);
+  h5::writeStrings(f, kPhaseStart, start);
+  h5::writeStrings(f, kPhaseStartPick, start_pick);
+  h5::writeStrings(f, kPhaseEnd, end);
+  h5::writeStrings(f, kPhaseEndPick, end_pick);
+  h5::createTable(f, kPhaseDuration, h5::Type::F64, def.runs, names.size(), "s");
+}
+
+// The groups of the kept runs exist from the start, so that writing a run's trajectory changes only its own
+// group: a kill in the middle of a batch cannot touch what earlier batches wrote.
+void createTrajectoryGroups(hid_t f, const StudyDefinition& def, const StudyFileSettings& settings) {
+  using namespace layout;
+  const std::size_t N = def.runs;
+  h5::Handle g = h5::makeGroup(f, kTrajectories);
+  h5::writeDoubleAttribute(g.id(), kTrajectoriesInterval, settings.trajectory_interval);
+  const std::size_t kept =
+      settings.keep_trajectories < 0 ? N : std::min<std::size_t>(N, static_cast<std::size_t>(settings.keep_trajectories));
+  for (std::size_t i = 0; i < kept; ++i) h5::makeGroup(g.id(), std::to_string(i));
+}
+
 }  // namespace
 
 std::string shardText(std::size_t shard, std::size_t shards) {
@@ -54,132 +197,17 @@ std::unique_ptr<StudyFile> StudyFile::create(const std::string& path, const Stud
                                              const std::vector<double>& inputs, const StudyFileSettings& settings,
                                              const std::string& created_utc) {
   const std::string partial = path + ".partial";
-  const hsize_t N = def.runs, P = def.spec.parameters.size(), M = def.output_names.size();
   {
     h5::Handle fapl = h5::makeFileAccess(), fcpl = h5::makeFileCreate();
     h5::Handle f(H5Fcreate(partial.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()), H5Fclose);
     if (f.id() < 0) throw std::runtime_error("HDF5: cannot create " + partial);
-    {
-      h5::Handle meta = h5::makeGroup(f.id(), "meta");
-      h5::writeStringAttribute(meta.id(), "ppsim_version", PPSIM_VERSION);
-      h5::writeStringAttribute(meta.id(), "kind", "dispersion study");
-      h5::writeStringAttribute(meta.id(), "config_path", def.config_path);
-      h5::writeStringAttribute(meta.id(), "config_text", def.config_text);
-      h5::writeStringAttribute(meta.id(), "dispersion_path", def.spec.path);
-      h5::writeStringAttribute(meta.id(), "dispersion_text", def.spec.text);
-      h5::writeU64Attribute(meta.id(), "seed", def.seed);
-      h5::writeU64Attribute(meta.id(), "runs", def.runs);
-      h5::writeStringAttribute(meta.id(), "seed_text", std::to_string(def.seed));
-      h5::writeStringAttribute(meta.id(), "runs_text", std::to_string(def.runs));
-      h5::writeStringAttribute(meta.id(), "sampling", samplingMethodName(def.spec.method));
-      h5::writeStringAttribute(meta.id(), "nominal_run", def.spec.nominal_run ? "true" : "false");
-      h5::writeU64Attribute(meta.id(), "threads", static_cast<std::uint64_t>(settings.threads));
-      h5::writeU64Attribute(meta.id(), "ranks", static_cast<std::uint64_t>(settings.ranks));
-      if (settings.shards > 0) {
-        h5::writeStringAttribute(meta.id(), "shard", shardText(settings.shard, settings.shards));
-        h5::writeU64Attribute(meta.id(), "shard_index", settings.shard);
-        h5::writeU64Attribute(meta.id(), "shard_count", settings.shards);
-        h5::writeStringAttribute(meta.id(), "shard_rule", "run i is in shard k of N when i mod N = k - 1 (k from 1)");
-      }
-      h5::writeStringAttribute(meta.id(), "keep_trajectories",
-                               settings.keep_trajectories < 0 ? "all" : std::to_string(settings.keep_trajectories));
-      h5::writeDoubleAttribute(meta.id(), "trajectory_interval_s", settings.trajectory_interval);
-      h5::writeStringAttribute(meta.id(), "created_utc", created_utc);
-      h5::writeStringAttribute(meta.id(), "sessions", sessionText("created", created_utc, settings));
-      h5::writeStringAttribute(meta.id(), "complete", "false");
-      h5::writeStringAttribute(meta.id(), "attitude_convention",
-                               "quaternion (w,x,y,z) body->global; attitude = (roll about X, pitch about Z, yaw about Y), "
-                               "R = Ry(yaw) Rz(pitch) Rx(roll); X release heading, Y up, Z = X x Y");
-    }
-    {
-      h5::Handle g = h5::makeGroup(f.id(), "inputs");
-      std::vector<std::string> patterns, dists;
-      std::vector<double> config_values, relative;
-      for (const auto& p : def.spec.parameters) {
-        patterns.push_back(p.pattern);
-        dists.push_back((p.relative ? "relative: value = config_value * X, X ~ " : "X ~ ") + describe(p.distribution));
-        config_values.push_back(p.config_value);
-        relative.push_back(p.relative ? 1.0 : 0.0);
-      }
-      h5::writeStrings(g.id(), "names", def.spec.names());
-      h5::writeStrings(g.id(), "units", def.spec.units());
-      h5::writeStrings(g.id(), "paths", patterns);
-      h5::writeStrings(g.id(), "distributions", dists);
-      h5::writeDoubles(g.id(), "config_values", {P}, config_values.data(), kPerColumn);
-      h5::writeDoubles(g.id(), "relative", {P}, relative.data(), "1");
-      h5::writeDoubles(g.id(), "values", {N, P}, inputs.data(), kPerColumn);
-    }
-    {
-      h5::Handle g = h5::makeGroup(f.id(), "status");
-      h5::createTable(g.id(), "code", h5::Type::U8, N, 0, "1");
-      {
-        h5::Handle d = h5::openDataset(g.id(), "code");
-        h5::writeStringAttribute(d.id(), "meaning", "0 not run (yet), 1 ok, 2 failed (see reason)");
-      }
-      h5::createTable(g.id(), "reason", h5::Type::String, N, 0, "1");
-      h5::createTable(g.id(), "wall_time", h5::Type::F64, N, 0, "s");
-      h5::createTable(g.id(), "end_time", h5::Type::F64, N, 0, "s");
-      h5::createTable(g.id(), "steps", h5::Type::I64, N, 0, "1");
-      h5::createTable(g.id(), "stream", h5::Type::U64, N, 0, "1");
-      std::vector<std::int64_t> index(N);
-      std::iota(index.begin(), index.end(), 0);
-      h5::createTable(g.id(), "index", h5::Type::I64, N, 0, "1");
-      h5::writeRows(g.id(), "index", h5::Type::I64, 0, N, index.data());
-      std::vector<std::uint64_t> streams(N);
-      for (std::size_t i = 0; i < N; ++i) streams[i] = runStreamId(def, i);
-      h5::writeRows(g.id(), "stream", h5::Type::U64, 0, N, streams.data());
-    }
-    {
-      h5::Handle g = h5::makeGroup(f.id(), "outputs");
-      h5::writeStrings(g.id(), "names", def.output_names);
-      h5::writeStrings(g.id(), "units", def.output_units);
-      h5::createTable(g.id(), "values", h5::Type::F64, N, M, kPerColumn);
-    }
-    {
-      // One column per event of the model (config order); a name only a run reports would add a column.
-      std::vector<std::string> names;
-      for (const Event& e : def.view.model.events) names.push_back(e.name);
-      const hsize_t E = names.size();
-      h5::Handle g = h5::makeGroup(f.id(), "keytimes");
-      h5::createGrowingStrings(g.id(), "names");
-      h5::appendStrings(g.id(), "names", names);
-      h5::createTable(g.id(), "time", h5::Type::F64, N, E, "s", true);
-      h5::createTable(g.id(), "position", h5::Type::F64, N, E, "m", true, 1024, 3);
-      h5::createTable(g.id(), "velocity", h5::Type::F64, N, E, "m/s", true, 1024, 3);
-      h5::Handle p = h5::openDataset(g.id(), "position");
-      h5::writeStringAttribute(p.id(), "meaning",
-                               "the mass centre of the event's body at the firing, global; NaN if it has none");
-    }
-    if (!def.phases.empty()) {
-      // The definitions only; the durations are derived from /keytimes with /statistics.
-      std::vector<std::string> names, start, start_pick, end, end_pick;
-      for (const Phase& p : def.phases) {
-        names.push_back(p.name);
-        start.push_back(joinEvents(p.start));
-        start_pick.push_back(p.start_last ? "last" : "first");
-        end.push_back(joinEvents(p.end));
-        end_pick.push_back(p.end_last ? "last" : "first");
-      }
-      h5::Handle g = h5::makeGroup(f.id(), "phases");
-      h5::writeStringAttribute(g.id(), "meaning",
-                               "duration = t(end) - t(start); with several events, the first or last firing (start_pick, "
-                               "end_pick); NaN where an event did not fire");
-      h5::writeStrings(g.id(), "names", names);
-      h5::writeStrings(g.id(), "start", start);
-      h5::writeStrings(g.id(), "start_pick", start_pick);
-      h5::writeStrings(g.id(), "end", end);
-      h5::writeStrings(g.id(), "end_pick", end_pick);
-      h5::createTable(g.id(), "duration", h5::Type::F64, N, names.size(), "s");
-    }
-    {
-      // The groups of the kept runs exist from the start, so that writing a run's trajectory changes only
-      // its own group: a kill in the middle of a batch cannot touch what earlier batches wrote.
-      h5::Handle g = h5::makeGroup(f.id(), "trajectories");
-      h5::writeDoubleAttribute(g.id(), "interval_s", settings.trajectory_interval);
-      const std::size_t kept =
-          settings.keep_trajectories < 0 ? N : std::min<std::size_t>(N, static_cast<std::size_t>(settings.keep_trajectories));
-      for (std::size_t i = 0; i < kept; ++i) h5::makeGroup(g.id(), std::to_string(i));
-    }
+    writeMeta(f.id(), def, settings, created_utc);
+    writeInputs(f.id(), def, inputs);
+    createStatus(f.id(), def);
+    createOutputs(f.id(), def);
+    createKeyTimes(f.id(), def);
+    createPhases(f.id(), def);
+    createTrajectoryGroups(f.id(), def, settings);
     if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("HDF5: cannot flush " + partial);
   }
   if (std::rename(partial.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + partial + " to " + path);
@@ -189,7 +217,7 @@ std::unique_ptr<StudyFile> StudyFile::create(const std::string& path, const Stud
   h5::Handle fapl = h5::makeFileAccess();
   sf->file_ = h5::Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id()), H5Fclose);
   if (sf->file_.id() < 0) throw std::runtime_error("HDF5: cannot reopen " + path);
-  sf->keytime_names_ = h5::readStrings(sf->file_.id(), "keytimes/names");
+  sf->keytime_names_ = h5::readStrings(sf->file_.id(), layout::kKeyTimeNames);
   return sf;
 }
 
@@ -199,47 +227,45 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
   std::unique_ptr<StudyFile> sf(new StudyFile());
   sf->path_ = path;
   sf->def_ = &def;
-  h5::Handle fapl = h5::makeFileAccess();
-  H5E_BEGIN_TRY { sf->file_ = h5::Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id()), H5Fclose); }
-  H5E_END_TRY;
-  if (sf->file_.id() < 0)
-    throw ConfigError(path + ": expected a study file to resume, found a file HDF5 cannot open (start again with --force)");
+  try {
+    sf->file_ = openStudy(path, StudyAccess::ReadWrite, " to resume");
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string(e.what()) + " (start again with --force)");
+  }
   const hid_t f = sf->file_.id();
-  if (!h5::exists(f, "meta") || !h5::exists(f, "status/code") || !h5::exists(f, "inputs/values"))
-    throw ConfigError(path + ": expected a study file to resume (with /meta, /inputs and /status), found another kind of file");
   {
-    h5::Handle meta = h5::openGroup(f, "meta");
-    requireSame(meta.id(), path, "config_text", def.config_text, "model config");
-    requireSame(meta.id(), path, "dispersion_text", def.spec.text, "dispersion file");
-    requireSame(meta.id(), path, "seed_text", std::to_string(def.seed), "--seed");
-    requireSame(meta.id(), path, "runs_text", std::to_string(def.runs), "--runs");
+    h5::Handle meta = h5::openGroup(f, layout::kMeta);
+    requireSame(meta.id(), path, layout::kMetaConfigText, def.config_text, "model config");
+    requireSame(meta.id(), path, layout::kMetaDispersionText, def.spec.text, "dispersion file");
+    requireSame(meta.id(), path, layout::kMetaSeedText, std::to_string(def.seed), "--seed");
+    requireSame(meta.id(), path, layout::kMetaRunsText, std::to_string(def.runs), "--runs");
     {
-      const std::string then = h5::hasAttribute(meta.id(), "shard") ? h5::readStringAttribute(meta.id(), "shard") : "";
+      const std::string then =
+          h5::hasAttribute(meta.id(), layout::kMetaShard) ? h5::readStringAttribute(meta.id(), layout::kMetaShard) : "";
       const std::string now = shardText(settings.shard, settings.shards);
       if (then != now)
         throw ConfigError(path + ": expected a study made with the same --shard to resume, found " +
                           (then.empty() ? std::string("a whole study (no --shard)") : "shard " + then) + " where this is " +
                           (now.empty() ? std::string("a whole study") : "shard " + now));
     }
-    requireSame(meta.id(), path, "keep_trajectories",
-                settings.keep_trajectories < 0 ? "all" : std::to_string(settings.keep_trajectories), "--keep-trajectories");
-    if (h5::readDoubleAttribute(meta.id(), "trajectory_interval_s") != settings.trajectory_interval)
+    requireSame(meta.id(), path, layout::kMetaKeepTrajectories, keepText(settings.keep_trajectories), "--keep-trajectories");
+    if (h5::readDoubleAttribute(meta.id(), layout::kMetaTrajectoryInterval) != settings.trajectory_interval)
       throw ConfigError(path + ": expected a study made with the same --trajectory-rate to resume, found a different one "
                                "(trajectory_interval_s differs); start a new study with --force or another --out");
     std::vector<hsize_t> dims;
-    const std::vector<double> stored = h5::readDoubles(f, "inputs/values", &dims);
+    const std::vector<double> stored = h5::readDoubles(f, layout::kInputValues, &dims);
     if (stored.size() != inputs.size() || !std::equal(stored.begin(), stored.end(), inputs.begin(), [](double a, double b) {
           return a == b || (std::isnan(a) && std::isnan(b));
         }))
       throw ConfigError(path +
                         ": expected the inputs this ppsim draws for the study, found different ones in /inputs/values "
                         "(made by another ppsim version?); start again with --force");
-    const std::string sessions = h5::readStringAttribute(meta.id(), "sessions");
-    h5::writeStringAttribute(meta.id(), "sessions", sessions + "; " + sessionText("resumed", resumed_utc, settings));
-    h5::writeU64Attribute(meta.id(), "threads", static_cast<std::uint64_t>(settings.threads));
-    h5::writeU64Attribute(meta.id(), "ranks", static_cast<std::uint64_t>(settings.ranks));
+    const std::string sessions = h5::readStringAttribute(meta.id(), layout::kMetaSessions);
+    h5::writeStringAttribute(meta.id(), layout::kMetaSessions, sessions + "; " + sessionText("resumed", resumed_utc, settings));
+    h5::writeU64Attribute(meta.id(), layout::kMetaThreads, static_cast<std::uint64_t>(settings.threads));
+    h5::writeU64Attribute(meta.id(), layout::kMetaRanks, static_cast<std::uint64_t>(settings.ranks));
   }
-  sf->keytime_names_ = h5::readStrings(f, "keytimes/names");
+  sf->keytime_names_ = h5::readStrings(f, layout::kKeyTimeNames);
   sf->flush();
   return sf;
 }
@@ -253,7 +279,7 @@ void StudyFile::flush() {
 }
 
 std::vector<RunCode> StudyFile::codes() const {
-  const std::vector<std::uint8_t> c = h5::readU8(file_.id(), "status/code");
+  const std::vector<std::uint8_t> c = h5::readU8(file_.id(), layout::kStatusCode);
   std::vector<RunCode> out;
   for (std::uint8_t x : c) out.push_back(static_cast<RunCode>(x));
   return out;
@@ -272,13 +298,13 @@ void StudyFile::writeBatch(std::vector<RunResult>& batch) {
         added.push_back(kt.name);
       }
   if (!added.empty()) {
-    for (const char* t : {"keytimes/time", "keytimes/position", "keytimes/velocity"})
+    for (const char* t : {layout::kKeyTimeTime, layout::kKeyTimePosition, layout::kKeyTimeVelocity})
       h5::growColumns(f, t, keytime_names_.size());
-    h5::appendStrings(f, "keytimes/names", added);
+    h5::appendStrings(f, layout::kKeyTimeNames, added);
   }
   for (const RunResult& r : batch) {
     if (!r.has_trajectory) continue;
-    h5::Handle grp = h5::makeGroup(f, "trajectories/" + std::to_string(r.index));
+    h5::Handle grp = h5::makeGroup(f, layout::trajectoryGroup(r.index));
     for (const std::string& child : h5::listGroup(grp.id(), "."))
       h5::removeLink(grp.id(), child);  // left by an interrupted batch
     writePackedGroup(grp.id(), r.packed);
@@ -311,22 +337,22 @@ void StudyFile::writeBatch(std::vector<RunResult>& batch) {
       steps.push_back(r.steps);
       reasons.push_back(r.reason);
     }
-    h5::writeRows(f, "outputs/values", h5::Type::F64, row0, n, outputs.data());
+    h5::writeRows(f, layout::kOutputValues, h5::Type::F64, row0, n, outputs.data());
     if (E > 0) {
-      h5::writeRows(f, "keytimes/time", h5::Type::F64, row0, n, times.data());
-      h5::writeRows(f, "keytimes/position", h5::Type::F64, row0, n, pos.data());
-      h5::writeRows(f, "keytimes/velocity", h5::Type::F64, row0, n, vel.data());
+      h5::writeRows(f, layout::kKeyTimeTime, h5::Type::F64, row0, n, times.data());
+      h5::writeRows(f, layout::kKeyTimePosition, h5::Type::F64, row0, n, pos.data());
+      h5::writeRows(f, layout::kKeyTimeVelocity, h5::Type::F64, row0, n, vel.data());
     }
-    h5::writeRows(f, "status/wall_time", h5::Type::F64, row0, n, wall.data());
-    h5::writeRows(f, "status/end_time", h5::Type::F64, row0, n, end.data());
-    h5::writeRows(f, "status/steps", h5::Type::I64, row0, n, steps.data());
-    h5::writeStringRows(f, "status/reason", row0, reasons);
+    h5::writeRows(f, layout::kStatusWallTime, h5::Type::F64, row0, n, wall.data());
+    h5::writeRows(f, layout::kStatusEndTime, h5::Type::F64, row0, n, end.data());
+    h5::writeRows(f, layout::kStatusSteps, h5::Type::I64, row0, n, steps.data());
+    h5::writeStringRows(f, layout::kStatusReason, row0, reasons);
   }
   flush();  // the data is on disk before any run is marked done
   for (const auto& [a, b] : stretches(batch)) {
     std::vector<std::uint8_t> code;
     for (std::size_t k = a; k <= b; ++k) code.push_back(static_cast<std::uint8_t>(batch[k].ok ? RunCode::Ok : RunCode::Failed));
-    h5::writeRows(f, "status/code", h5::Type::U8, batch[a].index, code.size(), code.data());
+    h5::writeRows(f, layout::kStatusCode, h5::Type::U8, batch[a].index, code.size(), code.data());
   }
   closeAndReopen();  // flushes, and empties the metadata cache (which never evicts)
 }
@@ -345,7 +371,7 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
   // is an event of the model) follow, by the first run that reached them, then by time in it, then by name.
   const std::size_t E = keytime_names_.size(), N = def_->runs, E0 = std::min(def_->view.model.events.size(), E);
   if (E > E0 + 1) {
-    const std::vector<double> t = h5::readDoubles(f, "keytimes/time");
+    const std::vector<double> t = h5::readDoubles(f, layout::kKeyTimeTime);
     struct Key {
       std::size_t first_run;
       double time;
@@ -376,7 +402,7 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
       std::vector<std::string> names;
       for (std::size_t c = 0; c < E; ++c) names.push_back(keytime_names_[order[c]]);
       for (const auto& [table, width] :
-           {std::pair<const char*, std::size_t>{"keytimes/time", 1}, {"keytimes/position", 3}, {"keytimes/velocity", 3}}) {
+           {std::pair<const char*, std::size_t>{layout::kKeyTimeTime, 1}, {layout::kKeyTimePosition, 3}, {layout::kKeyTimeVelocity, 3}}) {
         const std::vector<double> v = h5::readDoubles(f, table);
         std::vector<double> p(v.size());
         for (std::size_t r = 0; r < N; ++r)
@@ -384,15 +410,15 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
             for (std::size_t j = 0; j < width; ++j) p[(r * E + c) * width + j] = v[(r * E + order[c]) * width + j];
         h5::writeRows(f, table, h5::Type::F64, 0, N, p.data());
       }
-      h5::writeStringRows(f, "keytimes/names", 0, names);
+      h5::writeStringRows(f, layout::kKeyTimeNames, 0, names);
       keytime_names_ = names;
     }
   }
   flush();
   if (step) step(f);
-  h5::Handle meta = h5::openGroup(f, "meta");
-  h5::writeStringAttribute(meta.id(), "finished_utc", finished_utc);
-  h5::writeStringAttribute(meta.id(), "complete", "true");
+  h5::Handle meta = h5::openGroup(f, layout::kMeta);
+  h5::writeStringAttribute(meta.id(), layout::kMetaFinished, finished_utc);
+  h5::writeStringAttribute(meta.id(), layout::kMetaComplete, layout::kTrue);
   flush();
 }
 

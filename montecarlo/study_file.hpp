@@ -19,12 +19,10 @@
 
 #include "core/model.hpp"
 #include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 #include "montecarlo/study.hpp"
 
 namespace ppsim {
-
-// /status/code values.
-enum class RunCode : std::uint8_t { NotRun = 0, Ok = 1, Failed = 2 };
 
 // A step run on the open study file once every run is in it, before the file is marked complete: the caller's
 // post-processing of the finished study. The app hands analysis::writeStudyStatistics (the /statistics group),

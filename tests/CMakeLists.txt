@@ -68,6 +68,13 @@ foreach(t sampling dispersion montecarlo shards)
   ppsim_add_test(test_${t} montecarlo/test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE ppsim::montecarlo ppsim::analysis GTest::gmock)
 endforeach()
+# The study file's layout (montecarlo/io/): openStudy, the names against docs/output.md; and the report's
+# generated copy of the names (analysis/report/ppsim_report/layout.py) is up to date.
+ppsim_add_test(test_study_layout io/test_study_layout.cpp)
+target_link_libraries(test_study_layout PRIVATE ppsim::io ppsim::analysis GTest::gmock)
+add_test(NAME Layout.PythonIsGenerated COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TARGET_FILE:write_layout_py>
+         -DCOMMITTED=${PROJECT_SOURCE_DIR}/analysis/report/ppsim_report/layout.py -DOUT=${CMAKE_CURRENT_BINARY_DIR}/layout.py
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/io/check_layout_py.cmake)
 # The command line end to end (app/).
 ppsim_add_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli ppsim)

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim {
 
@@ -47,24 +48,27 @@ void forEachSignal(const Model& model, const Trajectory& traj, Fn&& fn) {
   const hsize_t n = traj.rows();
   std::vector<double> buf;
   std::string units;
-  if (gather(traj, "", {"t"}, buf, units)) fn(std::string("t"), std::vector<hsize_t>{n}, buf, units);
+  using namespace layout;
+  if (gather(traj, "", {"t"}, buf, units)) fn(std::string(kTrajectoryTime), std::vector<hsize_t>{n}, buf, units);
   for (const RealBody& b : model.bodies) {
     const std::string p = b.name + ".";
     struct Sig {
       const char* name;
       std::initializer_list<const char*> comps;
     };
-    for (const Sig& s : {Sig{"position", {"x", "y", "z"}}, Sig{"velocity", {"vx", "vy", "vz"}},
-                         Sig{"quaternion", {"qw", "qx", "qy", "qz"}}, Sig{"attitude", {"roll", "pitch", "yaw"}},
-                         Sig{"angular_velocity", {"wx", "wy", "wz"}}})
+    for (const Sig& s : {Sig{kBodyPosition, {"x", "y", "z"}}, Sig{kBodyVelocity, {"vx", "vy", "vz"}},
+                         Sig{kBodyQuaternion, {"qw", "qx", "qy", "qz"}}, Sig{kBodyAttitude, {"roll", "pitch", "yaw"}},
+                         Sig{kBodyAngularVelocity, {"wx", "wy", "wz"}}})
       if (gather(traj, p, s.comps, buf, units))
-        fn("bodies/" + b.name + "/" + s.name, std::vector<hsize_t>{n, static_cast<hsize_t>(s.comps.size())}, buf, units);
+        fn(std::string(kBodies) + "/" + b.name + "/" + s.name, std::vector<hsize_t>{n, static_cast<hsize_t>(s.comps.size())},
+           buf, units);
   }
   for (const Line& l : model.lines)
-    for (const char* s : {"length", "tension"})
-      if (gather(traj, l.name + ".", {s}, buf, units)) fn("lines/" + l.name + "/" + s, std::vector<hsize_t>{n}, buf, units);
-  for (const char* s : {"kinetic", "potential", "work_nc"})
-    if (gather(traj, "energy.", {s}, buf, units)) fn(std::string("energy/") + s, std::vector<hsize_t>{n}, buf, units);
+    for (const char* s : {kLineLength, kLineTension})
+      if (gather(traj, l.name + ".", {s}, buf, units))
+        fn(std::string(kLines) + "/" + l.name + "/" + s, std::vector<hsize_t>{n}, buf, units);
+  for (const char* s : {kEnergyKinetic, kEnergyPotential, kEnergyWorkNc})
+    if (gather(traj, "energy.", {s}, buf, units)) fn(std::string(kEnergy) + "/" + s, std::vector<hsize_t>{n}, buf, units);
 }
 }  // namespace
 
@@ -98,22 +102,21 @@ void writePackedGroup(hid_t group, const std::vector<h5::PackedDataset>& dataset
 
 void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,
                   const std::vector<Phase>& phases) {
+  using namespace layout;
   h5::AtomicFile file(path);
   {
-    h5::Handle meta = h5::makeGroup(file.id(), "meta");
-    h5::writeStringAttribute(meta.id(), "ppsim_version", PPSIM_VERSION);
-    h5::writeStringAttribute(meta.id(), "config_path", lm.path);
-    h5::writeStringAttribute(meta.id(), "config_text", lm.text);
-    h5::writeStringAttribute(meta.id(), "created_utc", isoNow());
-    h5::writeStringAttribute(meta.id(), "integrator", lm.settings.integrator);
-    h5::writeDoubleAttribute(meta.id(), "step_s", lm.settings.step);
-    h5::writeStringAttribute(meta.id(), "attitude_convention",
-                             "quaternion (w,x,y,z) body->global; attitude = (roll about X, pitch about Z, yaw about Y), "
-                             "R = Ry(yaw) Rz(pitch) Rx(roll); X release heading, Y up, Z = X x Y");
-    h5::Handle st = h5::makeGroup(file.id(), "status");
-    h5::writeStrings(st.id(), "status", {rec.status});
+    h5::Handle meta = h5::makeGroup(file.id(), kMeta);
+    h5::writeStringAttribute(meta.id(), kMetaPpsimVersion, PPSIM_VERSION);
+    h5::writeStringAttribute(meta.id(), kMetaConfigPath, lm.path);
+    h5::writeStringAttribute(meta.id(), kMetaConfigText, lm.text);
+    h5::writeStringAttribute(meta.id(), kMetaCreated, isoNow());
+    h5::writeStringAttribute(meta.id(), kMetaIntegrator, lm.settings.integrator);
+    h5::writeDoubleAttribute(meta.id(), kMetaStep, lm.settings.step);
+    h5::writeStringAttribute(meta.id(), kMetaAttitudeConvention, kAttitudeConvention);
+    h5::makeGroup(file.id(), kStatus);
+    h5::writeStrings(file.id(), kRunStatus, {rec.status});
     const double wall = rec.wall_time;
-    h5::writeDoubles(st.id(), "wall_time", {1}, &wall, "s");
+    h5::writeDoubles(file.id(), kStatusWallTime, {1}, &wall, "s");
   }
   {
     const auto& events = lm.model.events;
@@ -131,12 +134,12 @@ void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajecto
           }
         }
     }
-    h5::Handle kt = h5::makeGroup(file.id(), "keytimes");
-    h5::writeStrings(kt.id(), "names", names);
+    h5::makeGroup(file.id(), kKeyTimes);
+    h5::writeStrings(file.id(), kKeyTimeNames, names);
     const hsize_t nh = static_cast<hsize_t>(ne);
-    h5::writeDoubles(kt.id(), "time", {1, nh}, time.data(), "s");
-    h5::writeDoubles(kt.id(), "position", {1, nh, 3}, pos.data(), "m");
-    h5::writeDoubles(kt.id(), "velocity", {1, nh, 3}, vel.data(), "m/s");
+    h5::writeDoubles(file.id(), kKeyTimeTime, {1, nh}, time.data(), "s");
+    h5::writeDoubles(file.id(), kKeyTimePosition, {1, nh, 3}, pos.data(), "m");
+    h5::writeDoubles(file.id(), kKeyTimeVelocity, {1, nh, 3}, vel.data(), "m/s");
     if (!phases.empty()) {
       std::vector<std::string> pn;
       std::vector<double> d;
@@ -144,12 +147,12 @@ void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajecto
         pn.push_back(p.name);
         d.push_back(phaseDuration(p, names, time.data()));
       }
-      h5::Handle ph = h5::makeGroup(file.id(), "phases");
-      h5::writeStrings(ph.id(), "names", pn);
-      h5::writeDoubles(ph.id(), "duration", {1, static_cast<hsize_t>(pn.size())}, d.data(), "s");
+      h5::makeGroup(file.id(), kPhases);
+      h5::writeStrings(file.id(), kPhaseNames, pn);
+      h5::writeDoubles(file.id(), kPhaseDuration, {1, static_cast<hsize_t>(pn.size())}, d.data(), "s");
     }
   }
-  h5::Handle run = h5::makeGroup(file.id(), "trajectories/0");
+  h5::Handle run = h5::makeGroup(file.id(), trajectoryGroup(0));
   writeTrajectoryGroup(run.id(), lm.model, traj, false);
   file.commit();
 }

@@ -1,5 +1,6 @@
 // A study file made directly, with exactly what `ppsim compare` and `ppsim check` read (/meta, /status/code,
-// /keytimes/names and time, optionally /phases and /outputs) and a real /statistics (and /phases/duration)
+// /keytimes/names and time, optionally /phases and /outputs; and one input, as every study has
+// /inputs/values: ppsim::openStudy) and a real /statistics (and /phases/duration)
 // written by analysis::writeStudyStatistics, so a test controls every value.
 #pragma once
 #include <cstdint>
@@ -10,6 +11,7 @@
 
 #include "analysis/study_statistics.hpp"
 #include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim::test {
 
@@ -22,7 +24,7 @@ struct SyntheticPhase {
 struct SyntheticStudy {
   std::vector<std::string> events;
   std::vector<std::vector<double>> times;  // per event, per run (NaN: not reached)
-  std::vector<std::uint8_t> status;        // per run: 1 ok, 2 failed (empty: all ok)
+  std::vector<std::uint8_t> status;        // per run: RunCode 1 ok, 2 failed (empty: all ok)
   std::vector<SyntheticPhase> phases;
   std::vector<std::string> outputs, output_units;
   std::vector<std::vector<double>> output_values;  // per output, per run
@@ -38,37 +40,46 @@ struct SyntheticStudy {
 };
 
 inline void writeSyntheticStudy(const std::string& path, const SyntheticStudy& s) {
+  using namespace layout;
   const std::size_t N = s.runs(), E = s.events.size();
   h5::Handle fapl = h5::makeFileAccess(), fcpl = h5::makeFileCreate();
   h5::Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()), H5Fclose);
   if (f.id() < 0) throw std::runtime_error("cannot create " + path);
   {
-    h5::Handle meta = h5::makeGroup(f.id(), "meta");
-    h5::writeStringAttribute(meta.id(), "ppsim_version", "test");
-    h5::writeStringAttribute(meta.id(), "kind", "dispersion study");
-    h5::writeStringAttribute(meta.id(), "config_path", "synthetic.toml");
-    h5::writeStringAttribute(meta.id(), "dispersion_path", "synthetic.disp.toml");
-    h5::writeStringAttribute(meta.id(), "seed_text", s.seed);
-    h5::writeStringAttribute(meta.id(), "runs_text", std::to_string(N));
-    h5::writeStringAttribute(meta.id(), "created_utc", "2000-01-01T00:00:00Z");
-    h5::writeStringAttribute(meta.id(), "complete", s.statistics ? "true" : "false");
+    h5::Handle meta = h5::makeGroup(f.id(), kMeta);
+    h5::writeStringAttribute(meta.id(), kMetaPpsimVersion, "test");
+    h5::writeStringAttribute(meta.id(), kMetaKind, kStudyKind);
+    h5::writeStringAttribute(meta.id(), kMetaConfigPath, "synthetic.toml");
+    h5::writeStringAttribute(meta.id(), kMetaDispersionPath, "synthetic.disp.toml");
+    h5::writeStringAttribute(meta.id(), kMetaSeedText, s.seed);
+    h5::writeStringAttribute(meta.id(), kMetaRunsText, std::to_string(N));
+    h5::writeStringAttribute(meta.id(), kMetaCreated, "2000-01-01T00:00:00Z");
+    h5::writeStringAttribute(meta.id(), kMetaComplete, s.statistics ? kTrue : kFalse);
   }
   {
-    h5::Handle g = h5::makeGroup(f.id(), "status");
-    std::vector<std::uint8_t> code = s.status.empty() ? std::vector<std::uint8_t>(N, 1) : s.status;
-    h5::createTable(g.id(), "code", h5::Type::U8, N, 0, "1");
-    h5::writeRows(g.id(), "code", h5::Type::U8, 0, N, code.data());
+    h5::makeGroup(f.id(), kInputs);
+    h5::writeStrings(f.id(), kInputNames, {"synthetic.x"});
+    std::vector<double> x(N);
+    for (std::size_t r = 0; r < N; ++r) x[r] = static_cast<double>(r);
+    h5::writeDoubles(f.id(), kInputValues, {N, 1}, x.data(), "1");
   }
   {
-    h5::Handle g = h5::makeGroup(f.id(), "keytimes");
-    h5::writeStrings(g.id(), "names", s.events);
+    h5::makeGroup(f.id(), kStatus);
+    const auto ok = static_cast<std::uint8_t>(RunCode::Ok);
+    std::vector<std::uint8_t> code = s.status.empty() ? std::vector<std::uint8_t>(N, ok) : s.status;
+    h5::createTable(f.id(), kStatusCode, h5::Type::U8, N, 0, "1");
+    h5::writeRows(f.id(), kStatusCode, h5::Type::U8, 0, N, code.data());
+  }
+  {
+    h5::makeGroup(f.id(), kKeyTimes);
+    h5::writeStrings(f.id(), kKeyTimeNames, s.events);
     std::vector<double> t(N * E);
     for (std::size_t r = 0; r < N; ++r)
       for (std::size_t e = 0; e < E; ++e) t[r * E + e] = s.times[e][r];
-    h5::writeDoubles(g.id(), "time", {N, E}, t.data(), "s");
+    h5::writeDoubles(f.id(), kKeyTimeTime, {N, E}, t.data(), "s");
   }
   if (!s.phases.empty()) {
-    h5::Handle g = h5::makeGroup(f.id(), "phases");
+    h5::makeGroup(f.id(), kPhases);
     std::vector<std::string> names, start, start_pick, end, end_pick;
     for (const SyntheticPhase& p : s.phases) {
       names.push_back(p.name);
@@ -77,22 +88,22 @@ inline void writeSyntheticStudy(const std::string& path, const SyntheticStudy& s
       end.push_back(p.end);
       end_pick.push_back(p.end_pick);
     }
-    h5::writeStrings(g.id(), "names", names);
-    h5::writeStrings(g.id(), "start", start);
-    h5::writeStrings(g.id(), "start_pick", start_pick);
-    h5::writeStrings(g.id(), "end", end);
-    h5::writeStrings(g.id(), "end_pick", end_pick);
-    h5::createTable(g.id(), "duration", h5::Type::F64, N, s.phases.size(), "s");
+    h5::writeStrings(f.id(), kPhaseNames, names);
+    h5::writeStrings(f.id(), kPhaseStart, start);
+    h5::writeStrings(f.id(), kPhaseStartPick, start_pick);
+    h5::writeStrings(f.id(), kPhaseEnd, end);
+    h5::writeStrings(f.id(), kPhaseEndPick, end_pick);
+    h5::createTable(f.id(), kPhaseDuration, h5::Type::F64, N, s.phases.size(), "s");
   }
   if (!s.outputs.empty()) {
-    h5::Handle g = h5::makeGroup(f.id(), "outputs");
-    h5::writeStrings(g.id(), "names", s.outputs);
-    h5::writeStrings(g.id(), "units", s.output_units);
+    h5::makeGroup(f.id(), kOutputs);
+    h5::writeStrings(f.id(), kOutputNames, s.outputs);
+    h5::writeStrings(f.id(), kOutputUnits, s.output_units);
     const std::size_t M = s.outputs.size();
     std::vector<double> v(N * M);
     for (std::size_t r = 0; r < N; ++r)
       for (std::size_t m = 0; m < M; ++m) v[r * M + m] = s.output_values[m][r];
-    h5::writeDoubles(g.id(), "values", {N, M}, v.data(), "per column: see the units dataset beside this one");
+    h5::writeDoubles(f.id(), kOutputValues, {N, M}, v.data(), kPerColumnUnits);
   }
   if (s.filler_doubles > 0) {
     h5::Handle g = h5::makeGroup(f.id(), "trajectories_filler");

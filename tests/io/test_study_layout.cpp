@@ -1,0 +1,140 @@
+// The study file's vocabulary (montecarlo/io/study_layout.hpp): openStudy tells a study from anything else,
+// the names agree with docs/output.md, and every name reaches the generated Python list.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "core/config/config.hpp"
+#include "core/errors.hpp"
+#include "core/run.hpp"
+#include "montecarlo/io/run_output.hpp"
+#include "montecarlo/io/study_layout.hpp"
+#include "tests/support/cli_run.hpp"
+#include "tests/support/synthetic_study.hpp"
+
+namespace ppsim {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using test::tempPath;
+
+const std::string kSrc = PPSIM_SOURCE_DIR;
+
+std::string syntheticStudy(const std::string& name) {
+  test::SyntheticStudy s;
+  s.addEvent("taut", {0.5, 0.6, 0.7});
+  const std::string path = tempPath(name);
+  test::writeSyntheticStudy(path, s);
+  return path;
+}
+
+// The HDF5 file of `ppsim run` on the small bungee model, written as the command writes it.
+std::string runFile(const std::string& name) {
+  const LoadedModel lm = loadModelFile(kSrc + "/tests/configs/mc/bungee_fast.toml");
+  const RunOutcome res = simulate(lm);
+  EXPECT_TRUE(res.ok) << res.reason;
+  RunRecord rec;
+  rec.wall_time = res.wall_time;
+  rec.steps = res.steps;
+  rec.key_times = res.key_times;
+  const std::string path = tempPath(name);
+  writeRunHdf5(path, lm, res.trajectory, rec);
+  return path;
+}
+
+TEST(OpenStudy, AStudyFileOpensReadOnlyAndReadWrite) {
+  const std::string path = syntheticStudy("study.h5");
+  for (StudyAccess access : {StudyAccess::ReadOnly, StudyAccess::ReadWrite}) {
+    const h5::Handle f = openStudy(path, access);
+    ASSERT_GE(f.id(), 0);
+    EXPECT_EQ(h5::readU8(f.id(), layout::kStatusCode), (std::vector<std::uint8_t>{1, 1, 1}));
+  }
+  // Read-write: the handle writes.
+  {
+    const h5::Handle f = openStudy(path, StudyAccess::ReadWrite);
+    const std::uint8_t failed = static_cast<std::uint8_t>(RunCode::Failed);
+    h5::writeRows(f.id(), layout::kStatusCode, h5::Type::U8, 1, 1, &failed);
+  }
+  const h5::Handle f = openStudy(path, StudyAccess::ReadOnly);
+  EXPECT_EQ(h5::readU8(f.id(), layout::kStatusCode), (std::vector<std::uint8_t>{1, 2, 1}));
+}
+
+TEST(OpenStudy, APpsimRunFileIsBadInputThatSaysWhatItIs) {
+  const std::string path = runFile("run.h5");
+  EXPECT_THAT([&] { (void)openStudy(path, StudyAccess::ReadOnly, " to merge"); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr(path + ": expected a study file (made by ppsim mc) to merge, found "),
+                                               HasSubstr("the output of ppsim run (one run"),
+                                               HasSubstr("no /meta kind = \"dispersion study\""))));
+}
+
+TEST(OpenStudy, ANonHdf5FileIsBadInput) {
+  const std::string path = tempPath("text.h5");
+  test::writeText(path, "drop_id,event,time_s\n1,taut,0.5\n");
+  EXPECT_THAT([&] { (void)openStudy(path, StudyAccess::ReadOnly); },
+              ThrowsMessage<ConfigError>(HasSubstr(path + ": expected a study file (made by ppsim mc), found a file HDF5 cannot open")));
+  EXPECT_THAT([&] { (void)openStudy(tempPath("none.h5"), StudyAccess::ReadWrite); },
+              ThrowsMessage<ConfigError>(HasSubstr("found no such file")));
+  EXPECT_THAT([&] { (void)openStudy(::testing::TempDir(), StudyAccess::ReadOnly); },
+              ThrowsMessage<ConfigError>(HasSubstr("found a directory")));
+}
+
+TEST(OpenStudy, AStudyLackingADatasetNamesIt) {
+  const std::string path = syntheticStudy("damaged.h5");
+  {
+    h5::Handle f(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    ASSERT_GE(f.id(), 0);
+    h5::removeLink(f.id(), layout::kKeyTimeTime);
+  }
+  EXPECT_THAT([&] { (void)openStudy(path, StudyAccess::ReadOnly); },
+              ThrowsMessage<ConfigError>(HasSubstr("found a damaged study without /keytimes/time")));
+}
+
+// The on-disk names, deliberately as literals: the layout of docs/output.md.
+TEST(StudyLayout, NamesAreThoseOfDocsOutputMd) {
+  EXPECT_STREQ(layout::kStatusCode, "status/code");
+  EXPECT_STREQ(layout::kKeyTimeTime, "keytimes/time");
+  EXPECT_STREQ(layout::kMetaComplete, "complete");
+  EXPECT_STREQ(layout::kStudyKind, "dispersion study");
+  EXPECT_EQ(static_cast<int>(RunCode::NotRun), 0);
+  EXPECT_EQ(static_cast<int>(RunCode::Ok), 1);
+  EXPECT_EQ(static_cast<int>(RunCode::Failed), 2);
+  // Every dataset path of the layout (a name with a '/' in it) is in the docs' listing of the study file.
+  std::stringstream doc;
+  doc << std::ifstream(kSrc + "/docs/output.md").rdbuf();
+  const std::string text = doc.str();
+  const std::string& listing = text;  // the listings of `ppsim run` and of `ppsim mc`
+  std::size_t paths = 0;
+  for (const layout::Name& n : layout::allNames()) {
+    const std::string v = n.value;
+    if (v.find('/') == std::string::npos || v.find(' ') != std::string::npos) continue;
+    ++paths;
+    const std::string path = v.substr(0, v.find('/')), leaf = v.substr(v.find('/') + 1);
+    // "/status/code", or a row that lists several leaves of one group ("/phases/start, end").
+    const bool listed = listing.find("/" + v) != std::string::npos ||
+                        std::regex_search(listing, std::regex("/" + path + "/[a-z_, ]*\\b" + leaf + "\\b"));
+    EXPECT_TRUE(listed) << n.identifier << " = \"" << v << "\" is not in docs/output.md";
+  }
+  EXPECT_GT(paths, 30u);
+}
+
+// allNames() lists every constant of the header, so the generated layout.py has them all.
+TEST(StudyLayout, AllNamesListsEveryConstantOfTheHeader) {
+  std::stringstream hpp;
+  hpp << std::ifstream(kSrc + "/montecarlo/io/study_layout.hpp").rdbuf();
+  const std::string text = hpp.str();
+  std::set<std::string> declared, listed;
+  const std::regex decl(R"(inline constexpr char (k[A-Za-z0-9]+)\[\])");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), decl); it != std::sregex_iterator(); ++it)
+    declared.insert((*it)[1]);
+  for (const layout::Name& n : layout::allNames()) EXPECT_TRUE(listed.insert(n.identifier).second) << n.identifier << " twice";
+  EXPECT_GT(declared.size(), 100u);
+  EXPECT_EQ(declared, listed);
+}
+
+}  // namespace
+}  // namespace ppsim
