@@ -11,6 +11,9 @@ import sys
 import h5py
 import matplotlib
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ppsim_report import layout as L  # noqa: E402
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -26,13 +29,13 @@ def main(argv):
         style = styles[k % len(styles)]
         label = os.path.splitext(os.path.basename(path))[0]
         with h5py.File(path, "r") as f:
-            run = f["trajectories/0"]
-            t = run["t"][:]
-            for j, (name, body) in enumerate(run["bodies"].items()):
-                p = body["position"][:]
+            run = f[f"{L.TRAJECTORIES}/0"]
+            t = run[L.TRAJECTORY_TIME][:]
+            for j, (name, body) in enumerate(run[L.BODIES].items()):
+                p = body[L.BODY_POSITION][:]
                 ax_xy.plot(p[:, 0], p[:, 1], f"C{(j + k) % 10}", ls=style, lw=1.2, label=f"{label}: {name}")
-            for j, (name, line) in enumerate(run.get("lines", {}).items()):
-                ax_f.plot(t, line["tension"][:] / 1e3, f"C{(j + k) % 10}", ls=style, lw=1.0, label=f"{label}: {name}")
+            for j, (name, line) in enumerate(run.get(L.LINES, {}).items()):
+                ax_f.plot(t, line[L.LINE_TENSION][:] / 1e3, f"C{(j + k) % 10}", ls=style, lw=1.0, label=f"{label}: {name}")
     ax_xy.set_xlabel("X [m]")
     ax_xy.set_ylabel("Y (up) [m]")
     ax_xy.set_title("Centre-of-mass paths")

@@ -8,6 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from . import layout as L  # noqa: E402
 from . import stats  # noqa: E402
 from .errors import BadInput, Skip  # noqa: E402
 
@@ -71,12 +72,13 @@ class Context:
     def envelope(self, sig):
         s = self.s
         f = s.f
-        if s.has_envelopes and f"statistics/envelopes/{sig}/mean" in f:
-            g = f[f"statistics/envelopes/{sig}"]
-            env = f["statistics/envelopes"]
-            K = int(env["runs"].shape[0]) if "runs" in env else len(s.kept_ok_runs)
-            return (np.asarray(env["t"][()], float), np.asarray(g["n"][()], float), np.asarray(g["mean"][()], float),
-                    np.asarray(g["quantiles"][()], float), K, "/statistics/envelopes")
+        if s.has_envelopes and f"{L.STATISTICS_ENVELOPES}/{sig}/{L.SUMMARY_MEAN}" in f:
+            g = f[f"{L.STATISTICS_ENVELOPES}/{sig}"]
+            env = f[L.STATISTICS_ENVELOPES]
+            K = int(env[L.ENVELOPE_RUNS].shape[0]) if L.ENVELOPE_RUNS in env else len(s.kept_ok_runs)
+            return (np.asarray(env[L.ENVELOPE_TIME][()], float), np.asarray(g[L.SUMMARY_N][()], float),
+                    np.asarray(g[L.SUMMARY_MEAN][()], float), np.asarray(g[L.SUMMARY_QUANTILES][()], float), K,
+                    f"/{L.STATISTICS_ENVELOPES}")
         t, S = self.trajectory_samples(sig)
         if S is None:
             return None
@@ -88,19 +90,19 @@ class Context:
         for c in range(C):
             nc, m, _, qq = stats.envelope(S[:, :, c], s.quantile_levels)
             n, mean[:, c], q[:, c, :] = nc, m, qq
-        return t, n, mean, q, K, "the kept trajectories (the file has no /statistics/envelopes)"
+        return t, n, mean, q, K, f"the kept trajectories (the file has no /{L.STATISTICS_ENVELOPES})"
 
     def trajectory_samples(self, sig, transform=None):
         """(t, S) with S (K, T, C) the signal of every kept ok run on the longest run's time grid (NaN
         where a run has no sample); transform maps one run's (T_r, C) array first."""
         s = self.s
-        runs = [r for r in s.kept_ok_runs if f"trajectories/{r}/{sig}" in s.f]
+        runs = [r for r in s.kept_ok_runs if f"{L.TRAJECTORIES}/{r}/{sig}" in s.f]
         if not runs:
             return None, None
         data, times = [], []
         for r in runs:
-            t = np.asarray(s.f[f"trajectories/{r}/t"][()], float)
-            v = np.asarray(s.f[f"trajectories/{r}/{sig}"][()], float)
+            t = np.asarray(s.f[f"{L.TRAJECTORIES}/{r}/{L.TRAJECTORY_TIME}"][()], float)
+            v = np.asarray(s.f[f"{L.TRAJECTORIES}/{r}/{sig}"][()], float)
             if v.ndim == 1:
                 v = v[:, None]
             if transform is not None:
@@ -121,8 +123,10 @@ class Context:
 
     def nominal(self, sig):
         s = self.s
-        if 0 in s.kept_runs and s.ok[0] and f"trajectories/0/{sig}" in s.f:
-            return np.asarray(s.f["trajectories/0/t"][()], float), np.asarray(s.f[f"trajectories/0/{sig}"][()], float)
+        run0 = f"{L.TRAJECTORIES}/0"
+        if 0 in s.kept_runs and s.ok[0] and f"{run0}/{sig}" in s.f:
+            return (np.asarray(s.f[f"{run0}/{L.TRAJECTORY_TIME}"][()], float),
+                    np.asarray(s.f[f"{run0}/{sig}"][()], float))
         return None
 
 
@@ -199,19 +203,19 @@ def fig_trajectories(ctx):
     envs, paths = {}, {}
     K, source = 0, ""
     for b in bodies:
-        env = ctx.envelope(f"bodies/{b}/position")
+        env = ctx.envelope(f"{L.BODIES}/{b}/{L.BODY_POSITION}")
         if env is None:
             continue
         t, n, mean, q, K, source = env
         keep = n >= max(1, math.ceil(K / 2))
         if keep.any():
             envs[b] = (t, keep, mean, q)
-            paths[b] = ctx.trajectory_samples(f"bodies/{b}/position")[1]
+            paths[b] = ctx.trajectory_samples(f"{L.BODIES}/{b}/{L.BODY_POSITION}")[1]
     if not envs:
         raise Skip("no body has samples in at least half of the kept runs")
     bodies = [b for b in bodies if b in envs]
     style = {b: body_style(i) for i, b in enumerate(bodies)}
-    nominal = {b: ctx.nominal(f"bodies/{b}/position") for b in bodies}
+    nominal = {b: ctx.nominal(f"{L.BODIES}/{b}/{L.BODY_POSITION}") for b in bodies}
     have_nominal = any(v is not None for v in nominal.values())
     # (a) overview: side view, its first seconds when bodies appear later (a stage switch), top view.
     t_all = max(envs[b][0][-1] for b in bodies)
@@ -311,7 +315,8 @@ def fig_attitude(ctx):
         raise Skip("the study has no bodies")
     if not s.kept_ok_runs:
         raise Skip("the study kept no trajectories of an ok run (--keep-trajectories none, or every kept run failed)")
-    t, S = ctx.trajectory_samples(f"bodies/{b}/attitude", transform=stats.attitude_for_envelope)
+    attitude = f"{L.BODIES}/{b}/{L.BODY_ATTITUDE}"
+    t, S = ctx.trajectory_samples(attitude, transform=stats.attitude_for_envelope)
     if S is None:
         raise Skip(f"the kept runs have no attitude of body '{b}'")
     S = np.degrees(S)
@@ -319,9 +324,10 @@ def fig_attitude(ctx):
     fig, axes = plt.subplots(3, 1, figsize=(11, 9), sharex=True)
     keep_min = max(1, math.ceil(K / 2))
     nom = None
-    if 0 in s.kept_ok_runs and f"trajectories/0/bodies/{b}/attitude" in s.f:
-        nom = np.degrees(stats.attitude_for_envelope(np.asarray(s.f[f"trajectories/0/bodies/{b}/attitude"][()], float)))
-        tn = np.asarray(s.f["trajectories/0/t"][()], float)
+    run0 = f"{L.TRAJECTORIES}/0"
+    if 0 in s.kept_ok_runs and f"{run0}/{attitude}" in s.f:
+        nom = np.degrees(stats.attitude_for_envelope(np.asarray(s.f[f"{run0}/{attitude}"][()], float)))
+        tn = np.asarray(s.f[f"{run0}/{L.TRAJECTORY_TIME}"][()], float)
     names = ["roll (about X)", "pitch (about Z)", "yaw (about Y), unwrapped"]
     for c, ax in enumerate(axes):
         n, mean, _, q = stats.envelope(S[:, :, c], s.quantile_levels)

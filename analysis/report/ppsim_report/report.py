@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 
 from . import figures, html, stats
+from . import layout as L
 from .errors import BadInput, Skip
 from .study import Study
 from .testdata import read_tests
@@ -43,15 +44,16 @@ def test_source(study, args):
         unknown = [e for e in td.events() if e not in study.event_names]
         return figures.TestSource(values, td.order, td.illustrative, f"from {args.tests}", unknown), td
     c = study.comparison
-    if c and all(k in c["columns"] for k in ("quantity", "drop_id", "test_value")):
+    cols = (L.COMPARISON_QUANTITY, L.COMPARISON_DROP_ID, L.COMPARISON_TEST_VALUE)
+    if c and all(k in c["columns"] for k in cols):
         values, drops = {}, []
-        for q, d, v in zip(c["columns"]["quantity"], c["columns"]["drop_id"], c["columns"]["test_value"]):
+        for q, d, v in zip(*(c["columns"][k] for k in cols)):
             if math.isfinite(float(v)):
                 values.setdefault(q, []).append((d, float(v)))
                 if d not in drops:
                     drops.append(d)
-        illus = c["attrs"].get("illustrative", "") == "true"
-        origin = f"from /comparison of the study file ({c['attrs'].get('tests_path', 'test data')})"
+        illus = c["attrs"].get(L.COMPARISON_ILLUSTRATIVE, "") == L.TRUE
+        origin = f"from /{L.COMPARISON} of the study file ({c['attrs'].get(L.COMPARISON_TESTS_PATH, 'test data')})"
         return figures.TestSource(values, drops, illus, origin), None
     return None, None
 
@@ -91,13 +93,15 @@ def comparison_rows(study, tests):
 
 def file_comparison_rows(c):
     cols = c["columns"]
-    n = len(cols.get("quantity", []))
+    n = len(cols.get(L.COMPARISON_QUANTITY, []))
     rows = []
     for i in range(n):
-        r = [cols["quantity"][i], cols.get("drop_id", [""] * n)[i]]
-        for k in ("test_value", "mean", "std", "z", "percentile", "lo_3sigma", "hi_3sigma", "q_lo", "q_hi", "min", "max"):
+        r = [cols[L.COMPARISON_QUANTITY][i], cols.get(L.COMPARISON_DROP_ID, [""] * n)[i]]
+        for k in (L.COMPARISON_TEST_VALUE, L.COMPARISON_MEAN, L.COMPARISON_STD, L.COMPARISON_Z, L.COMPARISON_PERCENTILE,
+                  L.COMPARISON_LO3_SIGMA, L.COMPARISON_HI3_SIGMA, L.COMPARISON_QUANTILE_LO, L.COMPARISON_QUANTILE_HI,
+                  L.COMPARISON_MIN, L.COMPARISON_MAX):
             r.append(html.num(cols[k][i]) if k in cols else "–")
-        for k in ("inside_3sigma", "inside_quantiles", "inside_minmax"):
+        for k in (L.COMPARISON_INSIDE3_SIGMA, L.COMPARISON_INSIDE_QUANTILES, L.COMPARISON_INSIDE_MIN_MAX):
             if k in cols:
                 r.append(("inside", "in") if int(cols[k][i]) == 1 else ("<b>outside</b>", "out"))
             else:
@@ -158,7 +162,7 @@ def _build(s, args):
 
     meta = s.meta
     parts = []
-    title = f"Dispersion study report: {meta.get('config_path', os.path.basename(s.path))}"
+    title = f"Dispersion study report: {meta.get(L.META_CONFIG_PATH, os.path.basename(s.path))}"
     parts.append(f"<h1>{html.esc(title)}</h1>")
     parts.append(f"<p class=\"small\">Made {datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ')} "
                  f"by <code>ppsim report</code> from <code>{html.esc(s.path)}</code>; "
@@ -186,16 +190,16 @@ def _build(s, args):
     for w in warn:
         parts.append(f"<div class=\"warn\">{w}</div>")
 
-    info = [["model config", meta.get("config_path", "–")], ["dispersions", meta.get("dispersion_path", "–")],
+    info = [["model config", meta.get(L.META_CONFIG_PATH, "–")], ["dispersions", meta.get(L.META_DISPERSION_PATH, "–")],
             ["runs", f"{s.N}: {s.n_ok} ok, {s.n_failed} failed" + (f", {s.n_not_run} not run" if s.n_not_run else "")],
-            ["seed", meta.get("seed_text", meta.get("seed", "–"))], ["sampling", meta.get("sampling", "–")],
-            ["nominal run 0", meta.get("nominal_run", "–")],
+            ["seed", meta.get(L.META_SEED_TEXT, meta.get(L.META_SEED, "–"))], ["sampling", meta.get(L.META_SAMPLING, "–")],
+            ["nominal run 0", meta.get(L.META_NOMINAL_RUN, "–")],
             ["kept trajectories", f"{len(s.kept_runs)} ({len(s.kept_ok_runs)} ok)"],
             ["dispersed inputs", str(len(s.input_names))], ["key times (events)", str(len(s.event_names))],
             ["phases", str(len(s.phases))],
             ["cargo body", f"{ctx.cargo or '–'} ({ctx.cargo_how})"],
-            ["ppsim version", meta.get("ppsim_version", "–")], ["created / finished (UTC)",
-                                                                f"{meta.get('created_utc', '–')} / {meta.get('finished_utc', '–')}"]]
+            ["ppsim version", meta.get(L.META_PPSIM_VERSION, "–")],
+            ["created / finished (UTC)", f"{meta.get(L.META_CREATED, '–')} / {meta.get(L.META_FINISHED, '–')}"]]
     parts.append("<h2>The study</h2>")
     parts.append(html.table(None, info, left=2))
 
@@ -260,10 +264,11 @@ def _build(s, args):
     if s.comparison is not None:
         a = s.comparison["attrs"]
         parts.append(f"<p>From /comparison in the study file (written by <code>ppsim compare</code>, "
-                     f"{html.esc(a.get('created_utc', ''))}; test data {html.esc(a.get('tests_path', '?'))}): verdict "
-                     f"<b>{html.esc(a.get('verdict', '?'))}</b> against the {html.esc(a.get('envelope', 'quantile'))} "
-                     f"envelope.</p>")
-        if a.get("illustrative", "") == "true":
+                     f"{html.esc(a.get(L.COMPARISON_CREATED, ''))}; test data "
+                     f"{html.esc(a.get(L.COMPARISON_TESTS_PATH, '?'))}): verdict "
+                     f"<b>{html.esc(a.get(L.COMPARISON_VERDICT, '?'))}</b> against the "
+                     f"{html.esc(a.get(L.COMPARISON_ENVELOPE, 'quantile'))} envelope.</p>")
+        if a.get(L.COMPARISON_ILLUSTRATIVE, "") == L.TRUE:
             parts.append("<p class=\"out\">ILLUSTRATIVE test data, not measurements.</p>")
         parts.append(html.table(chead, file_comparison_rows(s.comparison), left=2))
     elif tests is not None:

@@ -4,6 +4,7 @@ import os
 
 import numpy as np
 
+from . import layout as L
 from .errors import BadInput
 
 try:
@@ -30,9 +31,9 @@ def _attr(obj, name, default=""):
     return _str(obj.attrs[name]) if name in obj.attrs else default
 
 
-def _units(group, n):
-    if "units" in group:
-        u = _strings(group["units"])
+def _units(f, path, n):
+    if path in f:
+        u = _strings(f[path])
         return u + [""] * (n - len(u))
     return [""] * n
 
@@ -59,9 +60,14 @@ class Study:
         except OSError as e:
             raise BadInput(f"{path}: HDF5 cannot open it ({e})")
         f = self.f
-        if "meta" not in f or _attr(f["meta"], "kind") != "dispersion study" or "status/code" not in f:
-            what = "the output of ppsim run (one run)" if "trajectories/0" in f and "meta" in f else "another kind of HDF5 file"
-            raise BadInput(f"{path}: expected a dispersion study (made by ppsim mc), found {what}")
+        if L.META not in f or _attr(f[L.META], L.META_KIND) != L.STUDY_KIND:
+            run = L.RUN_STATUS in f and f"{L.TRAJECTORIES}/0" in f
+            what = "the output of ppsim run (one run)" if run else "another kind of HDF5 file"
+            raise BadInput(f"{path}: expected a dispersion study (made by ppsim mc), found {what}"
+                           f" (no /{L.META} {L.META_KIND} = \"{L.STUDY_KIND}\")")
+        lacking = [d for d in L.STUDY_DATASETS if d not in f]
+        if lacking:
+            raise BadInput(f"{path}: expected a dispersion study (made by ppsim mc), found a damaged study without /{lacking[0]}")
         try:
             self._read()
         except (KeyError, ValueError, TypeError, IndexError) as e:
@@ -72,87 +78,83 @@ class Study:
 
     def _read(self):
         f = self.f
-        self.meta = {k: _str(v) for k, v in f["meta"].attrs.items()}
-        self.code = np.asarray(f["status/code"][()], dtype=int).reshape(-1)
+        self.meta = {k: _str(v) for k, v in f[L.META].attrs.items()}
+        self.code = np.asarray(f[L.STATUS_CODE][()], dtype=int).reshape(-1)
         N = self.code.size
         self.N = N
-        self.reason = _strings(f["status/reason"]) if "status/reason" in f else [""] * N
-        self.ok = self.code == 1
+        self.reason = _strings(f[L.STATUS_REASON]) if L.STATUS_REASON in f else [""] * N
+        self.ok = self.code == L.RUN_OK
         self.ok_runs = np.flatnonzero(self.ok)
         self.n_ok = int(self.ok.sum())
-        self.n_failed = int((self.code == 2).sum())
+        self.n_failed = int((self.code == L.RUN_FAILED).sum())
         self.n_not_run = N - self.n_ok - self.n_failed
-        self.complete = self.meta.get("complete", "") == "true"
-        self.nominal_run = self.meta.get("nominal_run", "") == "true"
+        self.complete = self.meta.get(L.META_COMPLETE, "") == L.TRUE
+        self.nominal_run = self.meta.get(L.META_NOMINAL_RUN, "") == L.TRUE
 
-        def table(group):
-            if group not in f or "names" not in f[group]:
+        def table(names_path, units_path, values_path):
+            if names_path not in f:
                 return [], [], np.zeros((N, 0))
-            g = f[group]
-            names = _strings(g["names"])
-            units = _units(g, len(names))
-            if "values" in g:
-                v = np.asarray(g["values"][()], dtype=float).reshape(N, -1)[:, : len(names)]
+            names = _strings(f[names_path])
+            units = _units(f, units_path, len(names))
+            if values_path in f:
+                v = np.asarray(f[values_path][()], dtype=float).reshape(N, -1)[:, : len(names)]
             else:
                 v = np.full((N, len(names)), math.nan)
             return names, units, v
 
-        self.input_names, self.input_units, self.inputs = table("inputs")
+        self.input_names, self.input_units, self.inputs = table(L.INPUT_NAMES, L.INPUT_UNITS, L.INPUT_VALUES)
         P = len(self.input_names)
-        g = f["inputs"] if "inputs" in f else {}
-        self.input_distributions = _strings(g["distributions"]) if "distributions" in g else [""] * P
-        self.input_config_values = (np.asarray(g["config_values"][()], dtype=float).reshape(-1)
-                                    if "config_values" in g else np.full(P, math.nan))
-        self.output_names, self.output_units, self.outputs = table("outputs")
+        self.input_distributions = _strings(f[L.INPUT_DISTRIBUTIONS]) if L.INPUT_DISTRIBUTIONS in f else [""] * P
+        self.input_config_values = (np.asarray(f[L.INPUT_CONFIG_VALUES][()], dtype=float).reshape(-1)
+                                    if L.INPUT_CONFIG_VALUES in f else np.full(P, math.nan))
+        self.output_names, self.output_units, self.outputs = table(L.OUTPUT_NAMES, L.OUTPUT_UNITS, L.OUTPUT_VALUES)
 
-        self.event_names = _strings(f["keytimes/names"]) if "keytimes/names" in f else []
+        self.event_names = _strings(f[L.KEY_TIME_NAMES]) if L.KEY_TIME_NAMES in f else []
         E = len(self.event_names)
-        if E and "keytimes/time" in f:
-            self.key_time = np.asarray(f["keytimes/time"][()], dtype=float).reshape(N, -1)[:, :E]
+        if E and L.KEY_TIME_TIME in f:
+            self.key_time = np.asarray(f[L.KEY_TIME_TIME][()], dtype=float).reshape(N, -1)[:, :E]
         else:
             self.key_time = np.full((N, E), math.nan)
-        if E and "keytimes/position" in f:
-            self.key_position = np.asarray(f["keytimes/position"][()], dtype=float).reshape(N, -1, 3)[:, :E]
+        if E and L.KEY_TIME_POSITION in f:
+            self.key_position = np.asarray(f[L.KEY_TIME_POSITION][()], dtype=float).reshape(N, -1, 3)[:, :E]
         else:
             self.key_position = np.full((N, E, 3), math.nan)
 
         # /phases (the lead's layout contract): definitions, and per-run durations once the statistics exist.
         self.phases = []
         self.phase_duration = np.zeros((N, 0))
-        if "phases/names" in f:
-            ph = f["phases"]
-            names = _strings(ph["names"])
-            col = lambda k, d: _strings(ph[k]) if k in ph else [d] * len(names)  # noqa: E731
-            starts, ends = col("start", ""), col("end", "")
-            sp, ep = col("start_pick", "first"), col("end_pick", "first")
+        if L.PHASE_NAMES in f:
+            names = _strings(f[L.PHASE_NAMES])
+            col = lambda k, d: _strings(f[k]) if k in f else [d] * len(names)  # noqa: E731
+            starts, ends = col(L.PHASE_START, ""), col(L.PHASE_END, "")
+            sp, ep = col(L.PHASE_START_PICK, L.PICK_FIRST), col(L.PHASE_END_PICK, L.PICK_FIRST)
             for i, n in enumerate(names):
                 self.phases.append({"name": n, "start": [s for s in starts[i].split(",") if s],
                                     "end": [s for s in ends[i].split(",") if s], "start_pick": sp[i], "end_pick": ep[i]})
-            if "duration" in ph and ph["duration"].size == N * len(names):
-                self.phase_duration = np.asarray(ph["duration"][()], dtype=float).reshape(N, len(names))
+            if L.PHASE_DURATION in f and f[L.PHASE_DURATION].size == N * len(names):
+                self.phase_duration = np.asarray(f[L.PHASE_DURATION][()], dtype=float).reshape(N, len(names))
             else:
                 self.phase_duration = self._phase_durations_from_keytimes()
 
-        self.has_statistics = "statistics" in f
-        st = f["statistics"] if self.has_statistics else None
-        self.quantile_levels = (np.asarray(st["quantile_levels"][()], dtype=float)
-                                if st is not None and "quantile_levels" in st else QUANTILE_LEVELS)
-        self.stats_keytimes = self._read_stats("statistics/keytimes", self.event_names)
-        self.stats_phases = self._read_stats("statistics/phases", [p["name"] for p in self.phases])
-        self.stats_outputs = self._read_stats("statistics/outputs", self.output_names)
-        self.has_envelopes = "statistics/envelopes/t" in f
+        self.has_statistics = L.STATISTICS in f
+        self.quantile_levels = (np.asarray(f[L.STATISTICS_QUANTILE_LEVELS][()], dtype=float)
+                                if L.STATISTICS_QUANTILE_LEVELS in f else QUANTILE_LEVELS)
+        self.stats_keytimes = self._read_stats(L.STATISTICS_KEY_TIMES, self.event_names)
+        self.stats_phases = self._read_stats(L.STATISTICS_PHASES, [p["name"] for p in self.phases])
+        self.stats_outputs = self._read_stats(L.STATISTICS_OUTPUTS, self.output_names)
+        self.has_envelopes = f"{L.STATISTICS_ENVELOPES}/{L.ENVELOPE_TIME}" in f
         self.kept_runs = []
-        if "trajectories" in f:
-            for k in f["trajectories"].keys():
-                if k.isdigit() and int(k) < N and "t" in f["trajectories"][k]:
+        if L.TRAJECTORIES in f:
+            for k in f[L.TRAJECTORIES].keys():
+                if k.isdigit() and int(k) < N and L.TRAJECTORY_TIME in f[L.TRAJECTORIES][k]:
                     self.kept_runs.append(int(k))
         self.kept_runs.sort()
         self.kept_ok_runs = [r for r in self.kept_runs if self.ok[r]]
         self.comparison = self._read_comparison()
         self.config = None
-        if tomllib is not None and self.meta.get("config_text"):
+        if tomllib is not None and self.meta.get(L.META_CONFIG_TEXT):
             try:
-                self.config = tomllib.loads(self.meta["config_text"])
+                self.config = tomllib.loads(self.meta[L.META_CONFIG_TEXT])
             except Exception:  # an unreadable config only loses the body masses
                 self.config = None
 
@@ -176,19 +178,22 @@ class Study:
             if n not in g:
                 continue
             s = g[n]
+            # The summary dict (keys as stats.summary makes them) from the file's summary members.
             d = {}
-            for k in ("n", "mean", "std", "min", "max", "se_mean", "se_std"):
-                d[k] = float(s[k][()]) if k in s else math.nan
-            d["quantiles"] = np.asarray(s["quantiles"][()], dtype=float) if "quantiles" in s else np.full(5, math.nan)
-            d["quantile_ci"] = (np.asarray(s["quantile_ci"][()], dtype=float) if "quantile_ci" in s
+            for k, member in (("n", L.SUMMARY_N), ("mean", L.SUMMARY_MEAN), ("std", L.SUMMARY_STD), ("min", L.SUMMARY_MIN),
+                              ("max", L.SUMMARY_MAX), ("se_mean", L.SUMMARY_SE_MEAN), ("se_std", L.SUMMARY_SE_STD)):
+                d[k] = float(s[member][()]) if member in s else math.nan
+            d["quantiles"] = (np.asarray(s[L.SUMMARY_QUANTILES][()], dtype=float) if L.SUMMARY_QUANTILES in s
+                              else np.full(5, math.nan))
+            d["quantile_ci"] = (np.asarray(s[L.SUMMARY_QUANTILE_CI][()], dtype=float) if L.SUMMARY_QUANTILE_CI in s
                                 else np.full((5, 2), math.nan))
             out[n] = d
         return out
 
     def _read_comparison(self):
-        if "comparison" not in self.f:
+        if L.COMPARISON not in self.f:
             return None
-        g = self.f["comparison"]
+        g = self.f[L.COMPARISON]
         c = {"attrs": {k: _str(v) for k, v in g.attrs.items()}, "columns": {}, "units": {}}
         for k in g.keys():
             ds = g[k]
@@ -198,7 +203,7 @@ class Study:
                 c["columns"][k] = _strings(ds)
             else:
                 c["columns"][k] = np.asarray(ds[()]).reshape(-1)
-            c["units"][k] = _attr(ds, "units")
+            c["units"][k] = _attr(ds, L.UNITS)
         return c
 
     # --- derived -------------------------------------------------------------------------------------
@@ -235,15 +240,16 @@ class Study:
         return out
 
     def envelope_bodies(self):
-        if not self.has_envelopes or "statistics/envelopes/bodies" not in self.f:
+        bodies = f"{L.STATISTICS_ENVELOPES}/{L.BODIES}"
+        if not self.has_envelopes or bodies not in self.f:
             return []
-        return list(self.f["statistics/envelopes/bodies"].keys())
+        return list(self.f[bodies].keys())
 
     def trajectory_bodies(self):
         if not self.kept_runs:
             return []
-        g = self.f[f"trajectories/{self.kept_runs[0]}"]
-        return list(g["bodies"].keys()) if "bodies" in g else []
+        g = self.f[f"{L.TRAJECTORIES}/{self.kept_runs[0]}"]
+        return list(g[L.BODIES].keys()) if L.BODIES in g else []
 
     def line_names(self):
         """Lines with a peak-tension output column."""
