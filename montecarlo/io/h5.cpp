@@ -8,6 +8,8 @@
 
 #include <zlib.h>
 
+#include "montecarlo/io/study_layout.hpp"
+
 namespace ppsim::h5 {
 
 namespace {
@@ -94,7 +96,7 @@ void writeDoubles(hid_t parent, const std::string& name, const std::vector<hsize
               H5Dclose);
   if (H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     throw std::runtime_error("HDF5: cannot write dataset " + name);
-  writeStringAttribute(dset.id(), "units", units);
+  writeStringAttribute(dset.id(), layout::kUnits, units);
 }
 
 void writeStrings(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
@@ -110,7 +112,7 @@ void writeStrings(hid_t parent, const std::string& name, const std::vector<std::
   for (const auto& v : values) ptrs.push_back(v.c_str());
   if (H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
     throw std::runtime_error("HDF5: cannot write dataset " + name);
-  writeStringAttribute(dset.id(), "units", "1");
+  writeStringAttribute(dset.id(), layout::kUnits, "1");
 }
 
 void writeU64Attribute(hid_t obj, const std::string& name, std::uint64_t value) {
@@ -248,7 +250,7 @@ void writeScalar(hid_t parent, const std::string& name, double value, const std:
               H5Dclose);
   if (H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value) < 0)
     throw std::runtime_error("HDF5: cannot write dataset " + name);
-  writeStringAttribute(dset.id(), "units", units);
+  writeStringAttribute(dset.id(), layout::kUnits, units);
 }
 
 bool isGroup(hid_t loc, const std::string& path) {
@@ -308,7 +310,7 @@ void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows,
   H5Pset_fill_time(dcpl.id(), H5D_FILL_TIME_ALLOC);
   Handle dset(check(H5Dcreate2(parent, name.c_str(), ftype, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
               H5Dclose);
-  writeStringAttribute(dset.id(), "units", units);
+  writeStringAttribute(dset.id(), layout::kUnits, units);
 }
 
 void growColumns(hid_t parent, const std::string& name, hsize_t cols) {
@@ -329,7 +331,7 @@ void createGrowingStrings(hid_t parent, const std::string& name) {
   Handle type = stringType();
   Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
               H5Dclose);
-  writeStringAttribute(dset.id(), "units", "1");
+  writeStringAttribute(dset.id(), layout::kUnits, "1");
 }
 
 void appendStrings(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
@@ -397,7 +399,7 @@ void writeCompressedDoubles(hid_t parent, const std::string& name, const std::ve
               H5Dclose);
   if (count(dims) > 0 && H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     throw std::runtime_error("HDF5: cannot write dataset " + name);
-  writeStringAttribute(dset.id(), "units", units);
+  writeStringAttribute(dset.id(), layout::kUnits, units);
 }
 
 PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
@@ -464,7 +466,7 @@ void writePacked(hid_t parent, const PackedDataset& p) {
   for (std::size_t c = 0; c < p.chunks.size(); ++c)
     if (H5Dwrite_chunk(dset.id(), H5P_DEFAULT, p.masks[c], p.offsets[c].data(), p.chunks[c].size(), p.chunks[c].data()) < 0)
       throw std::runtime_error("HDF5: cannot write a chunk of " + p.path);
-  writeStringAttribute(dset.id(), "units", p.units);
+  writeStringAttribute(dset.id(), layout::kUnits, p.units);
 }
 
 Handle makeFileAccess() {

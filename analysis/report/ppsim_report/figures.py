@@ -455,7 +455,7 @@ def fig_phases(ctx):
     defs = "; ".join(f"{p['name']} = t({('|'.join(p['end']))}, {p['end_pick']}) − t({('|'.join(p['start']))}, "
                      f"{p['start_pick']})" for p in s.phases[:12])
     drops = ""
-    if ctx.tests is not None and ctx.tests.origin.startswith("from ") and "/comparison" not in ctx.tests.origin:
+    if ctx.tests is not None and ctx.tests.origin.startswith("from ") and f"/{L.COMPARISON}" not in ctx.tests.origin:
         drops = (" A drop's phase durations come from its own event times: an event at t = 0 in every run (the time "
                  "origin) is at 0 in the drop too, and a start or end of several events uses those the drop has.")
     caption = (f"Phase durations [s] (paper Fig. 18), one strip per phase over the {runs_text(s.n_ok)} (n per phase: "
