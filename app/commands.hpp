@@ -1,6 +1,6 @@
-// The CLI's subcommands beyond `run` and `mc`: each lives in its own app/cmd_<name>.cpp and registers
-// itself on the CLI11 app; main() calls the action of the one that was parsed and maps exceptions to
-// exit codes (ConfigError and bad input: 2, anything else: 1).
+// The CLI's subcommands: each lives in its own app/cmd_<name>.cpp and registers itself on the CLI11 app;
+// main() calls the action of the one that was parsed and maps exceptions to exit codes (ConfigError and
+// bad input: 2, anything else: 1).
 #pragma once
 #include <functional>
 
@@ -13,6 +13,10 @@ struct Command {
   std::function<int()> action;  // runs it after parsing; returns the exit code
 };
 
+// `ppsim run CONFIG` (app/cmd_run.cpp): one simulation, or with --mc-run one run of a study replayed alone.
+Command addRunCommand(CLI::App& app);
+// `ppsim mc CONFIG --dispersions DISP …` (app/cmd_mc.cpp): a dispersion study into one HDF5 file.
+Command addMcCommand(CLI::App& app);
 Command addCompareCommand(CLI::App& app);  // app/cmd_compare.cpp
 Command addCheckCommand(CLI::App& app);    // app/cmd_check.cpp
 // `ppsim report`: the envelope report of a dispersion study (app/cmd_report.cpp, docs/report.md).
