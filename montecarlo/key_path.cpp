@@ -81,96 +81,105 @@ bool globMatch(const std::string& p, const std::string& t) {
   return i == p.size();
 }
 
-std::vector<ResolvedKey> resolveKeyPath(const toml::table& root, const std::string& path) {
-  const std::vector<Segment> segs = parsePath(path);
-  std::vector<Branch> cur{{&root, {}, ""}};
-  for (std::size_t si = 0; si < segs.size(); ++si) {
-    const Segment& seg = segs[si];
-    std::vector<Branch> next;
-    for (Branch& b : cur) {
-      const toml::table* t = b.node->as_table();
-      if (!t) throw KeyPathError{"a table at " + b.at + " to look up '" + seg.key + "' in", "a value that is not a table"};
-      const toml::node* child = t->get(seg.key);
-      if (!child) {
-        std::vector<std::string> keys;
-        for (auto&& [k, v] : *t) keys.emplace_back(k.str());
-        const std::string where = b.at.empty() ? "the top level of the model config" : b.at;
-        throw KeyPathError{"a key of " + where + " (" + shown(keys) + ")",
-                           "'" + seg.key + "', which is not there" + cfg::didYouMean(seg.key, keys) +
-                               " (to disperse a key left at its default, write it in the model config)"};
-      }
-      Branch nb{child, b.key, b.at.empty() ? seg.key : b.at + "." + seg.key};
-      nb.key.steps.emplace_back(seg.key);
-      nb.key.generic += (nb.key.generic.empty() ? "" : ".") + seg.key;
-      nb.key.component = -1;
-      std::vector<Branch> level{nb};
-      for (const std::string& sel : seg.selectors) {
-        std::vector<Branch> sub;
-        for (Branch& x : level) {
-          const toml::array* a = x.node->as_array();
-          if (!a) throw KeyPathError{"an array at " + x.at + " for the selector [" + sel + "]", cfg::describe(*x.node)};
-          const bool tables = !a->empty() && a->is_array_of_tables();
-          if (isIndex(sel)) {
-            const std::size_t k = std::stoul(sel);
-            if (k >= a->size())
-              throw KeyPathError{"an index below " + std::to_string(a->size()) + " into " + x.at, "[" + sel + "]"};
-            Branch y{a->get(k), x.key, x.at + "[" + sel + "]"};
-            y.key.steps.emplace_back(k);
-            if (!tables) y.key.component = static_cast<int>(k);
-            if (tables && x.key.generic == "virtual_body")
-              if (const auto ty = a->get(k)->as_table()->get_as<std::string>("type")) y.key.vgc_type = ty->get();
-            sub.push_back(std::move(y));
-            continue;
-          }
-          if (!tables && sel == "*") {  // every element
-            for (std::size_t k = 0; k < a->size(); ++k) {
-              Branch y{a->get(k), x.key, x.at + "[" + std::to_string(k) + "]"};
-              y.key.steps.emplace_back(k);
-              y.key.component = static_cast<int>(k);
-              sub.push_back(std::move(y));
-            }
-            continue;
-          }
-          if (!tables)
-            throw KeyPathError{"an index [0], [1], … or [*] into " + x.at + " (not an array of tables, so no names)",
-                               "[" + sel + "]"};
-          std::vector<std::string> names;
-          std::size_t found = 0;
-          for (std::size_t k = 0; k < a->size(); ++k) {
-            const toml::table* e = a->get(k)->as_table();
-            const auto nm = e->get_as<std::string>("name");
-            if (!nm) continue;
-            names.push_back(nm->get());
-            if (!globMatch(sel, nm->get())) continue;
-            ++found;
-            Branch y{e, x.key, x.at + "[" + nm->get() + "]"};
-            y.key.steps.emplace_back(k);
-            if (x.key.generic == "virtual_body")
-              if (const auto ty = e->get_as<std::string>("type")) y.key.vgc_type = ty->get();
-            sub.push_back(std::move(y));
-          }
-          if (found == 0)
-            throw KeyPathError{
-                "an entry of [[" + x.key.generic + "]] whose name matches \"" + sel + "\" (names: " + shown(names) + ")",
-                "none" + cfg::didYouMean(sel, names)};
-        }
-        level = std::move(sub);
-      }
-      for (Branch& x : level) next.push_back(std::move(x));
+namespace {
+
+// The branches one selector [sel] leads to from x, which must be at an array: an index, [*] over an
+// array of numbers, or a name pattern over an array of tables.
+void selectElements(const Branch& x, const std::string& sel, std::vector<Branch>& sub) {
+  const toml::array* a = x.node->as_array();
+  if (!a) throw KeyPathError{"an array at " + x.at + " for the selector [" + sel + "]", cfg::describe(*x.node)};
+  const bool tables = !a->empty() && a->is_array_of_tables();
+  if (isIndex(sel)) {
+    const std::size_t k = std::stoul(sel);
+    if (k >= a->size()) throw KeyPathError{"an index below " + std::to_string(a->size()) + " into " + x.at, "[" + sel + "]"};
+    Branch y{a->get(k), x.key, x.at + "[" + sel + "]"};
+    y.key.steps.emplace_back(k);
+    if (!tables) y.key.component = static_cast<int>(k);
+    if (tables && x.key.generic == "virtual_body")
+      if (const auto ty = a->get(k)->as_table()->get_as<std::string>("type")) y.key.vgc_type = ty->get();
+    sub.push_back(std::move(y));
+    return;
+  }
+  if (!tables && sel == "*") {  // every element
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      Branch y{a->get(k), x.key, x.at + "[" + std::to_string(k) + "]"};
+      y.key.steps.emplace_back(k);
+      y.key.component = static_cast<int>(k);
+      sub.push_back(std::move(y));
     }
+    return;
+  }
+  if (!tables)
+    throw KeyPathError{"an index [0], [1], … or [*] into " + x.at + " (not an array of tables, so no names)", "[" + sel + "]"};
+  std::vector<std::string> names;
+  std::size_t found = 0;
+  for (std::size_t k = 0; k < a->size(); ++k) {
+    const toml::table* e = a->get(k)->as_table();
+    const auto nm = e->get_as<std::string>("name");
+    if (!nm) continue;
+    names.push_back(nm->get());
+    if (!globMatch(sel, nm->get())) continue;
+    ++found;
+    Branch y{e, x.key, x.at + "[" + nm->get() + "]"};
+    y.key.steps.emplace_back(k);
+    if (x.key.generic == "virtual_body")
+      if (const auto ty = e->get_as<std::string>("type")) y.key.vgc_type = ty->get();
+    sub.push_back(std::move(y));
+  }
+  if (found == 0)
+    throw KeyPathError{"an entry of [[" + x.key.generic + "]] whose name matches \"" + sel + "\" (names: " + shown(names) + ")",
+                       "none" + cfg::didYouMean(sel, names)};
+}
+
+// The branches one segment (a key, then its selectors) leads to from b, appended to next.
+void followSegment(const Branch& b, const Segment& seg, std::vector<Branch>& next) {
+  const toml::table* t = b.node->as_table();
+  if (!t) throw KeyPathError{"a table at " + b.at + " to look up '" + seg.key + "' in", "a value that is not a table"};
+  const toml::node* child = t->get(seg.key);
+  if (!child) {
+    std::vector<std::string> keys;
+    for (auto&& [k, v] : *t) keys.emplace_back(k.str());
+    const std::string where = b.at.empty() ? "the top level of the model config" : b.at;
+    throw KeyPathError{"a key of " + where + " (" + shown(keys) + ")",
+                       "'" + seg.key + "', which is not there" + cfg::didYouMean(seg.key, keys) +
+                           " (to disperse a key left at its default, write it in the model config)"};
+  }
+  Branch nb{child, b.key, b.at.empty() ? seg.key : b.at + "." + seg.key};
+  nb.key.steps.emplace_back(seg.key);
+  nb.key.generic += (nb.key.generic.empty() ? "" : ".") + seg.key;
+  nb.key.component = -1;
+  std::vector<Branch> level{nb};
+  for (const std::string& sel : seg.selectors) {
+    std::vector<Branch> sub;
+    for (const Branch& x : level) selectElements(x, sel, sub);
+    level = std::move(sub);
+  }
+  for (Branch& x : level) next.push_back(std::move(x));
+}
+
+// The number a fully followed branch ends at, as a ResolvedKey.
+ResolvedKey finishKey(Branch& b) {
+  if (!b.node->is_number()) {
+    const std::string hint = b.node->is_array() ? " (add an index, e.g. " + b.at + "[0])" : "";
+    throw KeyPathError{"a path that ends at a number", b.at + ", which holds " + cfg::describe(*b.node) + hint};
+  }
+  b.key.name = b.at;
+  b.key.value = *b.node->value<double>();
+  b.key.integer = b.node->is_integer();
+  return std::move(b.key);
+}
+
+}  // namespace
+
+std::vector<ResolvedKey> resolveKeyPath(const toml::table& root, const std::string& path) {
+  std::vector<Branch> cur{{&root, {}, ""}};
+  for (const Segment& seg : parsePath(path)) {
+    std::vector<Branch> next;
+    for (const Branch& b : cur) followSegment(b, seg, next);
     cur = std::move(next);
   }
   std::vector<ResolvedKey> out;
-  for (Branch& b : cur) {
-    if (!b.node->is_number()) {
-      const std::string hint = b.node->is_array() ? " (add an index, e.g. " + b.at + "[0])" : "";
-      throw KeyPathError{"a path that ends at a number", b.at + ", which holds " + cfg::describe(*b.node) + hint};
-    }
-    b.key.name = b.at;
-    b.key.value = *b.node->value<double>();
-    b.key.integer = b.node->is_integer();
-    out.push_back(std::move(b.key));
-  }
+  for (Branch& b : cur) out.push_back(finishKey(b));
   return out;
 }
 

@@ -116,6 +116,87 @@ struct DoneNotice {
   }
 };
 
+// Rank 0's own runs: its OpenMP team takes run indices from the to-do list until it is empty, a signal
+// comes or the writer fails; each thread's CPU time goes into cpu.
+void computeOnRoot(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
+                   BatchWriter& writer, Dispenser& dispenser, std::atomic<std::size_t>& runs, std::vector<double>& cpu) {
+#pragma omp parallel num_threads(threads)
+  {
+    const double cpu0 = threadCpuSeconds();
+    for (;;) {
+      if (writer.failed() || pendingSignal() != 0) break;
+      const std::vector<std::size_t> next = dispenser.take(1);
+      if (next.empty()) break;
+      writer.add(runOne(def, opt, inputs, next[0]));
+      ++runs;
+    }
+    cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
+  }
+}
+
+// Rank 0's dispatcher: what it knows of the other ranks.
+struct Dispatch {
+  BatchWriter& writer;
+  Dispenser& dispenser;
+  StudyReport& rep;
+  std::vector<std::vector<double>> rank_cpu;  // per rank, its threads' CPU times (from its final message)
+  int active;                                 // the ranks that have not sent their final message
+  std::size_t runs_seen = 0;
+  double seconds_seen = 0.0;
+};
+
+// A kToRoot message of rank `from`: its results to the writer, and unless it is the rank's final message,
+// the answer with the next run indices.
+void handleMessage(Dispatch& d, const std::vector<unsigned char>& bytes, int from) {
+  codec::Reader in(bytes.data(), bytes.size());
+  const bool final = in.get<std::uint8_t>() != 0;
+  const auto wanted = in.get<std::uint64_t>();
+  const auto n = in.get<std::uint64_t>();
+  std::vector<RunResult> runs;
+  for (std::uint64_t k = 0; k < n; ++k) {
+    runs.push_back(codec::getRun(in));
+    ++d.runs_seen;
+    d.seconds_seen += runs.back().wall_time;
+  }
+  if (final) d.rank_cpu[static_cast<std::size_t>(from)] = in.getVector<double>();
+  d.rep.rank_runs[static_cast<std::size_t>(from)] += runs.size();
+  d.writer.add(std::move(runs));
+  if (d.writer.failed()) d.dispenser.stop();
+  if (final) {
+    --d.active;
+    return;
+  }
+  const std::vector<std::size_t> next = d.dispenser.take(static_cast<std::size_t>(wanted));
+  codec::Writer out;
+  out.put<std::uint8_t>(d.dispenser.exhausted() ? 1 : 0);
+  std::vector<std::uint64_t> idx(next.begin(), next.end());
+  out.putVector(idx);
+  send(from, kAssign, out.bytes());
+}
+
+// Answers the other ranks and flushes batches on time until every rank, rank 0's team too, is done.
+void dispatchRuns(Dispatch& d, const std::atomic<bool>& local_done) {
+  bool signalled = false;
+  std::vector<unsigned char> bytes;
+  for (;;) {
+    bool busy = false;
+    int from = -1;
+    while (receive(MPI_ANY_SOURCE, kToRoot, bytes, from)) {
+      busy = true;
+      handleMessage(d, bytes, from);
+    }
+    if (!signalled && pendingSignal() != 0) {
+      signalled = true;
+      d.dispenser.stop();
+      d.writer.tick(true);  // what has arrived is on disk before mpirun's SIGKILL can come
+    }
+    if (d.writer.failed()) d.dispenser.stop();
+    d.writer.tick(false);
+    if (d.active == 0 && local_done.load()) break;
+    if (!busy) std::this_thread::sleep_for(rootPoll(d.runs_seen, d.seconds_seen));
+  }
+}
+
 StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
                     PreparedStudy& study, StudyReport& rep, std::chrono::steady_clock::time_point t0, double session_cpu0) {
   const int size = rep.ranks;
@@ -128,69 +209,14 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   std::atomic<std::size_t> local_runs{0};
   std::vector<double> local_cpu(static_cast<std::size_t>(threads), 0.0);
   std::thread compute([&] {
-#pragma omp parallel num_threads(threads)
-    {
-      const double cpu0 = threadCpuSeconds();
-      for (;;) {
-        if (writer.failed() || pendingSignal() != 0) break;
-        const std::vector<std::size_t> next = dispenser.take(1);
-        if (next.empty()) break;
-        writer.add(runOne(def, opt, inputs, next[0]));
-        ++local_runs;
-      }
-      local_cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
-    }
+    computeOnRoot(def, opt, inputs, threads, writer, dispenser, local_runs, local_cpu);
     local_done.store(true);
   });
 
-  std::vector<std::vector<double>> rank_cpu(static_cast<std::size_t>(size));
   rep.rank_runs.assign(static_cast<std::size_t>(size), 0);
-  int active = size - 1;
-  bool signalled = false;
-  std::size_t runs_seen = 0;
-  double seconds_seen = 0.0;
+  Dispatch d{writer, dispenser, rep, std::vector<std::vector<double>>(static_cast<std::size_t>(size)), size - 1};
   try {
-    std::vector<unsigned char> bytes;
-    for (;;) {
-      bool busy = false;
-      int from = -1;
-      while (receive(MPI_ANY_SOURCE, kToRoot, bytes, from)) {
-        busy = true;
-        codec::Reader in(bytes.data(), bytes.size());
-        const bool final = in.get<std::uint8_t>() != 0;
-        const auto wanted = in.get<std::uint64_t>();
-        const auto n = in.get<std::uint64_t>();
-        std::vector<RunResult> runs;
-        for (std::uint64_t k = 0; k < n; ++k) {
-          runs.push_back(codec::getRun(in));
-          ++runs_seen;
-          seconds_seen += runs.back().wall_time;
-        }
-        if (final) rank_cpu[static_cast<std::size_t>(from)] = in.getVector<double>();
-        rep.rank_runs[static_cast<std::size_t>(from)] += runs.size();
-        writer.add(std::move(runs));
-        if (writer.failed()) dispenser.stop();
-        if (final) {
-          --active;
-          continue;
-        }
-        const std::vector<std::size_t> next = dispenser.take(static_cast<std::size_t>(wanted));
-        codec::Writer out;
-        out.put<std::uint8_t>(dispenser.exhausted() ? 1 : 0);
-        std::vector<std::uint64_t> idx(next.begin(), next.end());
-        out.putVector(idx);
-        send(from, kAssign, out.bytes());
-      }
-      if (!signalled && pendingSignal() != 0) {
-        signalled = true;
-        dispenser.stop();
-        writer.tick(true);  // what has arrived is on disk before mpirun's SIGKILL can come
-      }
-      if (writer.failed()) dispenser.stop();
-      writer.tick(false);
-      if (active == 0 && local_done.load()) break;
-      if (!busy) std::this_thread::sleep_for(rootPoll(runs_seen, seconds_seen));
-    }
+    dispatchRuns(d, local_done);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppsim: error: rank 0: %s\n", e.what());
     mpi::abortJob(1);
@@ -202,7 +228,7 @@ StudyReport runRoot(const StudyDefinition& def, const StudyOptions& opt, const s
   rep.rank_threads = {threads};
   rep.rank_runs[0] = local_runs.load();
   for (int r = 1; r < size; ++r) {
-    const auto& c = rank_cpu[static_cast<std::size_t>(r)];
+    const auto& c = d.rank_cpu[static_cast<std::size_t>(r)];
     rep.thread_cpu.insert(rep.thread_cpu.end(), c.begin(), c.end());
     rep.rank_threads.push_back(static_cast<int>(c.size()));
   }
@@ -219,115 +245,144 @@ std::size_t reserveRuns(int threads, std::size_t runs_done, double seconds_done)
   return static_cast<std::size_t>(std::clamp(std::ceil(threads * 0.02 / mean), 1.0, 256.0));
 }
 
+// A kToRoot message: the finished runs, how many more the rank wants, and with `cpu` (the final message)
+// its threads' CPU times.
+std::vector<unsigned char> toRootMessage(std::size_t wanted, const std::vector<RunResult>& results, const std::vector<double>* cpu) {
+  codec::Writer out;
+  out.put<std::uint8_t>(cpu ? 1 : 0);
+  out.put<std::uint64_t>(wanted);
+  out.put<std::uint64_t>(results.size());
+  for (const RunResult& r : results) codec::putRun(out, r);
+  if (cpu) out.putVector(*cpu);
+  return out.bytes();
+}
+
+// The runs a rank other than 0 holds: the indices rank 0 gave it, those running, the results not yet sent.
+// Its OpenMP threads take from it and put back; its main thread fills it and empties it.
+class WorkerQueue {
+ public:
+  // Indices from rank 0; with `close`, rank 0 has no more: the threads end when the queue is empty.
+  void push(const std::vector<std::uint64_t>& idx, bool close) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (std::uint64_t i : idx) queue_.push_back(static_cast<std::size_t>(i));
+      closed_ = closed_ || close;
+    }
+    work_.notify_all();
+  }
+  // A thread's next run; false when there is none to come (or a signal came).
+  bool take(std::size_t& i) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    work_.wait(lock, [&] { return !queue_.empty() || closed_; });
+    if (queue_.empty() || pendingSignal() != 0) return false;
+    i = queue_.front();
+    queue_.pop_front();
+    ++running_;
+    return true;
+  }
+  void finished(RunResult&& r) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      --running_;
+      ++runs_done_;
+      seconds_done_ += r.wall_time;
+      finished_.push_back(std::move(r));
+    }
+    results_ready_.notify_one();
+  }
+  struct Poll {
+    std::vector<RunResult> results;  // finished since the last poll
+    std::size_t wanted = 0;          // runs to ask rank 0 for
+    bool idle = false;               // nothing runs or will: time for the final message
+  };
+  Poll poll(int threads, bool no_more) {
+    Poll p;
+    std::lock_guard<std::mutex> lock(mutex_);
+    p.results.swap(finished_);
+    const std::size_t holding = running_ + queue_.size();
+    const std::size_t target = static_cast<std::size_t>(threads) + reserveRuns(threads, runs_done_, seconds_done_);
+    p.wanted = no_more || holding >= target ? 0 : target - holding;
+    p.idle = no_more && running_ == 0 && (queue_.empty() || pendingSignal() != 0);
+    return p;
+  }
+  // Asleep until `timeout`, or (when this rank may send) until a run finishes.
+  void sleep(std::chrono::milliseconds timeout, bool may_send) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    results_ready_.wait_for(lock, timeout, [&] { return may_send && !finished_.empty(); });
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable work_, results_ready_;
+  std::deque<std::size_t> queue_;
+  std::size_t running_ = 0, runs_done_ = 0;
+  double seconds_done_ = 0.0;
+  std::vector<RunResult> finished_;
+  bool closed_ = false;
+};
+
+// A rank's OpenMP team: runs what the queue holds until it is closed and empty; each thread's CPU time
+// goes into cpu.
+void computeOnWorker(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
+                     WorkerQueue& q, std::vector<double>& cpu) {
+#pragma omp parallel num_threads(threads)
+  {
+    const double cpu0 = threadCpuSeconds();
+    std::size_t i = 0;
+    while (q.take(i)) q.finished(runOne(def, opt, inputs, i));
+    cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
+  }
+}
+
+// A rank's main thread: asks rank 0 for runs (one request in flight at a time), sending the results with
+// each request, until rank 0 has no more and nothing runs; then the final message, after the team ended.
+void talkToRoot(int threads, WorkerQueue& q, std::thread& compute, const std::vector<double>& cpu) {
+  bool outstanding = false, no_more = false;
+  std::vector<unsigned char> bytes;
+  int from = -1;
+  for (;;) {
+    bool busy = false;
+    if (outstanding && receive(0, kAssign, bytes, from)) {
+      busy = true;
+      outstanding = false;
+      codec::Reader in(bytes.data(), bytes.size());
+      const bool last = in.get<std::uint8_t>() != 0;
+      const std::vector<std::uint64_t> idx = in.getVector<std::uint64_t>();
+      no_more = no_more || last;
+      q.push(idx, no_more);
+    }
+    if (pendingSignal() != 0 && !no_more) {
+      no_more = true;
+      q.push({}, true);
+    }
+    if (!outstanding) {
+      const WorkerQueue::Poll p = q.poll(threads, no_more);
+      if (p.idle) {
+        compute.join();
+        send(0, kToRoot, toRootMessage(0, p.results, &cpu));
+        return;
+      }
+      if (!p.results.empty() || p.wanted > 0) {
+        send(0, kToRoot, toRootMessage(p.wanted, p.results, nullptr));
+        outstanding = true;
+        busy = true;
+      }
+    }
+    if (!busy) q.sleep(outstanding ? kAnswerPoll : kIdleWait, !outstanding);
+  }
+}
+
 StudyReport runWorker(const StudyDefinition& def, const StudyOptions& opt, const std::vector<double>& inputs, int threads,
                       StudyReport& rep) {
   SignalGuard guard;
-  std::mutex mutex;
-  std::condition_variable work, results_ready;
-  std::deque<std::size_t> queue;
-  std::size_t running = 0, runs_done = 0;
-  double seconds_done = 0.0;
-  std::vector<RunResult> finished;
-  bool closed = false;  // rank 0 has no more runs: the threads end when the queue is empty
-
+  WorkerQueue queue;
   std::vector<double> cpu(static_cast<std::size_t>(threads), 0.0);
-  std::thread compute([&] {
-#pragma omp parallel num_threads(threads)
-    {
-      const double cpu0 = threadCpuSeconds();
-      for (;;) {
-        std::size_t i = 0;
-        {
-          std::unique_lock<std::mutex> lock(mutex);
-          work.wait(lock, [&] { return !queue.empty() || closed; });
-          if (queue.empty() || pendingSignal() != 0) break;
-          i = queue.front();
-          queue.pop_front();
-          ++running;
-        }
-        RunResult r = runOne(def, opt, inputs, i);
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          --running;
-          ++runs_done;
-          seconds_done += r.wall_time;
-          finished.push_back(std::move(r));
-        }
-        results_ready.notify_one();
-      }
-      cpu[static_cast<std::size_t>(omp_get_thread_num())] = threadCpuSeconds() - cpu0;
-    }
-  });
-
+  std::thread compute([&] { computeOnWorker(def, opt, inputs, threads, queue, cpu); });
   try {
-    bool outstanding = false, no_more = false;
+    talkToRoot(threads, queue, compute, cpu);
+    // Rank 0 writes the last batch and the statistics: wait for it asleep.
     std::vector<unsigned char> bytes;
     int from = -1;
-    for (;;) {
-      bool busy = false;
-      if (outstanding && receive(0, kAssign, bytes, from)) {
-        busy = true;
-        outstanding = false;
-        codec::Reader in(bytes.data(), bytes.size());
-        const bool last = in.get<std::uint8_t>() != 0;
-        const std::vector<std::uint64_t> idx = in.getVector<std::uint64_t>();
-        no_more = no_more || last;
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          for (std::uint64_t i : idx) queue.push_back(static_cast<std::size_t>(i));
-          closed = closed || no_more;
-        }
-        work.notify_all();
-      }
-      if (pendingSignal() != 0 && !no_more) {
-        no_more = true;
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          closed = true;
-        }
-        work.notify_all();
-      }
-      if (!outstanding) {
-        std::vector<RunResult> results;
-        std::size_t wanted = 0;
-        bool idle = false;
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          results.swap(finished);
-          const std::size_t holding = running + queue.size();
-          const std::size_t target = static_cast<std::size_t>(threads) + reserveRuns(threads, runs_done, seconds_done);
-          wanted = no_more || holding >= target ? 0 : target - holding;
-          idle = no_more && running == 0 && (queue.empty() || pendingSignal() != 0);
-        }
-        if (idle) {
-          compute.join();
-          codec::Writer out;
-          out.put<std::uint8_t>(1);
-          out.put<std::uint64_t>(0);
-          out.put<std::uint64_t>(results.size());
-          for (const RunResult& r : results) codec::putRun(out, r);
-          out.putVector(cpu);
-          send(0, kToRoot, out.bytes());
-          break;
-        }
-        if (!results.empty() || wanted > 0) {
-          codec::Writer out;
-          out.put<std::uint8_t>(0);
-          out.put<std::uint64_t>(wanted);
-          out.put<std::uint64_t>(results.size());
-          for (const RunResult& r : results) codec::putRun(out, r);
-          send(0, kToRoot, out.bytes());
-          outstanding = true;
-          busy = true;
-        }
-      }
-      if (!busy) {
-        // Asleep until the next poll, or until a run finishes while this rank may send.
-        std::unique_lock<std::mutex> lock(mutex);
-        results_ready.wait_for(lock, outstanding ? kAnswerPoll : kIdleWait, [&] { return !outstanding && !finished.empty(); });
-      }
-    }
-    // Rank 0 writes the last batch and the statistics: wait for it asleep.
     while (!receive(0, kDone, bytes, from)) std::this_thread::sleep_for(kIdleWait);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppsim: error: rank %d: %s\n", rep.rank, e.what());
