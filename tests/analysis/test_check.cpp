@@ -331,17 +331,11 @@ class BadBaselineFile : public ::testing::TestWithParam<BadBaseline> {};
 TEST_P(BadBaselineFile, ThrowsAMessageNamingFileLineColumnAndKey) {
   const BadBaseline& c = GetParam();
   const std::string path = kSrc + "/tests/data/check/bad/" + c.file + ".toml";
-  std::istringstream in(test::slurp(path));
-  int line = 0, defect = 0;
-  std::size_t column = 0;
-  for (std::string l; std::getline(in, l);) {
-    ++line;
-    if (l.find("# defect") != std::string::npos && l.rfind("#", 0) != 0) {
-      defect = line;
-      column = l.find(c.at) + 1;
-    }
-  }
-  ASSERT_GT(defect, 0) << "no line with a # defect comment in " << path;
+  const auto lines = test::splitLines(test::slurp(path));
+  const std::vector<int> marked = test::markedLines(lines, "# defect");
+  ASSERT_FALSE(marked.empty()) << "no line with a # defect comment in " << path;
+  const int defect = marked.back();
+  const std::size_t column = lines[static_cast<std::size_t>(defect - 1)].find(c.at) + 1;
   if (c.key.empty()) {
     EXPECT_THAT([&] { (void)readBaseline(path); },
                 ThrowsMessage<ConfigError>(HasSubstr(path + ":" + std::to_string(defect) + ":")));

@@ -7,49 +7,33 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.hpp"
+
 namespace {
 
-const std::string kPpsim = std::string(PPSIM_BINARY_DIR) + "/bin/ppsim";
+using ppsim::test::CliResult;
+using ppsim::test::runPpsim;
+using ppsim::test::slurp;
+
 const std::string kSrc = PPSIM_SOURCE_DIR;
-
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-Result run(const std::string& args) {
-  // ctest runs the tests of this file in parallel: each test gets its own capture files.
-  const std::string tag = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const std::string dir = ::testing::TempDir();
-  const std::string o = dir + "/cli_" + tag + "_out.txt", e = dir + "/cli_" + tag + "_err.txt";
-  const int status = std::system((kPpsim + " " + args + " >" + o + " 2>" + e).c_str());
-  return {WEXITSTATUS(status), slurp(o), slurp(e)};
-}
 
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 
 }  // namespace
 
 TEST(Cli, HelpExplainsTheRunCommand) {
-  const Result r = run("--help");
+  const CliResult r = runPpsim("--help");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("run"), std::string::npos) << r.out;
-  const Result rr = run("run --help");
+  const CliResult rr = runPpsim("run --help");
   EXPECT_EQ(rr.code, 0);
   for (const char* w : {"--out", "--csv", "HDF5", "tension"}) EXPECT_NE(rr.out.find(w), std::string::npos) << w;
 }
 
 TEST(Cli, BadCommandLineAndMissingFileExitTwo) {
-  EXPECT_EQ(run("").code, 2);
-  EXPECT_EQ(run("frobnicate").code, 2);
-  const Result r = run("run /nonexistent/model.toml");
+  EXPECT_EQ(runPpsim("").code, 2);
+  EXPECT_EQ(runPpsim("frobnicate").code, 2);
+  const CliResult r = runPpsim("run /nonexistent/model.toml");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("/nonexistent/model.toml"), std::string::npos) << r.err;
 }
@@ -58,7 +42,7 @@ TEST(Cli, ConfigErrorExitsTwoWithFileLineAndKey) {
   const std::string cfg = ::testing::TempDir() + "/bad_cli.toml";
   std::ofstream(cfg) << "[simulation]\nend_time = 1.0\nstep = 0.0\n"
                         "[[virtual_body]]\nname = \"a\"\ntype = \"cartesian\"\n";
-  const Result r = run("run " + cfg);
+  const CliResult r = runPpsim("run " + cfg);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(cfg + ":3:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("simulation.step"), std::string::npos) << r.err;
@@ -69,7 +53,7 @@ TEST(Cli, RunWritesHdf5AndCsvAtomically) {
   const std::string h5 = dir + "/sling.h5", csv = dir + "/sling.csv";
   std::remove(h5.c_str());
   std::remove(csv.c_str());
-  const Result r = run("run " + kSrc + "/configs/examples/sling_swing.toml --out " + h5 + " --csv " + csv);
+  const CliResult r = runPpsim("run " + kSrc + "/configs/examples/sling_swing.toml --out " + h5 + " --csv " + csv);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("ok"), std::string::npos);
   EXPECT_TRUE(exists(h5));
@@ -96,7 +80,7 @@ TEST(Cli, StagedRunPrintsKeyTimesAndWritesThem) {
   const std::string dir = ::testing::TempDir();
   const std::string h5 = dir + "/staged.h5";
   std::remove(h5.c_str());
-  const Result r = run("run " + kSrc + "/configs/examples/staged_release.toml --out " + h5);
+  const CliResult r = runPpsim("run " + kSrc + "/configs/examples/staged_release.toml --out " + h5);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("2 stages"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("release                      0.734500"), std::string::npos) << r.out;

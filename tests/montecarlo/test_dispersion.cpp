@@ -16,6 +16,7 @@
 #include "montecarlo/dispersion.hpp"
 #include "montecarlo/key_path.hpp"
 #include "montecarlo/study.hpp"
+#include "tests/support/files.hpp"
 
 using namespace ppsim;
 using ::testing::AllOf;
@@ -28,15 +29,8 @@ const std::string kSrc = PPSIM_SOURCE_DIR;
 const std::string kBadDir = kSrc + "/tests/configs/bad_dispersion/";
 const std::string kModelPath = kSrc + "/tests/configs/mc/bungee.toml";
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 const toml::table& model() {
-  static const toml::table t = toml::parse(readFile(kModelPath), kModelPath);
+  static const toml::table t = toml::parse(test::slurp(kModelPath), kModelPath);
   return t;
 }
 
@@ -168,14 +162,14 @@ sigma = 10.0
 }
 
 TEST(Dispersion, EveryKeyIsDocumented) {
-  const std::string docs = readFile(kSrc + "/docs/dispersions.md");
+  const std::string docs = test::slurp(kSrc + "/docs/dispersions.md");
   ASSERT_FALSE(docs.empty());
   for (const auto& k : dispersionKeys())
     EXPECT_NE(docs.find("`" + k + "`"), std::string::npos) << k << " is not in docs/dispersions.md";
 }
 
 TEST(Dispersion, ShippedExamplesLoad) {
-  const toml::table sling = toml::parse(readFile(kSrc + "/configs/examples/sling_swing.toml"));
+  const toml::table sling = toml::parse(test::slurp(kSrc + "/configs/examples/sling_swing.toml"));
   EXPECT_NO_THROW((void)loadDispersionFile(kSrc + "/configs/examples/sling_swing.disp.toml", sling));
   EXPECT_NO_THROW((void)loadDispersionFile(kSrc + "/tests/configs/mc/bungee.disp.toml", model()));
 }
@@ -248,13 +242,6 @@ const std::vector<BadCase>& badCases() {
   return cases;
 }
 
-std::vector<std::string> splitLines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream is(text);
-  for (std::string l; std::getline(is, l);) lines.push_back(l);
-  return lines;
-}
-
 class BadDispersion : public ::testing::TestWithParam<BadCase> {};
 
 }  // namespace
@@ -262,17 +249,13 @@ class BadDispersion : public ::testing::TestWithParam<BadCase> {};
 TEST_P(BadDispersion, ThrowsALocatedMessage) {
   const BadCase& c = GetParam();
   const std::string path = kBadDir + c.file + ".toml";
-  const auto lines = splitLines(readFile(path));
-  int line = 0, col = 0;
-  for (std::size_t i = 0; i < lines.size(); ++i)
-    if (lines[i].find("# defect") != std::string::npos) {
-      ASSERT_EQ(line, 0) << "two lines marked # defect";
-      line = static_cast<int>(i) + 1;
-      const auto at = lines[i].find(c.at);
-      ASSERT_NE(at, std::string::npos) << "'" << c.at << "' is not on the defect line";
-      col = static_cast<int>(at) + 1;
-    }
-  ASSERT_GT(line, 0);
+  const auto lines = test::splitLines(test::slurp(path));
+  const std::vector<int> marked = test::markedLines(lines, "# defect");
+  ASSERT_EQ(marked.size(), 1u) << "not one line marked # defect";
+  const int line = marked[0];
+  const auto at = lines[static_cast<std::size_t>(line - 1)].find(c.at);
+  ASSERT_NE(at, std::string::npos) << "'" << c.at << "' is not on the defect line";
+  const int col = static_cast<int>(at) + 1;
   const std::string head =
       path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + c.key + ": expected " + c.expected;
   EXPECT_THAT([&] { (void)loadDispersionFile(path, model()); },
@@ -283,7 +266,7 @@ TEST_P(BadDispersion, LoadsOnceTheDefectIsFixed) {
   const BadCase& c = GetParam();
   const std::string path = kBadDir + c.file + ".toml";
   std::string fixed;
-  for (const auto& l : splitLines(readFile(path))) fixed += (l.find("# defect") != std::string::npos ? c.fix : l) + "\n";
+  for (const auto& l : test::splitLines(test::slurp(path))) fixed += (l.find("# defect") != std::string::npos ? c.fix : l) + "\n";
   EXPECT_NO_THROW((void)loadDispersionString(fixed, path, model())) << fixed;
 }
 

@@ -1,4 +1,5 @@
-// Test helpers for study files: walk every dataset, compare two files bit for bit.
+// Test helpers for study files: walk every dataset, compare two files bit for bit, or the runs one holds with
+// the same runs of another.
 #pragma once
 #include <gtest/gtest.h>
 
@@ -67,5 +68,31 @@ inline ::testing::AssertionResult sameStudies(const std::string& a, const std::s
 }
 
 inline bool isWallTime(const std::string& p) { return p == "/status/wall_time"; }
+
+// The runs /status/code of the study marks done.
+inline std::size_t doneRuns(const std::string& path) {
+  OpenFile f(path);
+  std::size_t n = 0;
+  for (std::uint8_t c : h5::readU8(f.id(), "status/code")) n += c != 0;
+  return n;
+}
+
+// Every run that `part` (a study stopped part-way) marks done has the outputs of that run in `whole`.
+inline ::testing::AssertionResult doneRowsEqual(const std::string& part, const std::string& whole) {
+  OpenFile a(part), b(whole);
+  const auto code = h5::readU8(a.id(), "status/code");
+  std::vector<hsize_t> dims;
+  const auto va = h5::readDoubles(a.id(), "outputs/values", &dims), vb = h5::readDoubles(b.id(), "outputs/values");
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    if (code[i] == 0) continue;
+    for (std::size_t k = 0; k < dims[1]; ++k)
+      if (va[i * dims[1] + k] != vb[i * dims[1] + k])
+        return ::testing::AssertionFailure() << "run " << i << ", output " << k << ": " << va[i * dims[1] + k] << " in " << part
+                                             << ", " << vb[i * dims[1] + k] << " in " << whole;
+    ++compared;
+  }
+  return ::testing::AssertionSuccess() << compared << " done runs equal";
+}
 
 }  // namespace ppsim::test
