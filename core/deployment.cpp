@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "core/data.hpp"
 #include "core/forces.hpp"
@@ -128,42 +129,79 @@ bool applyDeploymentSchedule(const Model& model, Data& data, State& state) {
   return fired;
 }
 
+namespace {
+
+std::string quoted(const std::string& s) { return "\"" + s + "\""; }
+
+// Deployment k's parent body (above the bag's cable) and its canopy to inflate (the bag's, starting packed).
+void checkDeploymentLinks(const Model& model, const Deployment& dp, int k) {
+  const auto fail = [&](const char* key, const std::string& expected, const std::string& found) {
+    throw ModelError(ModelError::Part::Deployment, k, dp.name, key, expected, found);
+  };
+  const int nb = static_cast<int>(model.bodies.size());
+  const VirtualBody& cable = model.vbodies[static_cast<std::size_t>(dp.vbody)];
+  if (dp.parent != -1) {
+    if (dp.parent < 0 || dp.parent >= nb) fail("parent", "a body of the model or the ground", "index " + std::to_string(dp.parent));
+    const auto& anc = model.ancestors[static_cast<std::size_t>(dp.vbody)];
+    const auto above = [&](const RealBody& b) { return b.vbody != dp.vbody && std::find(anc.begin(), anc.end(), b.vbody) != anc.end(); };
+    const RealBody& par = model.bodies[static_cast<std::size_t>(dp.parent)];
+    if (!above(par)) {
+      std::string names = quoted("ground");
+      for (const RealBody& b : model.bodies)
+        if (above(b)) names += ", " + quoted(b.name);
+      fail("parent", "\"ground\" or a [[body]] on a virtual body above the bag's cable (" + names + ")",
+           quoted(par.name) + ", which is not above " + quoted(cable.name));
+    }
+  }
+  if (dp.inflate == -1) return;
+  const std::string expected = "the name of the [[parachute]] whose canopy is the bag " + quoted(model.bodies[static_cast<std::size_t>(dp.bag)].name);
+  if (dp.inflate < 0 || dp.inflate >= static_cast<int>(model.parachutes.size())) fail("inflate", expected, "index " + std::to_string(dp.inflate));
+  const Parachute& pc = model.parachutes[static_cast<std::size_t>(dp.inflate)];
+  if (pc.body != dp.bag) fail("inflate", expected, quoted(pc.name) + ", the canopy of " + quoted(model.bodies[static_cast<std::size_t>(pc.body)].name));
+  if (pc.initial_phase != CanopyPhase::Packed || std::isfinite(pc.inflation_start))
+    fail("inflate", "a parachute that starts packed and has no inflation_start (the deployment starts its inflation)",
+         quoted(pc.name) + (pc.initial_phase != CanopyPhase::Packed ? ", which starts inflated"
+                                                                    : ", with inflation_start = " + describeNumber(pc.inflation_start) + " s"));
+}
+
+}  // namespace
+
 void finalizeDeployments(Model& model) {
   const int nb = static_cast<int>(model.bodies.size());
-  for (std::size_t k = 0; k < model.deployments.size(); ++k) {
-    Deployment& dp = model.deployments[k];
-    auto fail = [&](const std::string& why) { throw std::invalid_argument("deployment '" + dp.name + "': " + why); };
-    if (dp.bag < 0 || dp.bag >= nb) fail("no such bag body");
-    for (std::size_t j = 0; j < k; ++j)
-      if (model.deployments[j].bag == dp.bag) fail("its bag is the bag of another deployment too");
-    dp.vbody = model.bodies[static_cast<std::size_t>(dp.bag)].vbody;
+  for (int k = 0; k < static_cast<int>(model.deployments.size()); ++k) {
+    Deployment& dp = model.deployments[static_cast<std::size_t>(k)];
+    const auto fail = [&](const char* key, const std::string& expected, const std::string& found) {
+      throw ModelError(ModelError::Part::Deployment, k, dp.name, key, expected, found);
+    };
+    if (dp.bag < 0 || dp.bag >= nb) fail("bag", "a body of the model", "index " + std::to_string(dp.bag));
+    const RealBody& bag = model.bodies[static_cast<std::size_t>(dp.bag)];
+    for (int j = 0; j < k; ++j)
+      if (model.deployments[static_cast<std::size_t>(j)].bag == dp.bag)
+        fail("bag", "a bag no other deployment has", quoted(bag.name) + ", already the bag of deployment[" + std::to_string(j) + "]");
+    dp.vbody = bag.vbody;
     const VirtualBody& cable = model.vbodies[static_cast<std::size_t>(dp.vbody)];
-    if (cable.type != VgcType::Cable) fail("its bag must ride a cable VGC (d is the pay-out coordinate)");
-    if (cable.locked[1]) fail("the bag's cable VGC has its d locked");
-    if (dp.parent != -1) {
-      if (dp.parent < 0 || dp.parent >= nb) fail("no such parent body");
-      const auto& anc = model.ancestors[static_cast<std::size_t>(dp.vbody)];
-      const int pv = model.bodies[static_cast<std::size_t>(dp.parent)].vbody;
-      if (pv == dp.vbody || std::find(anc.begin(), anc.end(), pv) == anc.end())
-        fail("the parent must ride a virtual body above the bag's cable");
-    }
-    for (double v : {dp.start_length, dp.line_length, dp.canopy_length, dp.mass_per_length, dp.resistance})
-      if (!std::isfinite(v) || v < 0.0) fail("lengths, mass per length and resistance must be finite and >= 0");
-    if (!(dp.line_length > 0.0) || !(dp.mass_per_length > 0.0)) fail("line_length and mass_per_length must be > 0");
-    if (!(model.bodies[static_cast<std::size_t>(dp.bag)].mass > dp.mass_per_length * dp.fullLength()))
-      fail("the bag's mass must exceed the mass it pays out, m̄ (line_length + canopy_length)");
-    if (dp.inflate != -1) {
-      if (dp.inflate < 0 || dp.inflate >= static_cast<int>(model.parachutes.size())) fail("inflates no such parachute");
-      const Parachute& pc = model.parachutes[static_cast<std::size_t>(dp.inflate)];
-      if (pc.body != dp.bag) fail("the parachute it inflates must be the bag's canopy");
-      if (pc.initial_phase != CanopyPhase::Packed || std::isfinite(pc.inflation_start))
-        fail("the parachute it inflates must start packed, without inflation_start");
-    }
-    const int line = model.cable_line_of[static_cast<std::size_t>(dp.vbody)];
-    if (line >= 0) {
+    if (cable.type != VgcType::Cable)
+      fail("bag", "a body riding a cable virtual body (its d is the pay-out coordinate)",
+           quoted(bag.name) + ", on the " + vgcTypeName(cable.type) + " virtual body " + quoted(cable.name));
+    if (cable.locked[1]) fail("bag", "a body riding a cable virtual body whose d is free", quoted(bag.name) + ", on " + quoted(cable.name) + " whose d is locked");
+    for (const auto& [key, v] : {std::pair<const char*, double>{"start_length", dp.start_length}, {"line_length", dp.line_length},
+                                 {"canopy_length", dp.canopy_length}, {"mass_per_length", dp.mass_per_length}, {"resistance", dp.resistance}})
+      if (!std::isfinite(v) || v < 0.0) fail(key, "a finite number >= 0", describeNumber(v));
+    if (!(dp.line_length > 0.0)) fail("line_length", "a positive number [m]", describeNumber(dp.line_length));
+    if (!(dp.mass_per_length > 0.0)) fail("mass_per_length", "a positive number [kg/m]", describeNumber(dp.mass_per_length));
+    const double paid = dp.mass_per_length * dp.fullLength();
+    if (!(bag.mass > paid))
+      fail("mass_per_length", "a mass per length whose m̄ (line_length + canopy_length) stays below the bag's mass of " + describeNumber(bag.mass) + " kg",
+           describeNumber(dp.mass_per_length) + " kg/m, which pays out " + describeNumber(paid) + " kg");
+    checkDeploymentLinks(model, dp, k);
+    if (const int l = model.cable_line_of[static_cast<std::size_t>(dp.vbody)]; l >= 0) {
+      const Line& line = model.lines[static_cast<std::size_t>(l)];
       const double full = dp.start_length + dp.fullLength();
-      if (std::abs(model.lines[static_cast<std::size_t>(line)].length - full) > 1e-9 * std::max(1.0, full))
-        fail("the line along its cable must have the length start_length + line_length + canopy_length");
+      if (std::abs(line.length - full) > 1e-9 * std::max(1.0, full))
+        fail("line_length",
+             "a pay-out that ends where line[" + std::to_string(l) + "] (" + quoted(line.name) +
+                 ") along the same cable stretches: start_length + line_length + canopy_length = its length " + describeNumber(line.length) + " m",
+             describeNumber(full) + " m");
     }
   }
 }

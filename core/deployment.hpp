@@ -106,7 +106,7 @@ void applyDeployments(const Model& model, Data& data, const State& state);
 // for `state` when an inflation starts. Returns whether the discrete state changed.
 bool applyDeploymentSchedule(const Model& model, Data& data, State& state);
 
-// Model::finalize's checks of model.deployments (std::invalid_argument naming the deployment); sets vbody.
+// Model::finalize's checks of model.deployments (ModelError naming the deployment and the key); sets vbody.
 void finalizeDeployments(Model& model);
 
 }  // namespace ppsim

@@ -162,15 +162,6 @@ inline void setInertiaBlocks(Matrix6d& M, const Matrix3d& A, const Matrix3d& B, 
   M.bottomRightCorner<3, 3>() = C;
 }
 
-// The component of VGC vb at its coordinate singularity (|cos| < kSingularCos), or -1.
-int findSingularComponent(const VirtualBody& vb, double cos_singular) {
-  if (!(std::abs(cos_singular) < kSingularCos)) return -1;
-  if (vb.type == VgcType::Euler && !vb.locked[2]) return 2;
-  // cable: at cos γ = 0 the ϑ axis lies along the line (H^Ω loses rank for the line's direction)
-  if (vb.type == VgcType::Cable && !vb.locked[2]) return 0;
-  return -1;
-}
-
 [[noreturn]] void throwCoordinateSingularity(const Model& model, int i, int comp, double t) {
   throwSingular(model, 3 * i + comp, t,
                 std::string(vgcTypeName(model.vbodies[i].type)) +
@@ -378,12 +369,7 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
 }
 
 void checkCoordinateSingularities(const Model& model, const State& state) {
-  for (int i = 0; i < model.numVirtualBodies(); ++i) {
-    const VirtualBody& vb = model.vbodies[i];
-    const double angle = vb.type == VgcType::Euler ? state.q[3 * i + 2] : state.q[3 * i];
-    const int comp = vb.type == VgcType::Cartesian ? -1 : findSingularComponent(vb, std::cos(angle));
-    if (comp >= 0) throwCoordinateSingularity(model, i, comp, state.t);
-  }
+  if (const auto s = findCoordinateSingularity(model, state.q)) throwCoordinateSingularity(model, s->vbody, s->component, state.t);
 }
 
 void evaluate(const Model& model, Data& data, const State& state, Solver solver) {

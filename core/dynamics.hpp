@@ -12,9 +12,6 @@ namespace ppsim {
 
 enum class Solver { Articulated, Reference };
 
-// Limit of |cos| for the coordinate singularities: euler at cos ϑ = 0, cable at cos γ = 0.
-inline constexpr double kSingularCos = 1e-3;
-
 // The mass properties of the real bodies now (data.body): the model's values, plus each canopy's apparent
 // mass for its inflation state (addCanopyApparentMass), and the canopies' contact spheres, which grow with
 // their drag area (updateCanopyContactSpheres). Needs the kinematics (the air density where the
@@ -37,7 +34,7 @@ void solveAccelerations_Reference(const Model& model, Data& data, double t);
 // Throws SimulationError naming the body and coordinate where a joint inertia is singular.
 void computeAccelerations_Articulated(const Model& model, Data& data, double t);
 
-// Throws SimulationError if a VGC is at a coordinate singularity (|cos| < kSingularCos).
+// Throws SimulationError if a VGC is at a coordinate singularity (findCoordinateSingularity, core/model.hpp).
 void checkCoordinateSingularities(const Model& model, const State& state);
 
 // One evaluation, in the only order there is: kinematics → singularity check (from the cosines the

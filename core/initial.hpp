@@ -2,7 +2,6 @@
 // bodies, converted into q and q̇ of the virtual bodies (base to tip). Stage switches will use the
 // same mapping.
 #pragma once
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -32,13 +31,9 @@ struct InitialConditions {
   std::vector<VirtualBodyInitial> vbodies;   // one per virtual body
 };
 
-// Thrown when the requested state cannot be represented; names the body (real, or virtual if body < 0).
-class InitialStateError : public std::runtime_error {
- public:
-  InitialStateError(int body_, int vbody_, const std::string& what) : std::runtime_error(what), body(body_), vbody(vbody_) {}
-  int body, vbody;
-};
-
+// The state of the initial conditions (base to tip). Throws ModelError (core/errors.hpp) when it cannot be
+// represented: part Body with the key of the offending value (position, velocity, attitude_deg,
+// body_rate_deg), or part VirtualBody with no key when a virtual body has no initial state at all.
 State makeInitialState(const Model& model, const InitialConditions& ic);
 
 }  // namespace ppsim

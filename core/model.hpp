@@ -7,11 +7,13 @@
 #pragma once
 #include <array>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/deployment.hpp"
 #include "core/environment.hpp"
+#include "core/errors.hpp"
 #include "core/math.hpp"
 #include "core/parachute.hpp"
 
@@ -194,9 +196,10 @@ struct Model {
   int numVirtualBodies() const { return static_cast<int>(vbodies.size()); }
   int nq() const { return 3 * numVirtualBodies(); }
 
-  // Checks the invariants (parent < i, indices in range, masses >= 0, inertias symmetric PSD) and
-  // fills the derived tables; adds the implicit "<line>.broke" event of every line with a breaking
-  // strength that has none yet (addLineBreakEvents). Throws std::invalid_argument naming the offending part.
+  // Checks the invariants (parent < i, indices in range, masses >= 0, inertias symmetric PSD, the parts'
+  // cross-references) and fills the derived tables; adds the implicit "<line>.broke" event of every line
+  // with a breaking strength that has none yet (addLineBreakEvents). Throws ModelError naming the part, its
+  // index and the config key of the offending value.
   void finalize();
   int findVirtualBody(const std::string& name) const;  // -1 if absent
   int findBody(const std::string& name) const;         // -1 if absent
@@ -206,5 +209,27 @@ struct Model {
   int findParachute(const std::string& name) const;    // -1 if absent
   int findDeployment(const std::string& name) const;   // -1 if absent
 };
+
+// Limit of |cos| for the coordinate singularities: euler at cos ϑ = 0, cable at cos γ = 0.
+inline constexpr double kSingularCos = 1e-3;
+
+// The component that names a coordinate singularity of vb, given the cosine that vanishes there
+// (cos ϑ for euler, cos γ for cable; Data::kin.cos_singular), or -1 if there is none:
+// - euler (γ, φ, ϑ) at cos ϑ = 0 with ϑ free: ϑ (2);
+// - cable (γ, d, ϑ) at cos γ = 0 with ϑ free: γ (0). H^Ω's ϑ column (0, sin γ, cos γ) is then the line's own
+//   direction (0, 1, 0), so ϑ moves no point on the line (KANE.md, Table 2); locking γ does not help, as a γ
+//   locked at ±90° keeps it there. Only a locked ϑ removes the column.
+int findSingularComponent(const VirtualBody& vb, double cos_singular);
+
+struct CoordinateSingularity {
+  int vbody = -1;      // the virtual body
+  int component = -1;  // its coordinate (findSingularComponent)
+};
+// The first virtual body (base to tip) whose coordinates q (dim 3n) [m, rad] are at a coordinate
+// singularity (|cos| < kSingularCos), if any. The rule of the runtime check (evaluate) and of the loaders.
+std::optional<CoordinateSingularity> findCoordinateSingularity(const Model& model, const Eigen::VectorXd& q);
+
+// A number for messages, as the config would write it (10 significant digits).
+std::string describeNumber(double v);
 
 }  // namespace ppsim

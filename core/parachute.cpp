@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "core/aero.hpp"
 #include "core/data.hpp"
@@ -287,45 +288,78 @@ void applyParachutes(const Model& model, Data& data, const State& state) {
   }
 }
 
+namespace {
+
+// The reef stages of pc (parachute k): drag areas increasing from start_drag_area and below drag_area,
+// disreef times increasing from 0.
+void checkReefStages(const Parachute& pc, int k) {
+  double prev_area = pc.start_drag_area, prev_time = 0.0;
+  for (std::size_t i = 0; i < pc.reef.size(); ++i) {
+    const ReefStage& st = pc.reef[i];
+    const std::string at = "reef[" + std::to_string(i) + "].";
+    const auto bad = [&](const char* key, const std::string& expected, double found) {
+      throw ModelError(ModelError::Part::Parachute, k, pc.name, at + key, expected, describeNumber(found));
+    };
+    if (!(st.drag_area > prev_area))
+      bad("drag_area", "a drag area above " + std::string(i ? "the previous stage's " : "start_drag_area = ") + describeNumber(prev_area) + " m^2",
+          st.drag_area);
+    if (!(st.drag_area < pc.drag_area)) bad("drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2", st.drag_area);
+    if (!(st.disreef_time > prev_time))
+      bad("disreef_time", "a time after the previous stage's disreef_time = " + describeNumber(prev_time) + " s", st.disreef_time);
+    prev_area = st.drag_area;
+    prev_time = st.disreef_time;
+  }
+}
+
+}  // namespace
+
 void finalizeParachutes(Model& model) {
   const double pi = M_PI;
-  for (Parachute& pc : model.parachutes) {
-    auto fail = [&](const std::string& why) { throw std::invalid_argument("parachute '" + pc.name + "': " + why); };
-    if (pc.body < 0 || pc.body >= static_cast<int>(model.bodies.size())) fail("no such body");
-    for (const Parachute& other : model.parachutes)
-      if (&other != &pc && other.body == pc.body) fail("its body is the canopy of another parachute too");
+  for (int k = 0; k < static_cast<int>(model.parachutes.size()); ++k) {
+    Parachute& pc = model.parachutes[static_cast<std::size_t>(k)];
+    const auto fail = [&](const std::string& key, const std::string& expected, const std::string& found, int element = -1) {
+      throw ModelError(ModelError::Part::Parachute, k, pc.name, key, expected, found, element);
+    };
+    if (pc.body < 0 || pc.body >= static_cast<int>(model.bodies.size())) fail("body", "a body of the model", "index " + std::to_string(pc.body));
+    for (int j = 0; j < k; ++j)
+      if (model.parachutes[static_cast<std::size_t>(j)].body == pc.body)
+        fail("body", "a body that is no other parachute's canopy",
+             "\"" + model.bodies[static_cast<std::size_t>(pc.body)].name + "\", already the canopy of parachute[" + std::to_string(j) + "]");
     pc.vbody = model.bodies[static_cast<std::size_t>(pc.body)].vbody;
-    if (!pc.axis.allFinite() || !(pc.axis.norm() > 0.0)) fail("the axis must be a non-zero vector");
+    if (!pc.axis.allFinite() || !(pc.axis.norm() > 0.0)) fail("axis", "a non-zero vector", "the zero vector");
     pc.axis.normalize();
-    if (!pc.center_of_pressure.allFinite()) fail("the centre of pressure is not finite");
-    for (double v : {pc.nominal_diameter, pc.projected_diameter, pc.reference_area, pc.drag_area})
-      if (!(v > 0.0) || !std::isfinite(v)) fail("diameters, reference area and drag area must be > 0");
-    for (const CoefficientTable* t : {&pc.axial, &pc.normal, &pc.moment}) {
-      if (t->alpha.size() != t->value.size()) fail("a coefficient table has columns of different lengths");
+    if (!pc.center_of_pressure.allFinite()) fail("center_of_pressure", "a finite point [m]", "a non-finite one");
+    for (const auto& [key, v] : {std::pair<const char*, double>{"nominal_diameter", pc.nominal_diameter}, {"projected_diameter", pc.projected_diameter},
+                                 {"reference_area", pc.reference_area}, {"drag_area", pc.drag_area}})
+      if (!(v > 0.0) || !std::isfinite(v)) fail(key, "a positive number", describeNumber(v));
+    for (const auto& [key, t] : {std::pair<const char*, const CoefficientTable*>{"axial_coefficient", &pc.axial}, {"normal_coefficient", &pc.normal},
+                                 {"moment_coefficient", &pc.moment}}) {
+      if (t->alpha.size() != t->value.size()) fail(key, "rows [alpha_deg, value]", "columns of different lengths");
       for (std::size_t r = 0; r < t->alpha.size(); ++r)
         if (!(t->alpha[r] >= 0.0 && t->alpha[r] <= pi) || (r > 0 && !(t->alpha[r] > t->alpha[r - 1])) || !std::isfinite(t->value[r]))
-          fail("a coefficient table needs angles increasing within [0, pi] and finite values");
+          fail(key, "a row of an angle of attack in [0, 180] deg, above the previous row's, and a finite value", "one that is not",
+               static_cast<int>(r));
     }
-    if (pc.axial.empty() && (!pc.normal.empty() || !pc.moment.empty())) fail("normal and moment tables need an axial table");
-    if (!(pc.fill_exponent >= 1.0) || !(pc.overshoot >= 0.0) || !(pc.start_drag_area >= 0.0) ||
-        !(pc.added_mass_axial >= 0.0) || !(pc.added_mass_normal >= 0.0) || !std::isfinite(pc.cmq))
-      fail("fill_exponent >= 1, overshoot, start_drag_area and the apparent-mass coefficients >= 0, cmq finite");
-    if (pc.overshoot > 0.0 && !(pc.overshoot_decay > 0.0)) fail("an overshoot needs overshoot_decay > 0");
+    if (pc.axial.empty() && !pc.normal.empty()) fail("normal_coefficient", "normal_coefficient only together with axial_coefficient", "no axial table");
+    if (pc.axial.empty() && !pc.moment.empty()) fail("moment_coefficient", "moment_coefficient only together with axial_coefficient", "no axial table");
+    if (!(pc.fill_exponent >= 1.0))
+      fail("fill_exponent", "a number >= 1 (a finite rate of the apparent mass at the start)", describeNumber(pc.fill_exponent));
+    for (const auto& [key, v] : {std::pair<const char*, double>{"overshoot", pc.overshoot}, {"start_drag_area", pc.start_drag_area},
+                                 {"added_mass_axial", pc.added_mass_axial}, {"added_mass_normal", pc.added_mass_normal}})
+      if (!(v >= 0.0)) fail(key, "a number >= 0", describeNumber(v));
+    if (!std::isfinite(pc.cmq)) fail("cmq", "a finite number [1/rad]", describeNumber(pc.cmq));
+    if (pc.overshoot > 0.0 && !(pc.overshoot_decay > 0.0)) fail("overshoot_decay", "a positive number [s] with an overshoot", describeNumber(pc.overshoot_decay));
     if (pc.initial_phase != CanopyPhase::Packed && pc.initial_phase != CanopyPhase::Inflated)
-      fail("the initial phase is packed or inflated");
-    if (pc.initial_phase == CanopyPhase::Inflated && (std::isfinite(pc.inflation_start) || !pc.reef.empty()))
-      fail("a canopy that starts inflated has no inflation_start and no reef stages");
+      fail("initial_phase", "one of \"packed\" | \"inflated\"", "another phase");
+    if (pc.initial_phase == CanopyPhase::Inflated && std::isfinite(pc.inflation_start))
+      fail("inflation_start", "inflation_start only with initial_phase = \"packed\" (an inflated canopy does not fill)", describeNumber(pc.inflation_start));
+    if (pc.initial_phase == CanopyPhase::Inflated && !pc.reef.empty())
+      fail("reef", "reef only with initial_phase = \"packed\" (an inflated canopy does not fill)", std::to_string(pc.reef.size()) + " stage(s)");
     if (pc.initial_phase == CanopyPhase::Packed && !(pc.fill_time > 0.0) && !(pc.fill_constant > 0.0))
-      fail("a packed canopy needs fill_time or fill_constant");
-    double prev_area = pc.start_drag_area, prev_time = 0.0;
-    for (const ReefStage& st : pc.reef) {
-      if (!(st.drag_area > prev_area) || !(st.drag_area < pc.drag_area))
-        fail("reef drag areas must increase from start_drag_area and stay below drag_area");
-      if (!(st.disreef_time > prev_time)) fail("disreef times must be > 0 and increasing");
-      prev_area = st.drag_area;
-      prev_time = st.disreef_time;
-    }
-    if (!(pc.drag_area > prev_area)) fail("start_drag_area must be below drag_area");
+      fail("fill_time", "fill_time or fill_constant for a canopy that starts packed", "neither");
+    checkReefStages(pc, k);
+    if (!(pc.start_drag_area < pc.drag_area))
+      fail("start_drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2", describeNumber(pc.start_drag_area));
   }
 }
 

@@ -190,7 +190,7 @@ void addCanopyApparentMass(const Model& model, Data& data, const State& state);
 // (Eq. 23) at the canopy's centre of mass, with their power (see the energy note above). Needs data.kin.
 void applyParachutes(const Model& model, Data& data, const State& state);
 
-// Model::finalize's checks of model.parachutes (std::invalid_argument naming the parachute); sets vbody
+// Model::finalize's checks of model.parachutes (ModelError naming the parachute and the key); sets vbody
 // and normalizes the axis.
 void finalizeParachutes(Model& model);
 

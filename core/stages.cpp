@@ -55,11 +55,12 @@ State mapStageState(const Model& from, const std::vector<BodyState>& from_states
     State st = makeInitialState(to, ic);
     st.t = t;
     return st;
-  } catch (const InitialStateError& e) {
-    const std::string who = e.body >= 0 ? "body '" + to.bodies[static_cast<std::size_t>(e.body)].name + "'"
-                                        : "virtual body '" + to.vbodies[static_cast<std::size_t>(e.vbody)].name + "'";
+  } catch (const ModelError& e) {
+    const bool body = e.part == ModelError::Part::Body && e.index >= 0;
+    const std::string who = body ? "body '" + to.bodies[static_cast<std::size_t>(e.index)].name + "'"
+                                 : "virtual body '" + to.vbodies[static_cast<std::size_t>(e.index)].name + "'";
     throw SimulationError("stage switch at t = " + std::to_string(t) + " s: " + who + " cannot take its state in the new tree: " +
-                          e.what());
+                          (body ? e.found : "expected " + e.expected + ", found " + e.found));
   }
 }
 

@@ -6,6 +6,7 @@ add_library(ppsim_config
   deployment.cpp
   events.cpp
   loader.cpp
+  locate.cpp
   parachute.cpp
   phases.cpp
   stages.cpp

@@ -24,23 +24,14 @@ void readBodyAero(const std::string& file, const Reader& r, const RealBody& b, M
   ba.vbody = b.vbody;
   ba.reference_area = a.positive("reference_area", std::nullopt, "m^2, S");
   ba.reference_length = a.positive("reference_length", std::nullopt, "m, L");
-  ba.axis = a.vec3("axis", Vector3d::UnitX(), "body axes, the nose: the angle of attack is measured from it");
-  if (!(ba.axis.norm() > 0.0)) a.fail("axis", "a non-zero vector", "the zero vector");
-  ba.axis.normalize();
+  ba.axis = a.vec3("axis", Vector3d::UnitX(), "body axes, the nose: the angle of attack is measured from it");  // finalize: non-zero
   ba.point = b.com + a.vec3("reference_point", Vector3d::Zero(), "m, from the body's CoM, body axes");
-  // The columns: alpha_deg, and C_A (required), C_N, C_m (optional) of as many rows.
+  // The columns: alpha_deg, and C_A (required), C_N, C_m (optional) of as many rows (the angles' range and
+  // order, and the columns' lengths, are Model::finalize's checks).
   const std::vector<double> alpha = a.numbers("alpha_deg", true, "deg, in [0, 180], increasing");
-  for (std::size_t i = 0; i < alpha.size(); ++i) {
-    const std::string at = a.full("alpha_deg") + "[" + std::to_string(i) + "]";
-    if (!(alpha[i] >= 0.0 && alpha[i] <= 180.0)) a.failAt(a.elementRegion("alpha_deg", i), at, "an angle of attack in [0, 180] deg", num(alpha[i]));
-    if (i > 0 && !(alpha[i] > alpha[i - 1]))
-      a.failAt(a.elementRegion("alpha_deg", i), at, "an angle above the previous one (" + num(alpha[i - 1]) + " deg)", num(alpha[i]));
-  }
   const auto column = [&](const char* key, bool required, CoefficientTable& table) {
     const std::vector<double> v = a.numbers(key, required, "1, one per alpha_deg row");
     if (v.empty()) return;
-    if (v.size() != alpha.size())
-      a.fail(key, "as many values as alpha_deg has rows (" + std::to_string(alpha.size()) + ")", std::to_string(v.size()));
     for (double x : alpha) table.alpha.push_back(x * kDeg);
     table.value = v;
   };

@@ -29,8 +29,6 @@ void readLineElasticity(const std::string& file, const Reader& r, Line& line) {
     return;
   }
   if (r.has("stiffness")) r.fail("stiffness", "either stiffness or table, not both", "both");
-  if (!line.tension_only)
-    r.fail("table", "a load-elongation table only on a tension-only line (tension_only = true)", "a table with tension_only = false");
   const Reader t(file, *tt, r.full("table"), lineTableKeys());
   if (t.has("elongation") && t.has("strain")) t.fail("strain", "either elongation or strain, not both", "both");
   if (!t.has("elongation") && !t.has("strain")) t.missing("elongation", "an array of elongations [m] (or strain = [..])");
@@ -59,91 +57,102 @@ void readLineElasticity(const std::string& file, const Reader& r, Line& line) {
   line.stiffness = 0.0;
 }
 
+namespace {
+
+// contact.bodies (one pair) or contact.group (every pair): the [[body]] indices, distinct.
+std::vector<int> readContactBodies(const Reader& r, const std::map<std::string, int>& bodies, std::string& key) {
+  if (r.has("bodies") && r.has("group")) r.fail("group", "either bodies (one pair) or group (every pair), not both", "both");
+  if (!r.has("bodies") && !r.has("group")) r.missing("bodies", "bodies = [\"a\", \"b\"] (one pair) or group = [..] (every pair)");
+  key = r.has("bodies") ? "bodies" : "group";
+  const std::string expected = key == "bodies" ? "an array of exactly 2 [[body]] names (use group for more)" : "an array of at least 2 [[body]] names";
+  const toml::node* bn = r.node(key);
+  const toml::array* ba = bn->as_array();
+  if (!ba || ba->size() < 2 || (key == "bodies" && ba->size() != 2)) r.fail(key, expected, describe(*bn));
+  const auto known = namesOf(bodies);
+  std::vector<int> out;
+  for (std::size_t i = 0; i < ba->size(); ++i) {
+    const toml::node& e = *ba->get(i);
+    const std::string at = indexed(r, key, i);
+    const std::string expected_body = "the name of a [[body]] (" + join(known, ", ", true) + ")";
+    const auto s = e.value<std::string>();
+    if (!e.is_string()) r.failAt(e.source(), at, expected_body, describe(e));
+    const auto it = bodies.find(*s);
+    if (it == bodies.end()) r.failAt(e.source(), at, expected_body, inQuotes(*s) + didYouMean(*s, known));
+    for (std::size_t j = 0; j < i; ++j)
+      if (out[j] == it->second) r.failAt(e.source(), at, "a body not already in " + r.full(key), inQuotes(*s) + ", already " + indexed(r, key, j));
+    out.push_back(it->second);
+  }
+  return out;
+}
+
+// contact.radius and contact.center: one for all nb bodies, or one per body in the order of `key`.
+void readContactSpheres(const Reader& r, const std::string& key, std::size_t nb, std::vector<double>& radius, std::vector<Vector3d>& center) {
+  radius.assign(nb, 0.0);
+  center.assign(nb, Vector3d::Zero());
+  const std::string per = std::to_string(nb) + " for the " + std::to_string(nb) + " bodies of " + key;
+  if (!r.has("radius")) r.missing("radius", "a positive number [m] or an array of " + per);
+  if (r.node("radius")->is_array()) {
+    const std::vector<double> v = r.numbers("radius", true, "m");
+    if (v.size() != nb) r.fail("radius", "a positive number [m] or an array of " + per, describe(*r.node("radius")));
+    for (std::size_t i = 0; i < nb; ++i) {
+      if (!(v[i] > 0.0)) r.failAt(r.elementRegion("radius", i), indexed(r, "radius", i), "a positive number [m]", num(v[i]));
+      radius[i] = v[i];
+    }
+  } else {
+    radius.assign(nb, r.positive("radius", std::nullopt, "m"));
+  }
+  const toml::node* cn = r.node("center");
+  if (!cn) return;
+  const toml::array* ca = cn->as_array();
+  if (!ca || ca->empty() || !ca->get(0)->is_array()) {
+    center.assign(nb, r.vec3("center", std::nullopt, "m, from the body's CoM, body axes"));
+    return;
+  }
+  if (ca->size() != nb) r.fail("center", "[x, y, z] or an array of " + per + " [m, from the body's CoM, body axes]", describe(*cn));
+  for (std::size_t i = 0; i < nb; ++i) {
+    const toml::node& e = *ca->get(i);
+    const toml::array* row = e.as_array();
+    if (!row || row->size() != 3) r.failAt(e.source(), indexed(r, "center", i), "an array of 3 numbers [m]", describe(e));
+    for (std::size_t j = 0; j < 3; ++j) {
+      const toml::node& x = *row->get(j);
+      if (!x.is_number() || !std::isfinite(*x.value<double>()))
+        r.failAt(x.source(), indexed(r, "center", i) + "[" + std::to_string(j) + "]", "a finite number [m]", describe(x));
+      center[i][static_cast<int>(j)] = *x.value<double>();
+    }
+  }
+}
+
+}  // namespace
+
 void readContacts(const std::string& file, const Reader& top, const std::map<std::string, int>& bodies, Model& m) {
   const auto tables = top.tables("contact");
   std::map<std::string, int> cindex;
   std::map<int, int> sphere_from;  // body → the contact that gave it its sphere
-  const auto known = namesOf(bodies);
   for (std::size_t k = 0; k < tables.size(); ++k) {
     const Reader r(file, *tables[k], "contact[" + std::to_string(k) + "]", contactKeys());
     Contact c;
     c.name = r.name();
     if (cindex.count(c.name))
       r.fail("name", "a name no other contact has", inQuotes(c.name) + ", already contact[" + std::to_string(cindex[c.name]) + "]");
-    if (r.has("bodies") && r.has("group")) r.fail("group", "either bodies (one pair) or group (every pair), not both", "both");
-    if (!r.has("bodies") && !r.has("group")) r.missing("bodies", "bodies = [\"a\", \"b\"] (one pair) or group = [..] (every pair)");
-    const std::string key = r.has("bodies") ? "bodies" : "group";
-    const std::string expected = key == "bodies" ? "an array of exactly 2 [[body]] names (use group for more)"
-                                                 : "an array of at least 2 [[body]] names";
-    const toml::node* bn = r.node(key);
-    const toml::array* ba = bn->as_array();
-    if (!ba || ba->size() < 2 || (key == "bodies" && ba->size() != 2)) r.fail(key, expected, describe(*bn));
-    for (std::size_t i = 0; i < ba->size(); ++i) {
-      const toml::node& e = *ba->get(i);
-      const std::string at = indexed(r, key, i);
-      const std::string expected_body = "the name of a [[body]] (" + join(known, ", ", true) + ")";
-      const auto s = e.value<std::string>();
-      if (!e.is_string()) r.failAt(e.source(), at, expected_body, describe(e));
-      const auto it = bodies.find(*s);
-      if (it == bodies.end()) r.failAt(e.source(), at, expected_body, inQuotes(*s) + didYouMean(*s, known));
-      for (std::size_t j = 0; j < i; ++j)
-        if (c.bodies[j] == it->second)
-          r.failAt(e.source(), at, "a body not already in " + r.full(key), inQuotes(*s) + ", already " + indexed(r, key, j));
-      c.bodies.push_back(it->second);
-    }
+    std::string key;
+    c.bodies = readContactBodies(r, bodies, key);
     c.stiffness = r.positive("stiffness", std::nullopt, "N/m^n, K");
     c.damping = r.nonNegative("damping", 0.0, "N s/m, D");
-    c.exponent = r.number("exponent", 1.0, "a number >= 1 [1], n");
-    if (!(c.exponent >= 1.0)) r.fail("exponent", "a number >= 1 [1], n", num(c.exponent));
-
-    // The spheres: one radius (and centre) for all, or one per body in the order of bodies/group.
-    const std::size_t nb = c.bodies.size();
-    std::vector<double> radius(nb);
-    std::vector<Vector3d> center(nb, Vector3d::Zero());
-    const std::string per = std::to_string(nb) + " for the " + std::to_string(nb) + " bodies of " + key;
-    if (!r.has("radius")) r.missing("radius", "a positive number [m] or an array of " + per);
-    if (r.node("radius")->is_array()) {
-      const std::vector<double> v = r.numbers("radius", true, "m");
-      if (v.size() != nb) r.fail("radius", "a positive number [m] or an array of " + per, describe(*r.node("radius")));
-      for (std::size_t i = 0; i < nb; ++i) {
-        if (!(v[i] > 0.0)) r.failAt(r.elementRegion("radius", i), indexed(r, "radius", i), "a positive number [m]", num(v[i]));
-        radius[i] = v[i];
-      }
-    } else {
-      radius.assign(nb, r.positive("radius", std::nullopt, "m"));
-    }
-    if (const toml::node* cn = r.node("center")) {
-      const toml::array* ca = cn->as_array();
-      const std::string shape = "[x, y, z] or an array of " + per + " [m, from the body's CoM, body axes]";
-      if (ca && !ca->empty() && ca->get(0)->is_array()) {
-        if (ca->size() != nb) r.fail("center", shape, describe(*cn));
-        for (std::size_t i = 0; i < nb; ++i) {
-          const toml::node& e = *ca->get(i);
-          const toml::array* row = e.as_array();
-          if (!row || row->size() != 3) r.failAt(e.source(), indexed(r, "center", i), "an array of 3 numbers [m]", describe(e));
-          for (std::size_t j = 0; j < 3; ++j) {
-            const toml::node& x = *row->get(j);
-            if (!x.is_number() || !std::isfinite(*x.value<double>()))
-              r.failAt(x.source(), indexed(r, "center", i) + "[" + std::to_string(j) + "]", "a finite number [m]", describe(x));
-            center[i][static_cast<int>(j)] = *x.value<double>();
-          }
-        }
-      } else {
-        center.assign(nb, r.vec3("center", std::nullopt, "m, from the body's CoM, body axes"));
-      }
-    }
-    for (std::size_t i = 0; i < nb; ++i) {
+    c.exponent = r.number("exponent", 1.0, "a number >= 1 [1], n");  // >= 1: Model::finalize
+    std::vector<double> radius;
+    std::vector<Vector3d> center;
+    readContactSpheres(r, key, c.bodies.size(), radius, center);
+    for (std::size_t i = 0; i < c.bodies.size(); ++i) {  // a body in two contacts has one sphere
       RealBody& b = m.bodies[static_cast<std::size_t>(c.bodies[i])];
       const Vector3d cv = b.com + center[i];
       const auto prev = sphere_from.find(c.bodies[i]);
       if (prev != sphere_from.end() && (b.contact_radius != radius[i] || b.contact_center != cv)) {
         const bool by_radius = b.contact_radius != radius[i];
-        const std::string k2 = by_radius ? "radius" : "center";
         const Vector3d c0 = b.contact_center - b.com;
-        r.fail(k2, "the sphere contact[" + std::to_string(prev->second) + "] gave body " + inQuotes(b.name) + " (radius " +
-                       num(b.contact_radius) + " m, center [" + num(c0.x()) + ", " + num(c0.y()) + ", " + num(c0.z()) + "])",
-               by_radius ? "radius " + num(radius[i]) + " m"
-                         : "center [" + num(center[i].x()) + ", " + num(center[i].y()) + ", " + num(center[i].z()) + "]");
+        r.fail(by_radius ? "radius" : "center",
+               "the sphere contact[" + std::to_string(prev->second) + "] gave body " + inQuotes(b.name) + " (radius " + num(b.contact_radius) +
+                   " m, center [" + num(c0.x()) + ", " + num(c0.y()) + ", " + num(c0.z()) + "])",
+               by_radius ? "radius " + num(radius[i]) + " m" : "center [" + num(center[i].x()) + ", " + num(center[i].y()) + ", " + num(center[i].z()) + "]");
       }
       b.contact_radius = radius[i];
       b.contact_center = cv;

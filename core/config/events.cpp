@@ -62,85 +62,93 @@ std::vector<int> readNameList(const Reader& r, const std::string& key, const std
   return out;
 }
 
+// The names an event may refer to.
+struct EventNames {
+  std::vector<std::string> events, bodies, lines, parachutes;
+};
+
+// The trigger of event k and its parameters.
+void readTrigger(const Reader& r, std::size_t k, const EventNames& names, Event& ev) {
+  std::vector<std::string> tnames;
+  for (const auto& t : kTriggers) tnames.push_back(t.name);
+  const std::string tn = r.choice("trigger", std::nullopt, tnames);
+  const TriggerSpec& spec = *std::find_if(kTriggers.begin(), kTriggers.end(), [&](const TriggerSpec& t) { return tn == t.name; });
+  ev.trigger = spec.kind;
+  for (const auto& key : kParameterKeys)
+    if (r.has(key) && std::find(spec.keys.begin(), spec.keys.end(), key) == spec.keys.end())
+      r.fail(key, "only the keys of trigger " + inQuotes(tn) + " (" + join(spec.keys, ", ", false) + ")", "the key '" + key + "', which it does not use");
+  switch (ev.trigger) {
+    case TriggerKind::Time:
+      ev.value = r.number("time", std::nullopt, "the time it fires at [s]");
+      break;
+    case TriggerKind::After:
+      ev.event = findName(r, "after", "[[event]]", names.events);
+      if (ev.event == static_cast<int>(k)) r.fail("after", "the name of another [[event]]", inQuotes(names.events[k]) + ", the event itself");
+      ev.value = r.nonNegative("delay", 0.0, "s");
+      break;
+    case TriggerKind::Altitude:
+      ev.body = findName(r, "body", "[[body]]", names.bodies);
+      ev.value = r.number("altitude", std::nullopt, "the height above the ground its mass centre descends to [m]");
+      break;
+    case TriggerKind::LineStretch:
+      ev.line = findName(r, "line", "[[line]]", names.lines);
+      break;
+    case TriggerKind::LineForce:
+      ev.line = findName(r, "line", "[[line]]", names.lines);
+      ev.value = r.positive("force", std::nullopt, "N");
+      break;
+    case TriggerKind::Speed:
+      ev.body = findName(r, "body", "[[body]]", names.bodies);
+      ev.value = r.nonNegative("speed", std::nullopt, "m/s");
+      ev.below = r.choice("direction", std::nullopt, {"below", "above"}) == "below";
+      break;
+    case TriggerKind::InflationComplete:
+      ev.parachute = findName(r, "parachute", "[[parachute]]", names.parachutes);
+      break;
+    case TriggerKind::GroundContact:
+      ev.body = findName(r, "body", "[[body]]", names.bodies);
+      ev.value = r.number("height", 0.0, "the height of the mass centre above the ground at touchdown [m]");
+      break;
+    case TriggerKind::LineBreak:  // implicit only: not in kTriggers
+      break;
+  }
+}
+
 }  // namespace
 
 const std::vector<std::string>& eventKeys() { return kEventKeys; }
 
 void readEvents(const Reader& top, const std::string& file, Model& m) {
   const auto tabs = top.tables("event");
-  std::vector<std::string> enames, bnames, lnames;
-  for (const RealBody& b : m.bodies) bnames.push_back(b.name);
-  for (const Line& l : m.lines) lnames.push_back(l.name);
-  std::vector<std::string> pnames;
-  for (const Parachute& p : m.parachutes) pnames.push_back(p.name);
+  EventNames names;
+  for (const RealBody& b : m.bodies) names.bodies.push_back(b.name);
+  for (const Line& l : m.lines) names.lines.push_back(l.name);
+  for (const Parachute& p : m.parachutes) names.parachutes.push_back(p.name);
   std::vector<Reader> readers;
   for (std::size_t k = 0; k < tabs.size(); ++k) {
     readers.emplace_back(file, *tabs[k], "event[" + std::to_string(k) + "]", kEventKeys);
     const std::string n = readers.back().name();
-    for (std::size_t j = 0; j < enames.size(); ++j)
-      if (enames[j] == n) readers.back().fail("name", "a name no other event has", inQuotes(n) + ", already event[" + std::to_string(j) + "]");
+    for (std::size_t j = 0; j < names.events.size(); ++j)
+      if (names.events[j] == n) readers.back().fail("name", "a name no other event has", inQuotes(n) + ", already event[" + std::to_string(j) + "]");
     const std::string suffix = kLineBreakSuffix;
     if (n.size() >= suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
       readers.back().fail("name", "a name that does not end in \"" + suffix + "\" (reserved for the break events of lines with a breaking_strength)",
                           inQuotes(n));
-    enames.push_back(n);
+    names.events.push_back(n);
   }
   // The implicit "<line>.broke" events come after the file's, in line order (addLineBreakEvents, below):
   // `after` and the phases may name them.
   for (const Line& l : m.lines)
-    if (std::isfinite(l.breaking_strength)) enames.push_back(lineBreakEventName(l));
+    if (std::isfinite(l.breaking_strength)) names.events.push_back(lineBreakEventName(l));
   for (std::size_t k = 0; k < tabs.size(); ++k) {
     const Reader& r = readers[k];
     Event ev;
-    ev.name = enames[k];
-    std::vector<std::string> tnames;
-    for (const auto& t : kTriggers) tnames.push_back(t.name);
-    const std::string tn = r.choice("trigger", std::nullopt, tnames);
-    const TriggerSpec& spec = *std::find_if(kTriggers.begin(), kTriggers.end(), [&](const TriggerSpec& t) { return tn == t.name; });
-    ev.trigger = spec.kind;
-    for (const auto& key : kParameterKeys)
-      if (r.has(key) && std::find(spec.keys.begin(), spec.keys.end(), key) == spec.keys.end())
-        r.fail(key, "only the keys of trigger " + inQuotes(tn) + " (" + join(spec.keys, ", ", false) + ")",
-               "the key '" + key + "', which it does not use");
-    switch (ev.trigger) {
-      case TriggerKind::Time:
-        ev.value = r.number("time", std::nullopt, "the time it fires at [s]");
-        break;
-      case TriggerKind::After:
-        ev.event = findName(r, "after", "[[event]]", enames);
-        if (ev.event == static_cast<int>(k)) r.fail("after", "the name of another [[event]]", inQuotes(enames[k]) + ", the event itself");
-        ev.value = r.nonNegative("delay", 0.0, "s");
-        break;
-      case TriggerKind::Altitude:
-        ev.body = findName(r, "body", "[[body]]", bnames);
-        ev.value = r.number("altitude", std::nullopt, "the height above the ground its mass centre descends to [m]");
-        break;
-      case TriggerKind::LineStretch:
-        ev.line = findName(r, "line", "[[line]]", lnames);
-        break;
-      case TriggerKind::LineForce:
-        ev.line = findName(r, "line", "[[line]]", lnames);
-        ev.value = r.positive("force", std::nullopt, "N");
-        break;
-      case TriggerKind::Speed:
-        ev.body = findName(r, "body", "[[body]]", bnames);
-        ev.value = r.nonNegative("speed", std::nullopt, "m/s");
-        ev.below = r.choice("direction", std::nullopt, {"below", "above"}) == "below";
-        break;
-      case TriggerKind::InflationComplete:
-        ev.parachute = findName(r, "parachute", "[[parachute]]", pnames);
-        break;
-      case TriggerKind::GroundContact:
-        ev.body = findName(r, "body", "[[body]]", bnames);
-        ev.value = r.number("height", 0.0, "the height of the mass centre above the ground at touchdown [m]");
-        break;
-      case TriggerKind::LineBreak:  // implicit only: not in kTriggers
-        break;
-    }
+    ev.name = names.events[k];
+    readTrigger(r, k, names, ev);
     // Actions.
-    ev.cut_lines = readNameList(r, "cut", "[[line]]", lnames);
-    ev.start_inflation = readNameList(r, "start_inflation", "[[parachute]]", pnames);
-    ev.disreef = readNameList(r, "disreef", "[[parachute]]", pnames);
+    ev.cut_lines = readNameList(r, "cut", "[[line]]", names.lines);
+    ev.start_inflation = readNameList(r, "start_inflation", "[[parachute]]", names.parachutes);
+    ev.disreef = readNameList(r, "disreef", "[[parachute]]", names.parachutes);
     ev.end = r.boolean("end", false);
     ev.next_stage = r.has("next_stage") ? r.name("next_stage") : "";
     if (!ev.next_stage.empty() && ev.end) r.fail("next_stage", "either end = true or next_stage, not both", "both");

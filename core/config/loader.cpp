@@ -17,6 +17,7 @@
 #include "core/config/events.hpp"
 #include "core/config/contact.hpp"
 #include "core/config/deployment.hpp"
+#include "core/config/locate.hpp"
 #include "core/config/parachute.hpp"
 #include "core/config/reader.hpp"
 #include "core/errors.hpp"
@@ -106,188 +107,197 @@ LoadedModel loadModelString(const std::string& text, const std::string& name) {
   return loadModelTable(root, text, name);
 }
 
-LoadedModel loadModelTable(const toml::table& root, const std::string& text, const std::string& name) {
-  LoadedModel out;
-  out.path = name;
-  out.text = text;
-  const std::string& file = out.path;
-  Reader top(file, root, "", kTopKeys);
-  if (top.has("stage"))
-    top.fail("stage", "no [[stage]] in a single-stage model (load it with loadStagedModelFile: ppsim run does)",
-             "[[stage]] tables");
+namespace {
 
-  // [simulation]
-  {
-    const toml::table* t = top.table("simulation", "a table [simulation]");
-    if (!t) top.missing("simulation", "a table [simulation] with at least end_time");
-    Reader r(file, *t, "simulation", kSimulationKeys);
-    auto& s = out.settings;
-    s.end_time = r.positive("end_time", std::nullopt, "s");
-    s.step = r.positive("step", 1e-4, "s");
-    if (s.step > s.end_time) r.fail("step", "a step no longer than simulation.end_time = " + num(s.end_time) + " s", num(s.step));
-    s.output_interval = r.positive("output_interval", 0.01, "s");
-    if (s.output_interval < s.step)
-      r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)", num(s.output_interval));
-    s.integrator = r.choice("integrator", "rk4", kIntegrators);
-    if (s.integrator != "dopri5")
-      for (const char* key : {"rtol", "atol", "max_step"})
-        if (r.has(key)) r.fail(key, std::string(key) + " only with integrator = \"dopri5\"", std::string(key) + " with " + inQuotes(s.integrator));
-    s.rtol = r.positive("rtol", s.rtol, "1, relative error per step");
-    s.atol = r.positive("atol", s.atol, "units of q and q̇, absolute error per step");
-    s.max_step = r.positive("max_step", s.max_step, "s");
-    s.solver = r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
-  }
-  Model& m = out.model;
-  if (const toml::table* t = top.table("environment", "a table [environment]")) {
-    Reader r(file, *t, "environment", kEnvironmentKeys);
-    m.gravity = r.vec3("gravity", m.gravity, "m/s^2, global");
-    m.gravity_model.uniform = m.gravity;
-    if (r.choice("gravity_model", "uniform", {"uniform", "inverse_square"}) == "inverse_square") {
-      m.gravity_model.kind = GravityModel::Kind::InverseSquare;
-      if (r.has("gravity")) r.fail("gravity", "no uniform gravity vector with gravity_model = \"inverse_square\"", "both");
-    } else {
-      for (const char* key : {"gravitational_parameter", "planet_radius"})
-        if (r.has(key)) r.fail(key, std::string(key) + " only with gravity_model = \"inverse_square\"", std::string(key) + " with uniform gravity");
-    }
-    m.gravity_model.mu = r.positive("gravitational_parameter", m.gravity_model.mu, "m^3/s^2");
-    m.gravity_model.radius = r.positive("planet_radius", m.gravity_model.radius, "m");
-    const std::string atm = r.choice("atmosphere", "us1976", {"us1976", "mars", "constant"});
-    m.atmosphere.kind = atm == "mars" ? Atmosphere::Kind::Mars : atm == "constant" ? Atmosphere::Kind::Constant : Atmosphere::Kind::Us1976;
-    if (m.atmosphere.kind == Atmosphere::Kind::Constant) {
-      m.atmosphere.constant.density = r.nonNegative("density", m.atmosphere.constant.density, "kg/m^3");
-    } else if (r.has("density")) {
-      r.fail("density", "density only with atmosphere = \"constant\"", "density with atmosphere = " + inQuotes(atm));
-    }
-    m.atmosphere.ground_altitude = r.number("ground_altitude", 0.0, "a number [m above the atmosphere's datum]");
-    try {
-      (void)m.atmosphere.at(m.atmosphere.ground_altitude);
-    } catch (const std::out_of_range& e) {
-      r.fail("ground_altitude", "an altitude inside the atmosphere model", num(m.atmosphere.ground_altitude) + " (" + e.what() + ")");
-    }
-    if (const toml::table* wt = r.table("wind", "a table { constant = [..], profile = [[height, vx, vz], ..] }")) {
-      Reader w(file, *wt, "environment.wind", kWindKeys);
-      m.wind.constant = w.vec3("constant", Vector3d::Zero(), "m/s, global");
-      if (const toml::node* pn = w.node("profile")) {
-        const std::string expected = "an array of [height m, vx m/s, vz m/s] rows, heights increasing";
-        const toml::array* rows = pn->as_array();
-        if (!rows || rows->empty()) w.fail("profile", expected, describe(*pn));
-        std::vector<WindProfileRow> table;
-        for (std::size_t i = 0; i < rows->size(); ++i) {
-          const toml::array* row = rows->get(i)->as_array();
-          const std::string at = "environment.wind.profile[" + std::to_string(i) + "]";
-          if (!row || row->size() != 3) w.failAt(rows->get(i)->source(), at, "[height, vx, vz]", describe(*rows->get(i)));
-          double v[3];
-          for (std::size_t j = 0; j < 3; ++j) {
-            const toml::node& e = *row->get(j);
-            if (!e.is_number() || !std::isfinite(*e.value<double>())) w.failAt(e.source(), at, "finite numbers", describe(e));
-            v[j] = *e.value<double>();
-          }
-          if (!table.empty() && !(v[0] > table.back().height))
-            w.failAt(rows->get(i)->source(), at, "a height above the previous row's " + num(table.back().height) + " m", num(v[0]));
-          table.push_back({v[0], v[1], v[2]});
-        }
-        m.wind.profile.emplace(table);
-      }
-      if (const toml::table* st = w.table("shear", "a table { wind_at_reference = [..], reference_height = .., exponent = .. }")) {
-        Reader sr(file, *st, "environment.wind.shear", kShearKeys);
-        m.wind.shear.emplace(sr.vec3("wind_at_reference", std::nullopt, "m/s, global"),
-                             sr.positive("reference_height", std::nullopt, "m above the ground"),
-                             sr.nonNegative("exponent", std::nullopt, "1, the power-law exponent"));
-      }
-      const auto gusts = w.tables("gust");
-      for (std::size_t i = 0; i < gusts.size(); ++i) {
-        Reader gr(file, *gusts[i], "environment.wind.gust[" + std::to_string(i) + "]", kGustKeys);
-        m.wind.gusts.emplace_back(gr.number("start", std::nullopt, "the gust's start time [s]"),
-                                  gr.positive("duration", std::nullopt, "s"), gr.vec3("amplitude", std::nullopt, "m/s, global, the peak"));
-      }
-      if (const toml::table* tt = w.table("turbulence", "a table { wind_speed_20ft = .., airspeed = .., … }")) {
-        Reader tr(file, *tt, "environment.wind.turbulence", kTurbulenceKeys);
-        DrydenParameters dp;
-        dp.wind_speed_20ft = tr.nonNegative("wind_speed_20ft", std::nullopt, "m/s");
-        dp.airspeed = tr.positive("airspeed", std::nullopt, "m/s, the speed that carries the frozen field past the system");
-        dp.reference_height = tr.positive("reference_height", std::nullopt, "m above the ground");
-        dp.sample_interval = tr.positive("sample_interval", 0.01, "s");
-        dp.direction = tr.vec3("direction", Vector3d::UnitX(), "1, the mean-wind direction, global");
-        if (Vector3d(dp.direction.x(), 0.0, dp.direction.z()).norm() == 0.0)
-          tr.fail("direction", "a direction with a horizontal part", "a vertical or zero vector");
-        const double seed = tr.nonNegative("seed", 0.0, "an integer, the turbulence's random stream");
-        if (seed != std::floor(seed) || seed > 9.0e15) tr.fail("seed", "an integer >= 0 (below 9e15)", num(seed));
-        dp.seed = static_cast<std::uint64_t>(seed);
-        dp.duration = out.settings.end_time;
-        if (dp.duration / dp.sample_interval > 1e7)
-          tr.fail("sample_interval", "at most 1e7 samples over end_time", num(dp.duration / dp.sample_interval) + " samples");
-        m.wind.turbulence.emplace(dp);
-      }
-    }
-  }
-  Vector3d default_velocity = Vector3d::Zero();
-  if (const toml::table* t = top.table("initial", "a table [initial]")) {
-    Reader r(file, *t, "initial", kInitialKeys);
-    default_velocity = r.vec3("velocity", default_velocity, "m/s, global");
-  }
+void readSimulation(const Reader& top, const std::string& file, SimulationSettings& s) {
+  const toml::table* t = top.table("simulation", "a table [simulation]");
+  if (!t) top.missing("simulation", "a table [simulation] with at least end_time");
+  Reader r(file, *t, "simulation", kSimulationKeys);
+  s.end_time = r.positive("end_time", std::nullopt, "s");
+  s.step = r.positive("step", 1e-4, "s");
+  if (s.step > s.end_time) r.fail("step", "a step no longer than simulation.end_time = " + num(s.end_time) + " s", num(s.step));
+  s.output_interval = r.positive("output_interval", 0.01, "s");
+  if (s.output_interval < s.step)
+    r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)", num(s.output_interval));
+  s.integrator = r.choice("integrator", "rk4", kIntegrators);
+  if (s.integrator != "dopri5")
+    for (const char* key : {"rtol", "atol", "max_step"})
+      if (r.has(key)) r.fail(key, std::string(key) + " only with integrator = \"dopri5\"", std::string(key) + " with " + inQuotes(s.integrator));
+  s.rtol = r.positive("rtol", s.rtol, "1, relative error per step");
+  s.atol = r.positive("atol", s.atol, "units of q and q̇, absolute error per step");
+  s.max_step = r.positive("max_step", s.max_step, "s");
+  s.solver = r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
+}
 
-  // [[virtual_body]]: read, then order parent before child.
-  struct VbIn {
-    VirtualBody vb;
-    std::string parent;
-    VirtualBodyInitial init;
-    std::string path;             // "virtual_body[k]"
-    const toml::table* table;
-  };
-  std::vector<VbIn> vin;
-  std::map<std::string, int> vindex;  // name → file index
-  const auto vtables = top.tables("virtual_body");
-  if (vtables.empty()) top.missing("virtual_body", "at least one [[virtual_body]]");
-  for (std::size_t k = 0; k < vtables.size(); ++k) {
-    VbIn v;
-    v.path = "virtual_body[" + std::to_string(k) + "]";
-    v.table = vtables[k];
-    Reader r(file, *vtables[k], v.path, kVirtualBodyKeys);
-    v.vb.name = r.name();
-    if (v.vb.name == "ground") r.fail("name", "a name other than \"ground\" (the global frame)", "\"ground\"");
-    if (vindex.count(v.vb.name))
-      r.fail("name", "a name no other virtual body has", inQuotes(v.vb.name) + ", already virtual_body[" + std::to_string(vindex[v.vb.name]) + "]");
-    v.parent = r.string("parent", "ground", "the name of a virtual body, or \"ground\"");
-    const std::string type = r.choice("type", std::nullopt, {"cable", "euler", "cartesian"});
-    v.vb.type = type == "cable" ? VgcType::Cable : type == "euler" ? VgcType::Euler : VgcType::Cartesian;
-    v.vb.attach = r.vec3("attach", Vector3d::Zero(), "m, in the parent's frame");
-    v.vb.mount = rotationFromEulerVgc(r.vec3("mount_deg", Vector3d::Zero(), "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
-    const auto& comps = vgcComponentNames(v.vb.type);
-    const std::vector<std::string> compv(comps.begin(), comps.end());
-    const std::string article = v.vb.type == VgcType::Euler ? "an " : "a ";
-    if (const toml::node* ln = r.node("lock")) {
-      const std::string expected = "component names of " + article + type + " VGC (" + join(compv, ", ", true) + ")";
-      const toml::array* a = ln->as_array();
-      if (!a) r.fail("lock", "an array of " + expected, describe(*ln));
-      for (std::size_t j = 0; j < a->size(); ++j) {
-        const toml::node& e = *a->get(j);
-        const auto s = e.value<std::string>();
-        const auto it = s ? std::find(compv.begin(), compv.end(), *s) : compv.end();
-        if (it == compv.end())
-          r.failAt(e.source(), r.full("lock") + "[" + std::to_string(j) + "]", "one of the " + expected,
-                   describe(e) + (s ? didYouMean(*s, compv) : ""));
-        v.vb.locked[static_cast<std::size_t>(it - compv.begin())] = true;
-      }
+// environment.wind.profile: [height, vx, vz] rows, heights increasing.
+void readWindProfile(const Reader& w, WindField& wind) {
+  const toml::node* pn = w.node("profile");
+  if (!pn) return;
+  const std::string expected = "an array of [height m, vx m/s, vz m/s] rows, heights increasing";
+  const toml::array* rows = pn->as_array();
+  if (!rows || rows->empty()) w.fail("profile", expected, describe(*pn));
+  std::vector<WindProfileRow> table;
+  for (std::size_t i = 0; i < rows->size(); ++i) {
+    const toml::array* row = rows->get(i)->as_array();
+    const std::string at = "environment.wind.profile[" + std::to_string(i) + "]";
+    if (!row || row->size() != 3) w.failAt(rows->get(i)->source(), at, "[height, vx, vz]", describe(*rows->get(i)));
+    double v[3];
+    for (std::size_t j = 0; j < 3; ++j) {
+      const toml::node& e = *row->get(j);
+      if (!e.is_number() || !std::isfinite(*e.value<double>())) w.failAt(e.source(), at, "finite numbers", describe(e));
+      v[j] = *e.value<double>();
     }
-    if (r.has("q")) {
-      v.init.given = true;
-      Vector3d scale;
-      std::string unit;
-      for (int j = 0; j < 3; ++j) {
-        const bool ang = vgcComponentIsAngle(v.vb.type, j);
-        scale[j] = ang ? kDeg : 1.0;
-        unit += std::string(j ? ", " : "") + comps[static_cast<std::size_t>(j)] + (ang ? " deg" : " m");
-      }
-      v.init.q = r.vec3("q", std::nullopt, unit).cwiseProduct(scale);
-      v.init.qd = r.vec3("qdot", Vector3d::Zero(), unit + ", per s").cwiseProduct(scale);
-      if (v.vb.type == VgcType::Cable && !(v.init.q[1] > 0.0))
-        r.failAt(r.elementRegion("q", 1), r.full("q") + "[1]", "a cable length d > 0 [m]", num(v.init.q[1]));
-    } else if (r.has("qdot")) {
-      r.fail("qdot", "qdot only together with q (the initial coordinates)", "qdot without q");
-    }
-    vindex[v.vb.name] = static_cast<int>(k);
-    vin.push_back(std::move(v));
+    if (!table.empty() && !(v[0] > table.back().height))
+      w.failAt(rows->get(i)->source(), at, "a height above the previous row's " + num(table.back().height) + " m", num(v[0]));
+    table.push_back({v[0], v[1], v[2]});
   }
+  wind.profile.emplace(table);
+}
+
+// environment.wind.turbulence: Dryden, over the run's end_time.
+void readTurbulence(const Reader& w, const std::string& file, double end_time, WindField& wind) {
+  const toml::table* tt = w.table("turbulence", "a table { wind_speed_20ft = .., airspeed = .., … }");
+  if (!tt) return;
+  Reader tr(file, *tt, "environment.wind.turbulence", kTurbulenceKeys);
+  DrydenParameters dp;
+  dp.wind_speed_20ft = tr.nonNegative("wind_speed_20ft", std::nullopt, "m/s");
+  dp.airspeed = tr.positive("airspeed", std::nullopt, "m/s, the speed that carries the frozen field past the system");
+  dp.reference_height = tr.positive("reference_height", std::nullopt, "m above the ground");
+  dp.sample_interval = tr.positive("sample_interval", 0.01, "s");
+  dp.direction = tr.vec3("direction", Vector3d::UnitX(), "1, the mean-wind direction, global");
+  if (Vector3d(dp.direction.x(), 0.0, dp.direction.z()).norm() == 0.0)
+    tr.fail("direction", "a direction with a horizontal part", "a vertical or zero vector");
+  const double seed = tr.nonNegative("seed", 0.0, "an integer, the turbulence's random stream");
+  if (seed != std::floor(seed) || seed > 9.0e15) tr.fail("seed", "an integer >= 0 (below 9e15)", num(seed));
+  dp.seed = static_cast<std::uint64_t>(seed);
+  dp.duration = end_time;
+  if (dp.duration / dp.sample_interval > 1e7)
+    tr.fail("sample_interval", "at most 1e7 samples over end_time", num(dp.duration / dp.sample_interval) + " samples");
+  wind.turbulence.emplace(dp);
+}
+
+// [environment.wind]
+void readWind(const Reader& r, const std::string& file, double end_time, WindField& wind) {
+  const toml::table* wt = r.table("wind", "a table { constant = [..], profile = [[height, vx, vz], ..] }");
+  if (!wt) return;
+  Reader w(file, *wt, "environment.wind", kWindKeys);
+  wind.constant = w.vec3("constant", Vector3d::Zero(), "m/s, global");
+  readWindProfile(w, wind);
+  if (const toml::table* st = w.table("shear", "a table { wind_at_reference = [..], reference_height = .., exponent = .. }")) {
+    Reader sr(file, *st, "environment.wind.shear", kShearKeys);
+    wind.shear.emplace(sr.vec3("wind_at_reference", std::nullopt, "m/s, global"), sr.positive("reference_height", std::nullopt, "m above the ground"),
+                       sr.nonNegative("exponent", std::nullopt, "1, the power-law exponent"));
+  }
+  const auto gusts = w.tables("gust");
+  for (std::size_t i = 0; i < gusts.size(); ++i) {
+    Reader gr(file, *gusts[i], "environment.wind.gust[" + std::to_string(i) + "]", kGustKeys);
+    wind.gusts.emplace_back(gr.number("start", std::nullopt, "the gust's start time [s]"), gr.positive("duration", std::nullopt, "s"),
+                            gr.vec3("amplitude", std::nullopt, "m/s, global, the peak"));
+  }
+  readTurbulence(w, file, end_time, wind);
+}
+
+// [environment]: gravity, atmosphere, wind.
+void readEnvironment(const Reader& top, const std::string& file, double end_time, Model& m) {
+  const toml::table* t = top.table("environment", "a table [environment]");
+  if (!t) return;
+  Reader r(file, *t, "environment", kEnvironmentKeys);
+  m.gravity = r.vec3("gravity", m.gravity, "m/s^2, global");
+  m.gravity_model.uniform = m.gravity;
+  if (r.choice("gravity_model", "uniform", {"uniform", "inverse_square"}) == "inverse_square") {
+    m.gravity_model.kind = GravityModel::Kind::InverseSquare;
+    if (r.has("gravity")) r.fail("gravity", "no uniform gravity vector with gravity_model = \"inverse_square\"", "both");
+  } else {
+    for (const char* key : {"gravitational_parameter", "planet_radius"})
+      if (r.has(key)) r.fail(key, std::string(key) + " only with gravity_model = \"inverse_square\"", std::string(key) + " with uniform gravity");
+  }
+  m.gravity_model.mu = r.positive("gravitational_parameter", m.gravity_model.mu, "m^3/s^2");
+  m.gravity_model.radius = r.positive("planet_radius", m.gravity_model.radius, "m");
+  const std::string atm = r.choice("atmosphere", "us1976", {"us1976", "mars", "constant"});
+  m.atmosphere.kind = atm == "mars" ? Atmosphere::Kind::Mars : atm == "constant" ? Atmosphere::Kind::Constant : Atmosphere::Kind::Us1976;
+  if (m.atmosphere.kind == Atmosphere::Kind::Constant) {
+    m.atmosphere.constant.density = r.nonNegative("density", m.atmosphere.constant.density, "kg/m^3");
+  } else if (r.has("density")) {
+    r.fail("density", "density only with atmosphere = \"constant\"", "density with atmosphere = " + inQuotes(atm));
+  }
+  m.atmosphere.ground_altitude = r.number("ground_altitude", 0.0, "a number [m above the atmosphere's datum]");
+  try {
+    (void)m.atmosphere.at(m.atmosphere.ground_altitude);
+  } catch (const std::out_of_range& e) {
+    r.fail("ground_altitude", "an altitude inside the atmosphere model", num(m.atmosphere.ground_altitude) + " (" + e.what() + ")");
+  }
+  readWind(r, file, end_time, m.wind);
+}
+
+// One [[virtual_body]] as read, before the tree is sorted.
+struct VirtualBodyIn {
+  VirtualBody vb;
+  std::string parent;
+  VirtualBodyInitial init;
+  std::string path;  // "virtual_body[k]"
+  const toml::table* table = nullptr;
+};
+
+// virtual_body.lock: component names of the VGC type.
+void readLock(const Reader& r, VirtualBody& vb) {
+  const toml::node* ln = r.node("lock");
+  if (!ln) return;
+  const auto& comps = vgcComponentNames(vb.type);
+  const std::vector<std::string> compv(comps.begin(), comps.end());
+  const std::string article = vb.type == VgcType::Euler ? "an " : "a ";
+  const std::string expected = "component names of " + article + vgcTypeName(vb.type) + " VGC (" + join(compv, ", ", true) + ")";
+  const toml::array* a = ln->as_array();
+  if (!a) r.fail("lock", "an array of " + expected, describe(*ln));
+  for (std::size_t j = 0; j < a->size(); ++j) {
+    const toml::node& e = *a->get(j);
+    const auto s = e.value<std::string>();
+    const auto it = s ? std::find(compv.begin(), compv.end(), *s) : compv.end();
+    if (it == compv.end())
+      r.failAt(e.source(), r.full("lock") + "[" + std::to_string(j) + "]", "one of the " + expected, describe(e) + (s ? didYouMean(*s, compv) : ""));
+    vb.locked[static_cast<std::size_t>(it - compv.begin())] = true;
+  }
+}
+
+// virtual_body.q and qdot, in deg for the angles.
+void readCoordinates(const Reader& r, VirtualBodyIn& v) {
+  if (!r.has("q")) {
+    if (r.has("qdot")) r.fail("qdot", "qdot only together with q (the initial coordinates)", "qdot without q");
+    return;
+  }
+  const auto& comps = vgcComponentNames(v.vb.type);
+  v.init.given = true;
+  Vector3d scale;
+  std::string unit;
+  for (int j = 0; j < 3; ++j) {
+    const bool ang = vgcComponentIsAngle(v.vb.type, j);
+    scale[j] = ang ? kDeg : 1.0;
+    unit += std::string(j ? ", " : "") + comps[static_cast<std::size_t>(j)] + (ang ? " deg" : " m");
+  }
+  v.init.q = r.vec3("q", std::nullopt, unit).cwiseProduct(scale);
+  v.init.qd = r.vec3("qdot", Vector3d::Zero(), unit + ", per s").cwiseProduct(scale);
+  if (v.vb.type == VgcType::Cable && !(v.init.q[1] > 0.0))
+    r.failAt(r.elementRegion("q", 1), r.full("q") + "[1]", "a cable length d > 0 [m]", num(v.init.q[1]));
+}
+
+VirtualBodyIn readVirtualBody(const std::string& file, const toml::table& t, std::size_t k) {
+  VirtualBodyIn v;
+  v.path = "virtual_body[" + std::to_string(k) + "]";
+  v.table = &t;
+  Reader r(file, t, v.path, kVirtualBodyKeys);
+  v.vb.name = r.name();
+  if (v.vb.name == "ground") r.fail("name", "a name other than \"ground\" (the global frame)", "\"ground\"");
+  v.parent = r.string("parent", "ground", "the name of a virtual body, or \"ground\"");
+  const std::string type = r.choice("type", std::nullopt, {"cable", "euler", "cartesian"});
+  v.vb.type = type == "cable" ? VgcType::Cable : type == "euler" ? VgcType::Euler : VgcType::Cartesian;
+  v.vb.attach = r.vec3("attach", Vector3d::Zero(), "m, in the parent's frame");
+  v.vb.mount = rotationFromEulerVgc(r.vec3("mount_deg", Vector3d::Zero(), "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
+  readLock(r, v.vb);
+  readCoordinates(r, v);
+  return v;
+}
+
+// The file indices of the virtual bodies, parent before child; fails at a cycle or an unknown parent.
+std::vector<int> sortParentFirst(const std::string& file, const std::vector<VirtualBodyIn>& vin, const std::map<std::string, int>& vindex) {
   std::vector<int> order, visit_state(vin.size(), 0);  // 0 new, 1 on the current chain, 2 done
   std::function<void(int, std::vector<int>&)> visit = [&](int k, std::vector<int>& chain) {
     if (visit_state[k] == 2) return;
@@ -317,239 +327,255 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     std::vector<int> chain;
     visit(k, chain);
   }
-  std::map<std::string, int> vnew;  // name → sorted index
-  std::vector<int> vfile;           // sorted index → file index
-  for (int k : order) {
-    vnew[vin[k].vb.name] = static_cast<int>(m.vbodies.size());
+  return order;
+}
+
+// [[virtual_body]]: read, then sorted parent before child into m.vbodies and out.initial.vbodies.
+// Returns the Readers of the sorted virtual bodies.
+std::vector<Reader> readVirtualBodies(const Reader& top, const std::string& file, LoadedModel& out) {
+  std::vector<VirtualBodyIn> vin;
+  std::map<std::string, int> vindex;  // name → file index
+  const auto vtables = top.tables("virtual_body");
+  if (vtables.empty()) top.missing("virtual_body", "at least one [[virtual_body]]");
+  for (std::size_t k = 0; k < vtables.size(); ++k) {
+    VirtualBodyIn v = readVirtualBody(file, *vtables[k], k);
+    if (vindex.count(v.vb.name))
+      Reader(file, *vtables[k], v.path, kVirtualBodyKeys)
+          .fail("name", "a name no other virtual body has", inQuotes(v.vb.name) + ", already virtual_body[" + std::to_string(vindex[v.vb.name]) + "]");
+    vindex[v.vb.name] = static_cast<int>(k);
+    vin.push_back(std::move(v));
+  }
+  Model& m = out.model;
+  std::vector<Reader> readers;
+  for (int k : sortParentFirst(file, vin, vindex)) {
     VirtualBody vb = vin[k].vb;
-    vb.parent = vin[k].parent == "ground" ? -1 : vnew.at(vin[k].parent);
+    vb.parent = vin[k].parent == "ground" ? -1 : m.findVirtualBody(vin[k].parent);
     m.vbodies.push_back(vb);
     out.initial.vbodies.push_back(vin[k].init);
-    vfile.push_back(k);
+    readers.emplace_back(file, *vin[k].table, vin[k].path, kVirtualBodyKeys);
   }
-  auto vbReader = [&](int sorted) { return Reader(file, *vin[vfile[sorted]].table, vin[vfile[sorted]].path, kVirtualBodyKeys); };
+  return readers;
+}
 
-  // [[body]]
-  std::vector<const toml::table*> btab;
-  std::map<std::string, int> bindex;
-  const auto btables = top.tables("body");
-  for (std::size_t k = 0; k < btables.size(); ++k) {
-    const std::string path = "body[" + std::to_string(k) + "]";
-    Reader r(file, *btables[k], path, kBodyKeys);
-    RealBody b;
-    b.name = r.name();
-    if (bindex.count(b.name))
-      r.fail("name", "a name no other body has", inQuotes(b.name) + ", already body[" + std::to_string(bindex[b.name]) + "]");
-    const std::string vb = r.string("virtual_body", std::nullopt, "the name of a [[virtual_body]]");
-    auto it = vnew.find(vb);
-    if (it == vnew.end()) {
-      const auto known = namesOf(vnew);
-      r.fail("virtual_body", "the name of a [[virtual_body]] (" + join(known, ", ", true) + ")", inQuotes(vb) + didYouMean(vb, known));
-    }
-    b.vbody = it->second;
-    const VgcType vtype = m.vbodies[b.vbody].type;
-    b.mass = r.positive("mass", std::nullopt, "kg");
-    b.com = r.vec3("com", Vector3d::Zero(), "m, in the virtual body's frame");
-    b.inertia = readSymmetric(r, "inertia", "kg m^2", MatrixRule::PositiveDefiniteInertia);
-    b.added_mass = readSymmetric(r, "added_mass", "kg", MatrixRule::SemiDefinite);
-    b.added_inertia = readSymmetric(r, "added_inertia", "kg m^2", MatrixRule::SemiDefinite);
-    if (r.has("appears_at")) b.appears_at = r.name("appears_at");
-    b.appear_offset = r.vec3("appear_offset", Vector3d::Zero(), "m, global, from the body it appears at");
-    if (r.has("appear_offset") && b.appears_at.empty()) r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
-    readBodyAero(file, r, b, m);  // [body.aero]; it excludes drag_area and center_of_pressure
-    if (r.has("drag_area") || r.has("center_of_pressure")) {
-      BodyDrag d;
-      d.name = b.name;
-      d.vbody = b.vbody;
-      d.drag_area = r.nonNegative("drag_area", std::nullopt, "m^2, C_D times reference area");
-      d.point = b.com + r.vec3("center_of_pressure", Vector3d::Zero(), "m, from the body's CoM, body axes");
-      m.drags.push_back(d);
-    }
-    BodyInitial bi;
-    if (r.has("position")) {
-      bi.given = true;
-      bi.position = r.vec3("position", std::nullopt, "m, global");
-      bi.velocity = r.vec3("velocity", default_velocity, "m/s, global");
-    }
-    for (const char* key : {"velocity", "attitude_deg", "body_rate_deg"})
-      if (r.has(key) && !bi.given) r.fail(key, std::string(key) + " only together with position", std::string(key) + " without position");
-    if (vtype == VgcType::Cable)
-      for (const char* key : {"attitude_deg", "body_rate_deg"})
-        if (r.has(key))
-          r.fail(key, "no " + std::string(key) + " on a body riding a cable VGC (its attitude and rate follow from the line)",
-                 std::string(key) + " on a body of cable virtual body " + inQuotes(vb));
-    if (vtype == VgcType::Cartesian && r.has("body_rate_deg"))
-      r.fail("body_rate_deg", "no body_rate_deg on a body riding a cartesian VGC (it only translates: its rate is its parent's)",
-             "body_rate_deg on a body of cartesian virtual body " + inQuotes(vb));
-    if (r.has("attitude_deg")) {
-      bi.has_attitude = true;
-      bi.attitude = rotationFromEulerVgc(r.vec3("attitude_deg", std::nullopt, "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
-    }
-    if (r.has("body_rate_deg")) {
-      bi.has_rate = true;
-      bi.body_rate = r.vec3("body_rate_deg", std::nullopt, "deg/s, body axes") * kDeg;
-    }
-    bindex[b.name] = static_cast<int>(k);
-    m.bodies.push_back(b);
-    out.initial.bodies.push_back(bi);
-    btab.push_back(btables[k]);
+// A [[body]]'s initial state: position, velocity, attitude_deg, body_rate_deg.
+BodyInitial readBodyInitial(const Reader& r, VgcType vtype, const std::string& vb, const Vector3d& default_velocity) {
+  BodyInitial bi;
+  if (r.has("position")) {
+    bi.given = true;
+    bi.position = r.vec3("position", std::nullopt, "m, global");
+    bi.velocity = r.vec3("velocity", default_velocity, "m/s, global");
   }
+  for (const char* key : {"velocity", "attitude_deg", "body_rate_deg"})
+    if (r.has(key) && !bi.given) r.fail(key, std::string(key) + " only together with position", std::string(key) + " without position");
+  if (vtype == VgcType::Cable)
+    for (const char* key : {"attitude_deg", "body_rate_deg"})
+      if (r.has(key))
+        r.fail(key, "no " + std::string(key) + " on a body riding a cable VGC (its attitude and rate follow from the line)",
+               std::string(key) + " on a body of cable virtual body " + inQuotes(vb));
+  if (vtype == VgcType::Cartesian && r.has("body_rate_deg"))
+    r.fail("body_rate_deg", "no body_rate_deg on a body riding a cartesian VGC (it only translates: its rate is its parent's)",
+           "body_rate_deg on a body of cartesian virtual body " + inQuotes(vb));
+  if (r.has("attitude_deg")) {
+    bi.has_attitude = true;
+    bi.attitude = rotationFromEulerVgc(r.vec3("attitude_deg", std::nullopt, "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
+  }
+  if (r.has("body_rate_deg")) {
+    bi.has_rate = true;
+    bi.body_rate = r.vec3("body_rate_deg", std::nullopt, "deg/s, body axes") * kDeg;
+  }
+  return bi;
+}
 
-  // An endpoint: { body = "name", point = [..] } (point from the body's CoM, body axes) or { ground = [..] }.
-  auto readEndpoint = [&](const Reader& r, const std::string& key) -> Endpoint {
-    const std::string expected = "a table { body = \"name\", point = [x, y, z] } or { ground = [x, y, z] }";
-    const toml::table* t = r.table(key, expected);
-    if (!t) r.missing(key, expected);
-    Reader e(file, *t, r.full(key), kEndpointKeys);
-    Endpoint ep;
-    if (e.has("ground")) {
-      if (e.has("body")) e.fail("body", "either body or ground, not both", "both");
-      if (e.has("point")) e.fail("point", "no point with ground (ground = [x, y, z] is the point)", "both");
-      ep.vbody = -1;
-      ep.point = e.vec3("ground", std::nullopt, "m, global");
-      return ep;
-    }
-    const auto known = namesOf(bindex);
-    const std::string expected_body = "the name of a [[body]] (" + join(known, ", ", true) + ")";
-    if (!e.has("body")) e.missing("body", expected_body + ", or ground = [x, y, z]");
-    const std::string bn = e.string("body", std::nullopt, expected_body);
-    auto it = bindex.find(bn);
-    if (it == bindex.end()) e.fail("body", expected_body, inQuotes(bn) + didYouMean(bn, known));
-    const RealBody& b = m.bodies[it->second];
-    ep.vbody = b.vbody;
-    ep.point = b.com + e.vec3("point", Vector3d::Zero(), "m, from the body's CoM, body axes");
+// [[body]] k, with its drag or [body.aero], into m and out.initial.
+void readBody(const Reader& r, const std::string& file, const Vector3d& default_velocity, LoadedModel& out) {
+  Model& m = out.model;
+  RealBody b;
+  b.name = r.name();
+  if (const int j = m.findBody(b.name); j >= 0) r.fail("name", "a name no other body has", inQuotes(b.name) + ", already body[" + std::to_string(j) + "]");
+  const std::string vb = r.string("virtual_body", std::nullopt, "the name of a [[virtual_body]]");
+  b.vbody = m.findVirtualBody(vb);
+  if (b.vbody < 0) {
+    std::vector<std::string> known;
+    for (const VirtualBody& v : m.vbodies) known.push_back(v.name);
+    std::sort(known.begin(), known.end());
+    r.fail("virtual_body", "the name of a [[virtual_body]] (" + join(known, ", ", true) + ")", inQuotes(vb) + didYouMean(vb, known));
+  }
+  b.mass = r.positive("mass", std::nullopt, "kg");
+  b.com = r.vec3("com", Vector3d::Zero(), "m, in the virtual body's frame");
+  b.inertia = readSymmetric(r, "inertia", "kg m^2", MatrixRule::PositiveDefiniteInertia);
+  b.added_mass = readSymmetric(r, "added_mass", "kg", MatrixRule::SemiDefinite);
+  b.added_inertia = readSymmetric(r, "added_inertia", "kg m^2", MatrixRule::SemiDefinite);
+  if (r.has("appears_at")) b.appears_at = r.name("appears_at");
+  b.appear_offset = r.vec3("appear_offset", Vector3d::Zero(), "m, global, from the body it appears at");
+  if (r.has("appear_offset") && b.appears_at.empty()) r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
+  readBodyAero(file, r, b, m);  // [body.aero]; it excludes drag_area and center_of_pressure
+  if (r.has("drag_area") || r.has("center_of_pressure")) {
+    BodyDrag d;
+    d.name = b.name;
+    d.vbody = b.vbody;
+    d.drag_area = r.nonNegative("drag_area", std::nullopt, "m^2, C_D times reference area");
+    d.point = b.com + r.vec3("center_of_pressure", Vector3d::Zero(), "m, from the body's CoM, body axes");
+    m.drags.push_back(d);
+  }
+  out.initial.bodies.push_back(readBodyInitial(r, m.vbodies[b.vbody].type, vb, default_velocity));
+  m.bodies.push_back(b);
+}
+
+// The [[body]] names and indices, for the sections that name bodies.
+std::map<std::string, int> bodyIndex(const Model& m) {
+  std::map<std::string, int> out;
+  for (std::size_t k = 0; k < m.bodies.size(); ++k) out[m.bodies[k].name] = static_cast<int>(k);
+  return out;
+}
+
+// An endpoint: { body = "name", point = [..] } (point from the body's CoM, body axes) or { ground = [..] }.
+Endpoint readEndpoint(const Reader& r, const std::string& file, const std::string& key, const Model& m) {
+  const std::string expected = "a table { body = \"name\", point = [x, y, z] } or { ground = [x, y, z] }";
+  const toml::table* t = r.table(key, expected);
+  if (!t) r.missing(key, expected);
+  Reader e(file, *t, r.full(key), kEndpointKeys);
+  Endpoint ep;
+  if (e.has("ground")) {
+    if (e.has("body")) e.fail("body", "either body or ground, not both", "both");
+    if (e.has("point")) e.fail("point", "no point with ground (ground = [x, y, z] is the point)", "both");
+    ep.vbody = -1;
+    ep.point = e.vec3("ground", std::nullopt, "m, global");
     return ep;
-  };
+  }
+  const auto known = namesOf(bodyIndex(m));
+  const std::string expected_body = "the name of a [[body]] (" + join(known, ", ", true) + ")";
+  if (!e.has("body")) e.missing("body", expected_body + ", or ground = [x, y, z]");
+  const std::string bn = e.string("body", std::nullopt, expected_body);
+  const int b = m.findBody(bn);
+  if (b < 0) e.fail("body", expected_body, inQuotes(bn) + didYouMean(bn, known));
+  ep.vbody = m.bodies[b].vbody;
+  ep.point = m.bodies[b].com + e.vec3("point", Vector3d::Zero(), "m, from the body's CoM, body axes");
+  return ep;
+}
 
-  // [[line]]
+// [[line]] k: its elasticity, and either along (a cable VGC, Eq. 18; finalize checks it) or from/to.
+Line readLine(const Reader& r, const std::string& file, const Model& m, const std::vector<Line>& lines) {
+  Line l;
+  l.name = r.name();
+  for (std::size_t j = 0; j < lines.size(); ++j)
+    if (lines[j].name == l.name) r.fail("name", "a name no other line has", inQuotes(l.name) + ", already line[" + std::to_string(j) + "]");
+  l.damping = r.nonNegative("damping", 0.0, "N s/m");
+  l.length = r.nonNegative("length", std::nullopt, "m");
+  l.tension_only = r.boolean("tension_only", true);
+  readLineElasticity(file, r, l);
+  if (!r.has("along")) {
+    l.a = readEndpoint(r, file, "from", m);
+    l.b = readEndpoint(r, file, "to", m);
+    if (l.a.vbody == -1 && l.b.vbody == -1) r.fail("to", "at least one end on a body", "both ends on the ground");
+    return l;
+  }
+  if (r.has("from") || r.has("to")) r.fail("along", "either along or from/to, not both", "both");
+  const std::string vb = r.string("along", std::nullopt, "the name of a cable [[virtual_body]]");
+  l.cable_vbody = m.findVirtualBody(vb);
+  if (l.cable_vbody < 0) {
+    std::vector<std::string> cables;
+    for (const auto& vbd : m.vbodies)
+      if (vbd.type == VgcType::Cable) cables.push_back(vbd.name);
+    r.fail("along", "the name of a virtual body of type \"cable\" (" + join(cables, ", ", true) + ")",
+           inQuotes(vb) + ", which is not a virtual body" + didYouMean(vb, cables));
+  }
+  return l;
+}
+
+// [[load]] k.
+AppliedLoad readLoad(const Reader& r, const Model& m) {
+  AppliedLoad ld;
+  ld.name = r.name();
+  for (std::size_t j = 0; j < m.loads.size(); ++j)
+    if (m.loads[j].name == ld.name) r.fail("name", "a name no other load has", inQuotes(ld.name) + ", already load[" + std::to_string(j) + "]");
+  const std::string bn = r.string("body", std::nullopt, "the name of a [[body]]");
+  const int b = m.findBody(bn);
+  if (b < 0) {
+    const auto known = namesOf(bodyIndex(m));
+    r.fail("body", "the name of a [[body]] (" + join(known, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, known));
+  }
+  ld.vbody = m.bodies[b].vbody;
+  ld.point = m.bodies[b].com + r.vec3("point", Vector3d::Zero(), "m, from the body's CoM, body axes");
+  ld.force = r.vec3("force", Vector3d::Zero(), "N");
+  ld.torque = r.vec3("torque", Vector3d::Zero(), "N m");
+  ld.body_frame = r.choice("frame", "global", {"global", "body"}) == "body";
+  return ld;
+}
+
+// [[body]], [[line]] and [[load]].
+void readBodiesLinesLoads(const Reader& top, const std::string& file, const Vector3d& default_velocity, LoadedModel& out) {
+  const auto btables = top.tables("body");
+  for (std::size_t k = 0; k < btables.size(); ++k)
+    readBody(Reader(file, *btables[k], "body[" + std::to_string(k) + "]", kBodyKeys), file, default_velocity, out);
+  Model& m = out.model;
   const auto ltables = top.tables("line");
-  std::map<std::string, int> lindex;
-  std::vector<int> line_along(m.vbodies.size(), -1);  // per sorted virtual body: the line along it
-  for (std::size_t k = 0; k < ltables.size(); ++k) {
-    Reader r(file, *ltables[k], "line[" + std::to_string(k) + "]", kLineKeys);
-    Line l;
-    l.name = r.name();
-    if (lindex.count(l.name))
-      r.fail("name", "a name no other line has", inQuotes(l.name) + ", already line[" + std::to_string(lindex[l.name]) + "]");
-    l.damping = r.nonNegative("damping", 0.0, "N s/m");
-    l.length = r.nonNegative("length", std::nullopt, "m");
-    l.tension_only = r.boolean("tension_only", true);
-    readLineElasticity(file, r, l);
-    if (r.has("along")) {
-      if (r.has("from") || r.has("to")) r.fail("along", "either along or from/to, not both", "both");
-      const std::string vb = r.string("along", std::nullopt, "the name of a cable [[virtual_body]]");
-      std::vector<std::string> cables;
-      for (const auto& vbd : m.vbodies)
-        if (vbd.type == VgcType::Cable) cables.push_back(vbd.name);
-      const std::string expected = "the name of a virtual body of type \"cable\" (" + join(cables, ", ", true) + ")";
-      auto it = vnew.find(vb);
-      if (it == vnew.end()) r.fail("along", expected, inQuotes(vb) + ", which is not a virtual body" + didYouMean(vb, cables));
-      const VirtualBody& cv = m.vbodies[it->second];
-      if (cv.type != VgcType::Cable) r.fail("along", expected, inQuotes(vb) + ", of type " + inQuotes(vgcTypeName(cv.type)));
-      if (cv.locked[1]) r.fail("along", "a cable virtual body whose d is free", inQuotes(vb) + ", whose d is locked");
-      if (line_along[it->second] >= 0)
-        r.fail("along", "a cable virtual body that carries no other line",
-               inQuotes(vb) + ", already carrying line[" + std::to_string(line_along[it->second]) + "]");
-      line_along[it->second] = static_cast<int>(k);
-      l.cable_vbody = it->second;
-    } else {
-      l.a = readEndpoint(r, "from");
-      l.b = readEndpoint(r, "to");
-      if (l.a.vbody == -1 && l.b.vbody == -1) r.fail("to", "at least one end on a body", "both ends on the ground");
-    }
-    lindex[l.name] = static_cast<int>(k);
-    m.lines.push_back(l);
-  }
-
-  // [[load]]
+  for (std::size_t k = 0; k < ltables.size(); ++k)
+    m.lines.push_back(readLine(Reader(file, *ltables[k], "line[" + std::to_string(k) + "]", kLineKeys), file, m, m.lines));
   const auto dtables = top.tables("load");
-  std::map<std::string, int> dindex;
-  for (std::size_t k = 0; k < dtables.size(); ++k) {
-    Reader r(file, *dtables[k], "load[" + std::to_string(k) + "]", kLoadKeys);
-    AppliedLoad ld;
-    ld.name = r.name();
-    if (dindex.count(ld.name))
-      r.fail("name", "a name no other load has", inQuotes(ld.name) + ", already load[" + std::to_string(dindex[ld.name]) + "]");
-    const std::string bn = r.string("body", std::nullopt, "the name of a [[body]]");
-    auto it = bindex.find(bn);
-    if (it == bindex.end()) {
-      const auto known = namesOf(bindex);
-      r.fail("body", "the name of a [[body]] (" + join(known, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, known));
-    }
-    const RealBody& b = m.bodies[it->second];
-    ld.vbody = b.vbody;
-    ld.point = b.com + r.vec3("point", Vector3d::Zero(), "m, from the body's CoM, body axes");
-    ld.force = r.vec3("force", Vector3d::Zero(), "N");
-    ld.torque = r.vec3("torque", Vector3d::Zero(), "N m");
-    ld.body_frame = r.choice("frame", "global", {"global", "body"}) == "body";
-    dindex[ld.name] = static_cast<int>(k);
-    m.loads.push_back(ld);
-  }
+  for (std::size_t k = 0; k < dtables.size(); ++k) m.loads.push_back(readLoad(Reader(file, *dtables[k], "load[" + std::to_string(k) + "]", kLoadKeys), m));
+}
 
+// A free coordinate with no mass beyond it has no inertia: λ would be singular.
+void checkMassBeyondFreeCoordinates(const Model& m, const std::vector<Reader>& vbody_readers) {
+  const int n = m.numVirtualBodies();
+  std::vector<bool> carries(n, false);
+  for (const RealBody& b : m.bodies) carries[b.vbody] = true;
+  for (int i = n - 1; i >= 0; --i)
+    if (carries[i] && m.vbodies[i].parent >= 0) carries[m.vbodies[i].parent] = true;
+  for (int i = 0; i < n; ++i) {
+    const auto& lk = m.vbodies[i].locked;
+    if (!carries[i] && !(lk[0] && lk[1] && lk[2]))
+      vbody_readers[i].failTable("a virtual body that carries mass (a [[body]] on it or on a virtual body beneath it)",
+                                 "none on " + inQuotes(m.vbodies[i].name) + " or beneath it");
+  }
+}
+
+// The initial state away from the coordinate singularities (the rule of the runtime check,
+// findCoordinateSingularity), located at q or, if the state came from the bodies, at mount_deg.
+void checkInitialSingularity(const Model& m, const State& st, const std::vector<Reader>& vbody_readers) {
+  const auto s = findCoordinateSingularity(m, st.q);
+  if (!s) return;
+  const VirtualBody& vb = m.vbodies[s->vbody];
+  const Reader& r = vbody_readers[s->vbody];
+  const std::string comp = vgcComponentNames(vb.type)[static_cast<std::size_t>(s->component)];
+  const std::string expected = "an initial state away from the " + std::string(vgcTypeName(vb.type)) + " VGC's coordinate singularity (|cos " + comp +
+                               "| >= " + num(kSingularCos) + "; aim mount_deg away from it)";
+  const std::string found = comp + " = " + num(st.q[3 * s->vbody + s->component] / kDeg) + " deg";
+  if (r.has("q"))
+    r.failAt(r.elementRegion("q", static_cast<std::size_t>(s->component)), r.full("q") + "[" + std::to_string(s->component) + "]", expected, found);
+  r.fail("mount_deg", expected, found);
+}
+
+}  // namespace
+
+LoadedModel loadModelTable(const toml::table& root, const std::string& text, const std::string& name) {
+  LoadedModel out;
+  out.path = name;
+  out.text = text;
+  const std::string& file = out.path;
+  Reader top(file, root, "", kTopKeys);
+  if (top.has("stage"))
+    top.fail("stage", "no [[stage]] in a single-stage model (load it with loadStagedModelFile: ppsim run does)", "[[stage]] tables");
+  readSimulation(top, file, out.settings);
+  Model& m = out.model;
+  readEnvironment(top, file, out.settings.end_time, m);
+  Vector3d default_velocity = Vector3d::Zero();
+  if (const toml::table* t = top.table("initial", "a table [initial]"))
+    default_velocity = Reader(file, *t, "initial", kInitialKeys).vec3("velocity", default_velocity, "m/s, global");
+  const std::vector<Reader> vbody_readers = readVirtualBodies(top, file, out);
+  readBodiesLinesLoads(top, file, default_velocity, out);
+  const std::map<std::string, int> bindex = bodyIndex(m);
   readContacts(file, top, bindex, m);
-  // [[parachute]]
   readParachutes(top, file, m, bindex);
   readEvents(top, file, m);
-
-  // A free coordinate with no mass beyond it has no inertia: λ would be singular.
-  {
-    const int n = m.numVirtualBodies();
-    std::vector<bool> carries(n, false);
-    for (const RealBody& b : m.bodies) carries[b.vbody] = true;
-    for (int i = n - 1; i >= 0; --i)
-      if (carries[i] && m.vbodies[i].parent >= 0) carries[m.vbodies[i].parent] = true;
-    for (int i = 0; i < n; ++i) {
-      const auto& lk = m.vbodies[i].locked;
-      if (!carries[i] && !(lk[0] && lk[1] && lk[2]))
-        vbReader(i).failTable("a virtual body that carries mass (a [[body]] on it or on a virtual body beneath it)",
-                              "none on " + inQuotes(m.vbodies[i].name) + " or beneath it");
-    }
-  }
-
+  checkMassBeyondFreeCoordinates(m, vbody_readers);
   try {
     m.finalize();
-  } catch (const std::invalid_argument& e) {  // the checks above should have caught it first
-    throw ConfigError(file + ": " + e.what());
-  }
-  try {
     out.initial_state = makeInitialState(m, out.initial);
-  } catch (const InitialStateError& e) {
-    if (e.body < 0) {  // only "has no initial state" is reported without a body
-      const VirtualBody& vb = m.vbodies[e.vbody];
-      vbReader(e.vbody).failTable("an initial state for virtual body " + inQuotes(vb.name) +
-                                      ": q, or a position for a [[body]] riding on it",
-                                  "neither");
-    }
-    const Reader r(file, *btab[e.body], "body[" + std::to_string(e.body) + "]", kBodyKeys);
-    const std::string what = e.what();
-    // Point at the key the core's message is about.
-    const char* key = what.find("attitude") != std::string::npos ? "attitude_deg"
-                      : what.find("velocity") != std::string::npos && r.has("velocity") ? "velocity"
-                                                                                         : "position";
-    const VirtualBody& vb = m.vbodies[e.vbody];
-    r.fail(key, "an initial state that virtual body " + inQuotes(vb.name) + " (" + vgcTypeName(vb.type) + " VGC) can take", what);
+  } catch (const ModelError& e) {
+    throwLocated(e, top, file);
   }
-  // The same test as checkCoordinateSingularities, located in the file.
-  for (int i = 0; i < m.numVirtualBodies(); ++i) {
-    const VirtualBody& vb = m.vbodies[i];
-    int c = -1;
-    if (vb.type == VgcType::Euler && !vb.locked[2]) c = 2;
-    if (vb.type == VgcType::Cable && !vb.locked[0] && !vb.locked[2]) c = 0;
-    if (c < 0 || std::abs(std::cos(out.initial_state.q[3 * i + c])) >= kSingularCos) continue;
-    const Reader r = vbReader(i);
-    const std::string comp = vgcComponentNames(vb.type)[static_cast<std::size_t>(c)];
-    const std::string expected = "an initial state away from the " + std::string(vgcTypeName(vb.type)) +
-                                 " VGC's coordinate singularity (|cos " + comp + "| >= " + num(kSingularCos) +
-                                 "; aim mount_deg away from it)";
-    const std::string found = comp + " = " + num(out.initial_state.q[3 * i + c] / kDeg) + " deg";
-    if (r.has("q")) r.failAt(r.elementRegion("q", static_cast<std::size_t>(c)), r.full("q") + "[" + std::to_string(c) + "]", expected, found);
-    r.fail("mount_deg", expected, found);
-  }
-  try {
-    checkCoordinateSingularities(m, out.initial_state);
-  } catch (const SimulationError& e) {  // the loop above should have caught it first
-    throw ConfigError(file + ": the initial state is singular: " + e.what());
-  }
+  checkInitialSingularity(m, out.initial_state, vbody_readers);
   // [[deployment]]: after the initial state (its default start_length is the cable's initial d).
   readDeployments(top, file, out);
   return out;

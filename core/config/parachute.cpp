@@ -43,115 +43,104 @@ CoefficientTable readTable(const Reader& r, const std::string& key) {
   return t;
 }
 
+// Size, coefficient tables, drag area and damping.
+void readAerodynamics(const Reader& r, Parachute& p) {
+  p.nominal_diameter = r.positive("nominal_diameter", std::nullopt, "m");
+  p.projected_diameter = r.positive("projected_diameter", 2.0 / 3.0 * p.nominal_diameter, "m");
+  p.reference_area = r.positive("reference_area", M_PI / 4.0 * p.nominal_diameter * p.nominal_diameter, "m^2");
+  p.axial = readTable(r, "axial_coefficient");
+  p.normal = readTable(r, "normal_coefficient");
+  p.moment = readTable(r, "moment_coefficient");
+  for (const char* key : {"normal_coefficient", "moment_coefficient"})
+    if (r.has(key) && p.axial.empty())
+      r.fail(key, std::string(key) + " only together with axial_coefficient", std::string(key) + " without axial_coefficient");
+  if (r.has("drag_area") && r.has("drag_coefficient")) r.fail("drag_coefficient", "either drag_area or drag_coefficient, not both", "both");
+  if (r.has("drag_area")) {
+    p.drag_area = r.positive("drag_area", std::nullopt, "m^2, C_D S of the full canopy");
+  } else if (r.has("drag_coefficient")) {
+    p.drag_area = r.positive("drag_coefficient", std::nullopt, "1, C_D on reference_area") * p.reference_area;
+  } else if (!p.axial.empty()) {
+    p.drag_area = p.axial.at(0.0) * p.reference_area;
+    if (!(p.drag_area > 0.0))
+      r.fail("axial_coefficient", "C_A(0) > 0 (C_A(0) times reference_area is the full drag area when drag_area is absent)",
+             "C_A(0) = " + num(p.axial.at(0.0)));
+  } else {
+    r.missing("drag_area", "drag_area or drag_coefficient (or an axial_coefficient table)");
+  }
+  p.cmq = r.number("cmq", 0.0, "a number [1/rad]");
+  p.added_mass_axial = r.nonNegative("added_mass_axial", 0.0, "1, times rho V");
+  p.added_mass_normal = r.nonNegative("added_mass_normal", 0.0, "1, times rho V");
+}
+
+// [[parachute.reef]]: the stages' order and their areas against the full canopy are finalizeParachutes' checks.
+void readReef(const Reader& r, const std::string& file, Parachute& p) {
+  const auto rtables = r.tables("reef");
+  for (std::size_t i = 0; i < rtables.size(); ++i) {
+    Reader s(file, *rtables[i], r.full("reef") + "[" + std::to_string(i) + "]", kReefKeys);
+    ReefStage st;
+    st.drag_area = s.positive("drag_area", std::nullopt, "m^2");
+    st.disreef_time = s.positive("disreef_time", std::nullopt, "s after inflation start");
+    if (s.has("fill_time") && s.has("fill_constant")) s.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
+    st.fill_time = s.has("fill_time") ? s.positive("fill_time", std::nullopt, "s") : 0.0;
+    st.fill_constant = s.has("fill_constant") ? s.positive("fill_constant", std::nullopt, "1, t_f = n D0 / v") : 0.0;
+    p.reef.push_back(st);
+  }
+}
+
+// The initial phase and, for a packed canopy, its filling and reefing.
+void readInflation(const Reader& r, const std::string& file, Parachute& p) {
+  const std::string phase = r.choice("initial_phase", "packed", {"packed", "inflated"});
+  if (phase == "inflated") {
+    p.initial_phase = CanopyPhase::Inflated;
+    for (const char* key : {"inflation_start", "start_drag_area", "fill_time", "fill_constant", "fill_exponent", "overshoot", "overshoot_decay", "reef"})
+      if (r.has(key))
+        r.fail(key, std::string(key) + " only with initial_phase = \"packed\" (an inflated canopy does not fill)",
+               std::string(key) + " with initial_phase = \"inflated\"");
+    return;
+  }
+  if (r.has("inflation_start")) p.inflation_start = r.nonNegative("inflation_start", std::nullopt, "s");
+  p.start_drag_area = r.nonNegative("start_drag_area", 0.0, "m^2");  // below drag_area: finalizeParachutes
+  if (r.has("fill_time") && r.has("fill_constant")) r.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
+  if (r.has("fill_time")) {
+    p.fill_time = r.positive("fill_time", std::nullopt, "s");
+  } else if (r.has("fill_constant")) {
+    p.fill_constant = r.positive("fill_constant", std::nullopt, "1, t_f = n D0 / v");
+  } else {
+    r.missing("fill_time", "fill_time or fill_constant for a canopy that starts packed");
+  }
+  p.fill_exponent = r.number("fill_exponent", 1.0, "a number >= 1");  // >= 1: finalizeParachutes
+  p.overshoot = r.nonNegative("overshoot", 0.0, "1, of the filling's drag-area increase");
+  if (p.overshoot > 0.0) {
+    p.overshoot_decay = r.positive("overshoot_decay", std::nullopt, "s");
+  } else if (r.has("overshoot_decay")) {
+    r.fail("overshoot_decay", "overshoot_decay only with overshoot > 0", "overshoot_decay without an overshoot");
+  }
+  readReef(r, file, p);
+}
+
 }  // namespace
 
 void readParachutes(const Reader& top, const std::string& file, Model& m, const std::map<std::string, int>& bindex) {
   const auto ptables = top.tables("parachute");
-  std::map<std::string, int> pindex, on_body;  // parachute name → index; body index → parachute
+  std::map<std::string, int> pindex;  // parachute name → index
   for (std::size_t k = 0; k < ptables.size(); ++k) {
-    const std::string path = "parachute[" + std::to_string(k) + "]";
-    Reader r(file, *ptables[k], path, kParachuteKeys);
+    Reader r(file, *ptables[k], "parachute[" + std::to_string(k) + "]", kParachuteKeys);
     Parachute p;
     p.name = r.name();
     if (pindex.count(p.name))
       r.fail("name", "a name no other parachute has", inQuotes(p.name) + ", already parachute[" + std::to_string(pindex[p.name]) + "]");
-    const std::string bn = r.string("body", std::nullopt, "the name of a [[body]]");
+    const std::string bn = r.string("body", std::nullopt, "the name of a [[body]]");  // one canopy per body: finalizeParachutes
     const auto it = bindex.find(bn);
     if (it == bindex.end()) {
       const auto known = namesOf(bindex);
       r.fail("body", "the name of a [[body]] (" + join(known, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, known));
     }
-    if (on_body.count(bn))
-      r.fail("body", "a body that is no other parachute's canopy", inQuotes(bn) + ", already the canopy of parachute[" +
-                                                                      std::to_string(on_body[bn]) + "]");
     p.body = it->second;
-    const RealBody& b = m.bodies[static_cast<std::size_t>(p.body)];
-    p.axis = r.vec3("axis", Vector3d::UnitY(), "body axes, from the riser attachment to the canopy");
-    if (!(p.axis.norm() > 0.0)) r.fail("axis", "a non-zero vector", "the zero vector");
-    p.center_of_pressure = b.com + r.vec3("center_of_pressure", Vector3d::Zero(), "m, from the body's CoM, body axes");
-
-    // Size, coefficients and damping.
-    p.nominal_diameter = r.positive("nominal_diameter", std::nullopt, "m");
-    p.projected_diameter = r.positive("projected_diameter", 2.0 / 3.0 * p.nominal_diameter, "m");
-    p.reference_area = r.positive("reference_area", M_PI / 4.0 * p.nominal_diameter * p.nominal_diameter, "m^2");
-    p.axial = readTable(r, "axial_coefficient");
-    p.normal = readTable(r, "normal_coefficient");
-    p.moment = readTable(r, "moment_coefficient");
-    for (const char* key : {"normal_coefficient", "moment_coefficient"})
-      if (r.has(key) && p.axial.empty())
-        r.fail(key, std::string(key) + " only together with axial_coefficient", std::string(key) + " without axial_coefficient");
-    if (r.has("drag_area") && r.has("drag_coefficient")) r.fail("drag_coefficient", "either drag_area or drag_coefficient, not both", "both");
-    if (r.has("drag_area")) {
-      p.drag_area = r.positive("drag_area", std::nullopt, "m^2, C_D S of the full canopy");
-    } else if (r.has("drag_coefficient")) {
-      p.drag_area = r.positive("drag_coefficient", std::nullopt, "1, C_D on reference_area") * p.reference_area;
-    } else if (!p.axial.empty()) {
-      p.drag_area = p.axial.at(0.0) * p.reference_area;
-      if (!(p.drag_area > 0.0))
-        r.fail("axial_coefficient", "C_A(0) > 0 (C_A(0) times reference_area is the full drag area when drag_area is absent)",
-               "C_A(0) = " + num(p.axial.at(0.0)));
-    } else {
-      r.missing("drag_area", "drag_area or drag_coefficient (or an axial_coefficient table)");
-    }
-    p.cmq = r.number("cmq", 0.0, "a number [1/rad]");
-    p.added_mass_axial = r.nonNegative("added_mass_axial", 0.0, "1, times rho V");
-    p.added_mass_normal = r.nonNegative("added_mass_normal", 0.0, "1, times rho V");
-
-    // Inflation.
-    const std::string phase = r.choice("initial_phase", "packed", {"packed", "inflated"});
-    if (phase == "inflated") {
-      p.initial_phase = CanopyPhase::Inflated;
-      for (const char* key : {"inflation_start", "start_drag_area", "fill_time", "fill_constant", "fill_exponent", "overshoot",
-                              "overshoot_decay", "reef"})
-        if (r.has(key))
-          r.fail(key, std::string(key) + " only with initial_phase = \"packed\" (an inflated canopy does not fill)",
-                 std::string(key) + " with initial_phase = \"inflated\"");
-    } else {
-      if (r.has("inflation_start")) p.inflation_start = r.nonNegative("inflation_start", std::nullopt, "s");
-      p.start_drag_area = r.nonNegative("start_drag_area", 0.0, "m^2");
-      if (r.has("fill_time") && r.has("fill_constant")) r.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
-      if (r.has("fill_time")) {
-        p.fill_time = r.positive("fill_time", std::nullopt, "s");
-      } else if (r.has("fill_constant")) {
-        p.fill_constant = r.positive("fill_constant", std::nullopt, "1, t_f = n D0 / v");
-      } else {
-        r.missing("fill_time", "fill_time or fill_constant for a canopy that starts packed");
-      }
-      const double j = r.number("fill_exponent", 1.0, "a number >= 1");
-      if (!(j >= 1.0)) r.fail("fill_exponent", "a number >= 1 (a finite rate of the apparent mass at the start)", num(j));
-      p.fill_exponent = j;
-      p.overshoot = r.nonNegative("overshoot", 0.0, "1, of the filling's drag-area increase");
-      if (p.overshoot > 0.0) {
-        p.overshoot_decay = r.positive("overshoot_decay", std::nullopt, "s");
-      } else if (r.has("overshoot_decay")) {
-        r.fail("overshoot_decay", "overshoot_decay only with overshoot > 0", "overshoot_decay without an overshoot");
-      }
-      const auto rtables = r.tables("reef");
-      double prev_area = p.start_drag_area, prev_time = 0.0;
-      for (std::size_t i = 0; i < rtables.size(); ++i) {
-        Reader s(file, *rtables[i], r.full("reef") + "[" + std::to_string(i) + "]", kReefKeys);
-        ReefStage st;
-        st.drag_area = s.positive("drag_area", std::nullopt, "m^2");
-        if (!(st.drag_area > prev_area))
-          s.fail("drag_area", "a drag area above " + std::string(i ? "the previous stage's " : "start_drag_area = ") + num(prev_area) + " m^2",
-                 num(st.drag_area));
-        if (!(st.drag_area < p.drag_area))
-          s.fail("drag_area", "a drag area below the full canopy's " + num(p.drag_area) + " m^2", num(st.drag_area));
-        st.disreef_time = s.positive("disreef_time", std::nullopt, "s after inflation start");
-        if (!(st.disreef_time > prev_time))
-          s.fail("disreef_time", "a time after the previous stage's disreef_time = " + num(prev_time) + " s", num(st.disreef_time));
-        if (s.has("fill_time") && s.has("fill_constant")) s.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
-        st.fill_time = s.has("fill_time") ? s.positive("fill_time", std::nullopt, "s") : 0.0;
-        st.fill_constant = s.has("fill_constant") ? s.positive("fill_constant", std::nullopt, "1, t_f = n D0 / v") : 0.0;
-        prev_area = st.drag_area;
-        prev_time = st.disreef_time;
-        p.reef.push_back(st);
-      }
-      if (!(p.start_drag_area < p.drag_area))
-        r.fail("start_drag_area", "a drag area below the full canopy's " + num(p.drag_area) + " m^2", num(p.start_drag_area));
-    }
+    p.axis = r.vec3("axis", Vector3d::UnitY(), "body axes, from the riser attachment to the canopy");  // non-zero: finalizeParachutes
+    p.center_of_pressure = m.bodies[static_cast<std::size_t>(p.body)].com + r.vec3("center_of_pressure", Vector3d::Zero(), "m, from the body's CoM, body axes");
+    readAerodynamics(r, p);
+    readInflation(r, file, p);
     pindex[p.name] = static_cast<int>(k);
-    on_body[bn] = static_cast<int>(k);
     m.parachutes.push_back(p);
   }
 }

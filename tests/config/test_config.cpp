@@ -19,6 +19,8 @@
 #include "core/stages.hpp"
 #include "core/data.hpp"
 #include "core/errors.hpp"
+#include "core/dynamics.hpp"
+#include "core/initial.hpp"
 #include "core/kinematics.hpp"
 #include "core/simulator.hpp"
 #include "tests/support/compare.hpp"
@@ -237,6 +239,9 @@ const std::vector<BadCase>& badCases() {
       {"singular_attitude", "[[virtual_body]]", "virtual_body[1].mount_deg",
        "an initial state away from the euler VGC's coordinate singularity (|cos theta| >= 0.001; aim mount_deg away",
        "theta = 90 deg", "[[virtual_body]]\nmount_deg = [0.0, 0.0, 90.0]"},
+      {"cable_singular_gamma_locked", "90.0", "virtual_body[1].q[0]",
+       "an initial state away from the cable VGC's coordinate singularity (|cos gamma| >= 0.001; aim mount_deg away", "gamma = 90 deg",
+       "q = [30.0, 5.0, 0.0]"},
       // Parachutes.
       {"parachute_unknown_body", "\"canopee\"", "parachute[0].body", "the name of a [[body]] (\"canopy\", \"payload\")",
        "\"canopee\" (did you mean 'canopy'?)", "body = \"canopy\""},
@@ -608,6 +613,149 @@ TEST(Config, MessagesOnlySuggestCloseNames) {
   EXPECT_THAT([&] { (void)loadModelString(text, "m"); },
               ThrowsMessage<ConfigError>(AllOf(HasSubstr("m:" + std::to_string(line) + ":1: line[0].zzz: expected one of the keys"),
                                                ::testing::Not(HasSubstr("did you mean")))));
+}
+
+// Model errors: the core (Model::finalize, makeInitialState) names the part, its index and the config key;
+// the loader points at that key in the file. Text and positions are computed from the strings below.
+struct Located {
+  long line;
+  long column;
+};
+// The line and column (1-based) where `what` first occurs in `text`.
+Located locate(const std::string& text, const std::string& what) {
+  const std::size_t at = text.find(what);
+  EXPECT_NE(at, std::string::npos) << what;
+  const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
+  const std::size_t bol = text.rfind('\n', at);
+  return {line, static_cast<long>(at - (bol == std::string::npos ? 0 : bol + 1)) + 1};
+}
+
+// kMinimal with a second, cable virtual body carrying a canopy on a riser line along it.
+std::string withRiser(const std::string& riser_extra, const std::string& line_along) {
+  return std::string(kMinimal) + R"(
+[[virtual_body]]
+name = "riser"
+parent = "payload"
+type = "cable"
+)" + riser_extra + R"(
+
+[[body]]
+name = "canopy"
+virtual_body = "riser"
+mass = 1.0
+
+[[line]]
+name = "riser"
+along = ")" + line_along + R"("
+stiffness = 1000.0
+length = 5.0
+)";
+}
+
+TEST(ModelErrors, FinalizeNamesThePartIndexAndKey) {
+  LoadedModel lm = loadModelString(withRiser("q = [0.0, 5.0, 0.0]", "riser"), "riser");
+  Model m = lm.model;
+  m.lines[1].cable_vbody = m.findVirtualBody("payload");  // a cartesian VGC
+  try {
+    m.finalize();
+    FAIL() << "finalize accepted a line along a cartesian VGC";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.part, ModelError::Part::Line);
+    EXPECT_EQ(e.index, 1);
+    EXPECT_EQ(e.name, "riser");
+    EXPECT_EQ(e.key, "along");
+    EXPECT_EQ(e.element, -1);
+    EXPECT_EQ(e.found, "\"payload\", of type \"cartesian\"");
+    EXPECT_THAT(e.what(), HasSubstr("line[1] 'riser': along: expected the name of a virtual body of type \"cable\" (\"riser\")"));
+  }
+}
+
+TEST(ModelErrors, AFinalizeCheckIsLocatedAtItsKeyLineAndColumn) {
+  // The loader no longer checks that `along` names a cable VGC: Model::finalize does, and the loader
+  // points at the value of line[1].along.
+  const std::string text = withRiser("q = [0.0, 5.0, 0.0]", "payload");
+  const Located at = locate(text, "\"payload\"\nstiffness");
+  EXPECT_THAT([&] { (void)loadModelString(text, "m.toml"); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr("m.toml:" + std::to_string(at.line) + ":" + std::to_string(at.column) +
+                                                         ": line[1].along: expected the name of a virtual body of type \"cable\""),
+                                               HasSubstr(", found \"payload\", of type \"cartesian\""))));
+}
+
+TEST(ModelErrors, AFinalizeCheckInANestedTableIsLocatedThere) {
+  // finalizeParachutes' reef order, at parachute[0].reef[1].drag_area.
+  const std::string text = std::string(kMinimal) + R"(
+[[parachute]]
+name = "main"
+body = "payload"
+nominal_diameter = 5.0
+drag_area = 20.0
+fill_time = 1.0
+reef = [ { drag_area = 8.0, disreef_time = 1.0 }, { drag_area = 6.0, disreef_time = 2.0 } ]
+)";
+  const Located at = locate(text, "6.0, disreef");
+  EXPECT_THAT([&] { (void)loadModelString(text, "p.toml"); },
+              ThrowsMessage<ConfigError>(HasSubstr("p.toml:" + std::to_string(at.line) + ":" + std::to_string(at.column) +
+                                                   ": parachute[0].reef[1].drag_area: expected a drag area above the previous stage's 8 m^2, found 6")));
+}
+
+TEST(ModelErrors, MakeInitialStateNamesTheBodyAndKey) {
+  const LoadedModel lm = loadModelString(kMinimal, "minimal");
+  InitialConditions ic = lm.initial;
+  ic.bodies[0].has_attitude = true;
+  ic.bodies[0].attitude = Eigen::AngleAxisd(0.3, Vector3d::UnitZ()).toRotationMatrix();
+  try {
+    (void)makeInitialState(lm.model, ic);
+    FAIL() << "a cartesian VGC took an attitude";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.part, ModelError::Part::Body);
+    EXPECT_EQ(e.index, 0);
+    EXPECT_EQ(e.key, "attitude_deg");
+    EXPECT_EQ(e.expected, "an initial state that virtual body \"payload\" (cartesian VGC) can take");
+    EXPECT_THAT(e.found, HasSubstr("its attitude is fixed by a cartesian VGC"));
+  }
+}
+
+// The singularity rule (KANE.md, Table 2): a cable VGC's theta column of H^Ω is (0, sin γ, cos γ), the
+// line's own direction at cos γ = 0, whether or not gamma is locked; only a locked theta removes it.
+// The loader once also required gamma free and let a locked gamma at 90 deg through to the runtime check.
+TEST(CoordinateSingularity, CableRuleIsThetaFreeAtCosGammaZeroEvenWithGammaLocked) {
+  const LoadedModel lm = loadModelString(withRiser("q = [0.0, 5.0, 0.0]", "riser"), "riser");
+  Model m = lm.model;
+  const int riser = m.findVirtualBody("riser");
+  Eigen::VectorXd q = lm.initial_state.q;
+  EXPECT_FALSE(findCoordinateSingularity(m, q).has_value());
+  q[3 * riser] = M_PI / 2;
+  for (const bool lock_gamma : {false, true}) {
+    m.vbodies[riser].locked = {lock_gamma, false, false};
+    const auto s = findCoordinateSingularity(m, q);
+    ASSERT_TRUE(s.has_value()) << "gamma locked: " << lock_gamma;
+    EXPECT_EQ(s->vbody, riser);
+    EXPECT_EQ(s->component, 0);  // named by gamma, the coordinate at its singular value
+    State st = lm.initial_state;
+    st.q = q;
+    EXPECT_THROW(checkCoordinateSingularities(m, st), SimulationError);  // the runtime check: the same rule
+  }
+  m.vbodies[riser].locked = {false, false, true};  // theta locked: no column to lose
+  EXPECT_FALSE(findCoordinateSingularity(m, q).has_value());
+  // Just outside the limit |cos gamma| < kSingularCos.
+  m.vbodies[riser].locked = {true, false, false};
+  q[3 * riser] = std::acos(2.0 * kSingularCos);
+  EXPECT_FALSE(findCoordinateSingularity(m, q).has_value());
+}
+
+TEST(CoordinateSingularity, EulerRuleIsThetaFreeAtCosThetaZero) {
+  Model m;
+  VirtualBody vb;
+  vb.name = "tumble";
+  vb.type = VgcType::Euler;
+  m.vbodies.push_back(vb);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(3);
+  q[2] = -M_PI / 2;
+  const auto s = findCoordinateSingularity(m, q);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_EQ(s->component, 2);
+  m.vbodies[0].locked = {false, false, true};
+  EXPECT_FALSE(findCoordinateSingularity(m, q).has_value());
 }
 
 TEST(Config, MissingFileIsAConfigError) {
