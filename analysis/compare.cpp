@@ -103,8 +103,8 @@ TestData parseTestCsv(const std::string& text, const std::string& path) {
       continue;
     }
     if (fields.size() != col_of.size())
-      fail(path, lineno, 1, "row", std::to_string(col_of.size()) + " comma-separated fields (as the header on line " +
-                                       std::to_string(header_line) + ")",
+      fail(path, lineno, 1, "row",
+           std::to_string(col_of.size()) + " comma-separated fields (as the header on line " + std::to_string(header_line) + ")",
            std::to_string(fields.size()));
     TestValue v;
     v.line = lineno;
@@ -322,21 +322,28 @@ void writeComparison(const std::string& study_path, const Comparison& c, const s
     h5::writeStrings(g.id(), kComparisonQuantity, quantity);
     h5::writeStrings(g.id(), kComparisonDropId, drop);
     h5::writeDoubles(g.id(), kComparisonN, {R}, n.data(), "1");
-    for (const auto& [name, data] :
-         {std::pair<const char*, const std::vector<double>*>{kComparisonTestValue, &tv}, {kComparisonMean, &mean},
-          {kComparisonStd, &sd}, {kComparisonLo3Sigma, &lo3}, {kComparisonHi3Sigma, &hi3}, {kComparisonQuantileLo, &qlo},
-          {kComparisonQuantileHi, &qhi}, {kComparisonMin, &mn}, {kComparisonMax, &mx}})
+    for (const auto& [name, data] : {std::pair<const char*, const std::vector<double>*>{kComparisonTestValue, &tv},
+                                     {kComparisonMean, &mean},
+                                     {kComparisonStd, &sd},
+                                     {kComparisonLo3Sigma, &lo3},
+                                     {kComparisonHi3Sigma, &hi3},
+                                     {kComparisonQuantileLo, &qlo},
+                                     {kComparisonQuantileHi, &qhi},
+                                     {kComparisonMin, &mn},
+                                     {kComparisonMax, &mx}})
       h5::writeDoubles(g.id(), name, {R}, data->data(), "s");
     h5::writeDoubles(g.id(), kComparisonZ, {R}, z.data(), "1");
     h5::writeDoubles(g.id(), kComparisonPercentile, {R}, pct.data(), "%");
     for (const auto& [name, data] : {std::pair<const char*, const std::vector<std::uint8_t>*>{kComparisonInside3Sigma, &in3},
-                                     {kComparisonInsideQuantiles, &inq}, {kComparisonInsideMinMax, &inm}}) {
+                                     {kComparisonInsideQuantiles, &inq},
+                                     {kComparisonInsideMinMax, &inm}}) {
       h5::createTable(g.id(), name, h5::Type::U8, R, 0, "1");
       h5::writeRows(g.id(), name, h5::Type::U8, 0, R, data->data());
     }
     if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("HDF5: cannot flush " + partial);
   }
-  if (std::rename(partial.c_str(), study_path.c_str()) != 0) throw std::runtime_error("cannot rename " + partial + " to " + study_path);
+  if (std::rename(partial.c_str(), study_path.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + partial + " to " + study_path);
   guard.done = true;
 }
 

@@ -186,7 +186,8 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
     h5::writeDoubles(g.id(), kSummaryN, {T}, n.data(), "1");
     h5::writeDoubles(g.id(), kSummaryMean, vec ? std::vector<hsize_t>{T, comps} : std::vector<hsize_t>{T}, mean.data(), unit);
     h5::writeDoubles(g.id(), kSummaryStd, vec ? std::vector<hsize_t>{T, comps} : std::vector<hsize_t>{T}, sd.data(), unit);
-    h5::writeDoubles(g.id(), kSummaryQuantiles, vec ? std::vector<hsize_t>{T, comps, L} : std::vector<hsize_t>{T, L}, q.data(), unit);
+    h5::writeDoubles(g.id(), kSummaryQuantiles, vec ? std::vector<hsize_t>{T, comps, L} : std::vector<hsize_t>{T, L}, q.data(),
+                     unit);
     ++st.envelope_signals;
   }
   st.envelope_runs = K;

@@ -43,9 +43,12 @@ void readColumns(hid_t f, const std::string& names_path, const std::string& valu
 
 std::string StudyQuantity::label() const {
   switch (kind) {
-    case QuantityKind::KeyTime: return name;
-    case QuantityKind::Phase: return "phase:" + name;
-    case QuantityKind::Output: return "output:" + name;
+    case QuantityKind::KeyTime:
+      return name;
+    case QuantityKind::Phase:
+      return "phase:" + name;
+    case QuantityKind::Output:
+      return "output:" + name;
   }
   return name;
 }
@@ -74,8 +77,10 @@ StudyView readStudyView(const std::string& path) {
     complete = stringAttribute(meta.id(), kMetaComplete);
   }
   if (!h5::exists(f, kStatistics) || complete == kFalse)
-    throw ConfigError(path + ": expected a complete study, found one without /statistics (it was interrupted or is still running); "
-                             "finish it with the same `ppsim mc ... --out " + path + " --resume` first");
+    throw ConfigError(path +
+                      ": expected a complete study, found one without /statistics (it was interrupted or is still running); "
+                      "finish it with the same `ppsim mc ... --out " +
+                      path + " --resume` first");
   const std::vector<std::uint8_t> status = h5::readU8(f, kStatusCode);
   sv.info.runs = status.size();
   sv.info.ok = static_cast<std::size_t>(std::count(status.begin(), status.end(), static_cast<std::uint8_t>(RunCode::Ok)));

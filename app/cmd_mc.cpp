@@ -76,9 +76,10 @@ int mcCommand(const McArgs& a) {
   if (!ppsim::mpi::available() && ppsim::mpi::launcherSize() > 1) {
     // Every rank would run the whole study into the same file.
     if (ppsim::mpi::launcherRank() != 0) return 0;  // rank 0 reports it, and its exit code ends the job
-    throw ConfigError("ppsim mc: expected one process (this ppsim is built without MPI), found an MPI launcher with " +
-                      std::to_string(ppsim::mpi::launcherSize()) +
-                      " ranks; build with -DPPSIM_WITH_MPI=ON (Debian: libopenmpi-dev), or use --shard k/N for separate processes");
+    throw ConfigError(
+        "ppsim mc: expected one process (this ppsim is built without MPI), found an MPI launcher with " +
+        std::to_string(ppsim::mpi::launcherSize()) +
+        " ranks; build with -DPPSIM_WITH_MPI=ON (Debian: libopenmpi-dev), or use --shard k/N for separate processes");
   }
   ppsim::mpi::Session session;
   if (ppsim::mpi::worldRank() == 0) return mcStudy(a, a.quiet);
@@ -126,12 +127,13 @@ int mcStudy(const McArgs& a, bool quiet) {
   if (rep.rank > 0) return rep.exit_code;
   if (!quiet) {
     if (opt.shards > 0)
-      std::printf("ppsim mc %s: shard %zu/%zu, %zu of the %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s",
-                  a.out.c_str(), opt.shard, opt.shards, rep.shard_runs, rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed,
-                  rep.wall_time);
+      std::printf(
+          "ppsim mc %s: shard %zu/%zu, %zu of the %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s",
+          a.out.c_str(), opt.shard, opt.shards, rep.shard_runs, rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed,
+          rep.wall_time);
     else
-      std::printf("ppsim mc %s: %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s", a.out.c_str(), rep.runs,
-                  rep.ran, rep.already_done, rep.ok, rep.failed, rep.wall_time);
+      std::printf("ppsim mc %s: %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s", a.out.c_str(),
+                  rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed, rep.wall_time);
     if (rep.ran > 0 && rep.wall_time > 0) std::printf(" (%.2f runs/s)", static_cast<double>(rep.ran) / rep.wall_time);
     std::printf("\n  time in runs %.2f s (summed over threads), in the writer %.2f s (one at a time: batches, statistics)\n",
                 rep.run_seconds, rep.writer_seconds);
@@ -156,7 +158,8 @@ int mcStudy(const McArgs& a, bool quiet) {
     }
   }
   if (rep.interrupted) {
-    std::fprintf(stderr, "ppsim mc: stopped by signal %d after %zu of %zu runs; every finished run is in %s. Finish it with --resume.\n",
+    std::fprintf(stderr,
+                 "ppsim mc: stopped by signal %d after %zu of %zu runs; every finished run is in %s. Finish it with --resume.\n",
                  rep.signal, rep.ok + rep.failed, rep.runs, a.out.c_str());
     return 128 + rep.signal;
   }
@@ -172,7 +175,8 @@ Command addMcCommand(CLI::App& app) {
   CLI::App* mcc = app.add_subcommand("mc", "Run a Monte Carlo dispersion study and write it to one HDF5 file");
   mcc->add_option("config", mc->config, "Model file (TOML; keys in docs/config.md)")->required()->check(CLI::ExistingFile);
   mcc->add_option("--dispersions", mc->disp, "Dispersion file (TOML; docs/dispersions.md)")->required()->check(CLI::ExistingFile);
-  mcc->add_option("--runs", mc->runs, "Number of runs N (run 0 is the nominal one unless [sampling] nominal_run = false)")->required();
+  mcc->add_option("--runs", mc->runs, "Number of runs N (run 0 is the nominal one unless [sampling] nominal_run = false)")
+      ->required();
   mcc->add_option("--seed", mc->seed, "Master seed: run i's numbers come from (seed, i) alone")->required();
   mcc->add_option("--out", mc->out, "The study's HDF5 file (layout in docs/output.md)")->required();
   mcc->add_option("--threads", mc->threads, "OpenMP threads (default: one per core); results do not depend on it");
@@ -182,9 +186,11 @@ Command addMcCommand(CLI::App& app) {
   mcc->add_option("--trajectory-rate", mc->rate, "Sample rate of kept trajectories [Hz] (default: the model's output rate)");
   mcc->add_option("--target-se", mc->target_se, "Print the runs needed for this standard error of each mean key time [s]");
   mcc->add_option("--wall-limit", mc->wall_limit, "Wall-time limit per run [s]: a slower run is recorded as failed");
-  mcc->add_option("--progress-seconds", mc->progress_seconds, "Seconds between progress lines when stderr is not a terminal (default 5)");
-  mcc->add_option("--batch-seconds", mc->batch_seconds,
-                  "Finished runs are flushed to the file at least this often [s] (default 1): a kill loses at most that much work");
+  mcc->add_option("--progress-seconds", mc->progress_seconds,
+                  "Seconds between progress lines when stderr is not a terminal (default 5)");
+  mcc->add_option(
+      "--batch-seconds", mc->batch_seconds,
+      "Finished runs are flushed to the file at least this often [s] (default 1): a kill loses at most that much work");
   mcc->add_option("--shard", mc->shard,
                   "Run only shard k of N (1 <= k <= N): the runs i with i mod N = k-1, into a file of their own; "
                   "`ppsim merge` joins the shards");

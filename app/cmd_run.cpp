@@ -63,7 +63,8 @@ void printRunSummary(const StagedModel& sm, const LoadedModel& lm, const RunOutc
         return ev.size() == 1 ? ev[0] : std::string(last ? "last of " : "first of ") + joinEvents(ev);
       };
       if (std::isfinite(d))
-        std::printf("  %-24s %12.6f   %s -> %s\n", p.name.c_str(), d, side(p.start, p.start_last).c_str(), side(p.end, p.end_last).c_str());
+        std::printf("  %-24s %12.6f   %s -> %s\n", p.name.c_str(), d, side(p.start, p.start_last).c_str(),
+                    side(p.end, p.end_last).c_str());
       else
         std::printf("  %-24s %12s\n", p.name.c_str(), "not reached");
     }
@@ -117,16 +118,18 @@ int runCommand(const std::string& config, const std::string& out_h5, const std::
 
 // `ppsim run CONFIG --dispersions DISP --seed S --mc-run i`: run i of a study, alone. Its inputs, key times
 // and outputs (printed to 17 digits) equal the study's row.
-int replayCommand(const std::string& config, const std::string& disp, std::uint64_t seed, long run, long runs,
-                  double wall_limit, const std::string& out_h5, const std::string& out_csv, bool quiet) {
+int replayCommand(const std::string& config, const std::string& disp, std::uint64_t seed, long run, long runs, double wall_limit,
+                  const std::string& out_h5, const std::string& out_csv, bool quiet) {
   if (run < 0) throw ConfigError("--mc-run: expected a run index >= 0, found " + std::to_string(run));
   const auto i = static_cast<std::size_t>(run);
   // The definition only needs the number of runs where the rows depend on it (lhs).
   const StudyDefinition def = makeStudy(config, disp, seed, runs > 0 ? static_cast<std::size_t>(runs) : i + 1);
   if (def.spec.method == SamplingMethod::LatinHypercube && runs <= 0)
-    throw ConfigError("--runs: expected the study's number of runs with --mc-run (Latin hypercube rows depend on it), found none");
+    throw ConfigError(
+        "--runs: expected the study's number of runs with --mc-run (Latin hypercube rows depend on it), found none");
   if (i >= def.runs)
-    throw ConfigError("--mc-run: expected a run of the study (0 to " + std::to_string(def.runs - 1) + "), found " + std::to_string(i));
+    throw ConfigError("--mc-run: expected a run of the study (0 to " + std::to_string(def.runs - 1) + "), found " +
+                      std::to_string(i));
   const std::vector<double> values = drawRunInputs(def, i);
   RunOptions ro;
   ro.wall_limit = wall_limit;
@@ -142,8 +145,8 @@ int replayCommand(const std::string& config, const std::string& disp, std::uint6
   if (!r.ok) std::cerr << "ppsim run: " << config << ", run " << i << ": the run failed: " << r.reason << "\n";
   if (!quiet) {
     std::printf("ppsim run %s, run %zu of the study (%s, seed %llu, %s%s): %s\n", config.c_str(), i, disp.c_str(),
-                static_cast<unsigned long long>(seed), samplingMethodName(def.spec.method), def.isNominal(i) ? ", the nominal run" : "",
-                rec.status.c_str());
+                static_cast<unsigned long long>(seed), samplingMethodName(def.spec.method),
+                def.isNominal(i) ? ", the nominal run" : "", rec.status.c_str());
     std::printf("  inputs\n");
     for (std::size_t j = 0; j < values.size(); ++j)
       std::printf("    %-40s %.17g %s\n", def.spec.parameters[j].name.c_str(), values[j], def.spec.parameters[j].unit.c_str());
@@ -186,7 +189,8 @@ Command addRunCommand(CLI::App& app) {
   run->add_option("--csv", a->out_csv, "Write the trajectory to this CSV file (columns in docs/output.md)");
   run->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");
   CLI::Option* run_disp =
-      run->add_option("--dispersions", a->disp, "With --mc-run: the study's dispersion file (docs/dispersions.md)")->check(CLI::ExistingFile);
+      run->add_option("--dispersions", a->disp, "With --mc-run: the study's dispersion file (docs/dispersions.md)")
+          ->check(CLI::ExistingFile);
   CLI::Option* run_seed = run->add_option("--seed", a->seed, "With --mc-run: the study's master seed");
   CLI::Option* run_i =
       run->add_option("--mc-run", a->mc_run, "Replay run i of the study alone (its key times and outputs equal the study's row)");
@@ -200,7 +204,8 @@ Command addRunCommand(CLI::App& app) {
       "Exit codes: 0 done, 1 the simulation failed (output still written, marked failed), 2 bad input.");
   return {run, [a, run_i]() {
             if (a->mc_run >= 0 || run_i->count() > 0)
-              return replayCommand(a->config, a->disp, a->seed, a->mc_run, a->runs, a->wall_limit, a->out_h5, a->out_csv, a->quiet);
+              return replayCommand(a->config, a->disp, a->seed, a->mc_run, a->runs, a->wall_limit, a->out_h5, a->out_csv,
+                                   a->quiet);
             return runCommand(a->config, a->out_h5, a->out_csv, a->quiet);
           }};
 }

@@ -16,8 +16,10 @@ namespace ppsim {
 
 const char* deploymentThrustName(DeploymentThrust t) {
   switch (t) {
-    case DeploymentThrust::Bag: return "bag";
-    case DeploymentThrust::Parent: return "parent";
+    case DeploymentThrust::Bag:
+      return "bag";
+    case DeploymentThrust::Parent:
+      return "parent";
   }
   return "?";
 }
@@ -139,9 +141,12 @@ void checkDeploymentLinks(const Model& model, const Deployment& dp, int k) {
   const int nb = static_cast<int>(model.bodies.size());
   const VirtualBody& cable = model.vbodies[static_cast<std::size_t>(dp.vbody)];
   if (dp.parent != -1) {
-    if (dp.parent < 0 || dp.parent >= nb) fail("parent", "a body of the model or the ground", "index " + std::to_string(dp.parent));
+    if (dp.parent < 0 || dp.parent >= nb)
+      fail("parent", "a body of the model or the ground", "index " + std::to_string(dp.parent));
     const auto& anc = model.ancestors[static_cast<std::size_t>(dp.vbody)];
-    const auto above = [&](const RealBody& b) { return b.vbody != dp.vbody && std::find(anc.begin(), anc.end(), b.vbody) != anc.end(); };
+    const auto above = [&](const RealBody& b) {
+      return b.vbody != dp.vbody && std::find(anc.begin(), anc.end(), b.vbody) != anc.end();
+    };
     const RealBody& par = model.bodies[static_cast<std::size_t>(dp.parent)];
     if (!above(par)) {
       std::string names = quoted("ground");
@@ -152,14 +157,19 @@ void checkDeploymentLinks(const Model& model, const Deployment& dp, int k) {
     }
   }
   if (dp.inflate == -1) return;
-  const std::string expected = "the name of the [[parachute]] whose canopy is the bag " + quoted(model.bodies[static_cast<std::size_t>(dp.bag)].name);
-  if (dp.inflate < 0 || dp.inflate >= static_cast<int>(model.parachutes.size())) fail("inflate", expected, "index " + std::to_string(dp.inflate));
+  const std::string expected =
+      "the name of the [[parachute]] whose canopy is the bag " + quoted(model.bodies[static_cast<std::size_t>(dp.bag)].name);
+  if (dp.inflate < 0 || dp.inflate >= static_cast<int>(model.parachutes.size()))
+    fail("inflate", expected, "index " + std::to_string(dp.inflate));
   const Parachute& pc = model.parachutes[static_cast<std::size_t>(dp.inflate)];
-  if (pc.body != dp.bag) fail("inflate", expected, quoted(pc.name) + ", the canopy of " + quoted(model.bodies[static_cast<std::size_t>(pc.body)].name));
+  if (pc.body != dp.bag)
+    fail("inflate", expected,
+         quoted(pc.name) + ", the canopy of " + quoted(model.bodies[static_cast<std::size_t>(pc.body)].name));
   if (pc.initial_phase != CanopyPhase::Packed || std::isfinite(pc.inflation_start))
     fail("inflate", "a parachute that starts packed and has no inflation_start (the deployment starts its inflation)",
-         quoted(pc.name) + (pc.initial_phase != CanopyPhase::Packed ? ", which starts inflated"
-                                                                    : ", with inflation_start = " + describeNumber(pc.inflation_start) + " s"));
+         quoted(pc.name) + (pc.initial_phase != CanopyPhase::Packed
+                                ? ", which starts inflated"
+                                : ", with inflation_start = " + describeNumber(pc.inflation_start) + " s"));
 }
 
 }  // namespace
@@ -175,21 +185,29 @@ void finalizeDeployments(Model& model) {
     const RealBody& bag = model.bodies[static_cast<std::size_t>(dp.bag)];
     for (int j = 0; j < k; ++j)
       if (model.deployments[static_cast<std::size_t>(j)].bag == dp.bag)
-        fail("bag", "a bag no other deployment has", quoted(bag.name) + ", already the bag of deployment[" + std::to_string(j) + "]");
+        fail("bag", "a bag no other deployment has",
+             quoted(bag.name) + ", already the bag of deployment[" + std::to_string(j) + "]");
     dp.vbody = bag.vbody;
     const VirtualBody& cable = model.vbodies[static_cast<std::size_t>(dp.vbody)];
     if (cable.type != VgcType::Cable)
       fail("bag", "a body riding a cable virtual body (its d is the pay-out coordinate)",
            quoted(bag.name) + ", on the " + vgcTypeName(cable.type) + " virtual body " + quoted(cable.name));
-    if (cable.locked[1]) fail("bag", "a body riding a cable virtual body whose d is free", quoted(bag.name) + ", on " + quoted(cable.name) + " whose d is locked");
-    for (const auto& [key, v] : {std::pair<const char*, double>{"start_length", dp.start_length}, {"line_length", dp.line_length},
-                                 {"canopy_length", dp.canopy_length}, {"mass_per_length", dp.mass_per_length}, {"resistance", dp.resistance}})
+    if (cable.locked[1])
+      fail("bag", "a body riding a cable virtual body whose d is free",
+           quoted(bag.name) + ", on " + quoted(cable.name) + " whose d is locked");
+    for (const auto& [key, v] : {std::pair<const char*, double>{"start_length", dp.start_length},
+                                 {"line_length", dp.line_length},
+                                 {"canopy_length", dp.canopy_length},
+                                 {"mass_per_length", dp.mass_per_length},
+                                 {"resistance", dp.resistance}})
       if (!std::isfinite(v) || v < 0.0) fail(key, "a finite number >= 0", describeNumber(v));
     if (!(dp.line_length > 0.0)) fail("line_length", "a positive number [m]", describeNumber(dp.line_length));
     if (!(dp.mass_per_length > 0.0)) fail("mass_per_length", "a positive number [kg/m]", describeNumber(dp.mass_per_length));
     const double paid = dp.mass_per_length * dp.fullLength();
     if (!(bag.mass > paid))
-      fail("mass_per_length", "a mass per length whose m̄ (line_length + canopy_length) stays below the bag's mass of " + describeNumber(bag.mass) + " kg",
+      fail("mass_per_length",
+           "a mass per length whose m̄ (line_length + canopy_length) stays below the bag's mass of " + describeNumber(bag.mass) +
+               " kg",
            describeNumber(dp.mass_per_length) + " kg/m, which pays out " + describeNumber(paid) + " kg");
     checkDeploymentLinks(model, dp, k);
     if (const int l = model.cable_line_of[static_cast<std::size_t>(dp.vbody)]; l >= 0) {
@@ -198,7 +216,8 @@ void finalizeDeployments(Model& model) {
       if (std::abs(line.length - full) > 1e-9 * std::max(1.0, full))
         fail("line_length",
              "a pay-out that ends where line[" + std::to_string(l) + "] (" + quoted(line.name) +
-                 ") along the same cable stretches: start_length + line_length + canopy_length = its length " + describeNumber(line.length) + " m",
+                 ") along the same cable stretches: start_length + line_length + canopy_length = its length " +
+                 describeNumber(line.length) + " m",
              describeNumber(full) + " m");
     }
   }

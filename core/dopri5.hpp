@@ -24,7 +24,7 @@ struct Dopri5Options {
   double h_init = 0.0;   // [s] first step; 0 → Hairer's starting-step algorithm (one extra evaluation)
   double h_min = 1e-12;  // [s] a step size below this is a failure (SimulationError)
   double h_max = std::numeric_limits<double>::infinity();  // [s] (the step that lands on t_max: to round-off)
-  long max_steps = 10'000'000;  // accepted + rejected attempts over the integrator's life
+  long max_steps = 10'000'000;                             // accepted + rejected attempts over the integrator's life
   // Step-size controller (dopri5.f defaults): h_new = h·clamp(safety·err^(−0.2+0.75β)·err_old^β,
   // fac_min, fac_max), with fac_max = 1 on the step right after a rejection. β = 0 is the plain
   // I-controller; β = 0.04 is Hairer's PI stabilisation.
@@ -84,7 +84,7 @@ class Dopri5 final : public Integrator {
   double lastStepStart() const override { return t_old_; }  // [s]
   double lastStepEnd() const override { return t_new_; }    // [s]
   std::optional<double> lastErrorNorm() const override { return has_step_ ? std::optional<double>(err_last_) : std::nullopt; }
-  double nextStepSize() const { return h_; }       // [s] the controller's proposal (before h_max, t_max)
+  double nextStepSize() const { return h_; }  // [s] the controller's proposal (before h_max, t_max)
   long acceptedSteps() const override { return accepted_; }
   long rejectedSteps() const override { return rejected_; }
   long evaluations() const { return evaluations_; }  // calls of f.derivative

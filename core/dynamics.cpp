@@ -241,8 +241,8 @@ void computeMassMatrixAndBias_Reference(const Model& model, Data& data) {
       const Matrix3d Jr = J + R * data.body.added_inertia[b] * R.transpose();
       const Matrix3d Sc = skew(rc);
       const Vector3d etaP = k.eta[i] - Sc * k.sigma[i] + w.cross(w.cross(rc));
-      const Vector3d fIn = -Mt * etaP;                              // Eq. (7) at q̈ = 0
-      const Vector3d mIn = -Jr * k.sigma[i] - w.cross(J * w);       // Eq. (8) at q̈ = 0
+      const Vector3d fIn = -Mt * etaP;                         // Eq. (7) at q̈ = 0
+      const Vector3d mIn = -Jr * k.sigma[i] - w.cross(J * w);  // Eq. (8) at q̈ = 0
       for (int ja : anc) {
         const Matrix3d aj = pd.alpha[i].middleCols<3>(3 * ja) - Sc * pd.beta[i].middleCols<3>(3 * ja);
         const Matrix3d bj = pd.beta[i].middleCols<3>(3 * ja);
@@ -261,7 +261,7 @@ void computeMassMatrixAndBias_Reference(const Model& model, Data& data) {
     const Vector6d& W = data.forces.wrench[i];
     for (int ja : anc)
       dy.mu.segment<3>(3 * ja) += pd.alpha[i].middleCols<3>(3 * ja).transpose() * W.tail<3>() +
-                                   pd.beta[i].middleCols<3>(3 * ja).transpose() * W.head<3>();
+                                  pd.beta[i].middleCols<3>(3 * ja).transpose() * W.head<3>();
   }
   for (int i = 0; i < model.numVirtualBodies(); ++i)
     for (int c = 0; c < 3; ++c)
@@ -311,8 +311,7 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     }
     Matrix3d D;  // Table 7.1 pass 2: D_i = S_iᵀ U_i
     for (int c = 0; c < 3; ++c)
-      for (int r = c; r < 3; ++r)
-        D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(U.col(c).segment<3>(half[r]));
+      for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(U.col(c).segment<3>(half[r]));
     double scale = 0.0;
     for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
     for (int c = 0; c < 3; ++c)
@@ -343,8 +342,7 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
       // Iaa = [[0, 0], [0, C − Bᵀ A⁻¹ B]] for Ia = [[A, B], [Bᵀ, C]].
       Iaa.leftCols<3>().setZero();
       Iaa.topRightCorner<3, 3>().setZero();
-      for (int j = 3; j < 6; ++j)
-        Iaa.col(j).tail<3>().noalias() = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
+      for (int j = 3; j < 6; ++j) Iaa.col(j).tail<3>().noalias() = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
     } else {
       for (int j = 0; j < 6; ++j) Iaa.col(j).noalias() = Ia.col(j) - K * U.row(j).transpose();
     }
@@ -372,7 +370,8 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
 }
 
 void checkCoordinateSingularities(const Model& model, const State& state) {
-  if (const auto s = findCoordinateSingularity(model, state.q)) throwCoordinateSingularity(model, s->vbody, s->component, state.t);
+  if (const auto s = findCoordinateSingularity(model, state.q))
+    throwCoordinateSingularity(model, s->vbody, s->component, state.t);
 }
 
 void evaluate(const Model& model, Data& data, const State& state, Solver solver) {

@@ -23,7 +23,12 @@ class ModelError : public std::invalid_argument {
   ModelError(Part part_, int index_, const std::string& name_, std::string key_, std::string expected_, std::string found_,
              int element_ = -1)
       : std::invalid_argument(describe(part_, index_, name_, key_, element_) + ": expected " + expected_ + ", found " + found_),
-        part(part_), index(index_), name(name_), key(std::move(key_)), element(element_), expected(std::move(expected_)),
+        part(part_),
+        index(index_),
+        name(name_),
+        key(std::move(key_)),
+        element(element_),
+        expected(std::move(expected_)),
         found(std::move(found_)) {}
 
   Part part;
@@ -36,15 +41,24 @@ class ModelError : public std::invalid_argument {
 
   static const char* partName(Part p) {
     switch (p) {
-      case Part::Model: return "model";
-      case Part::VirtualBody: return "virtual_body";
-      case Part::Body: return "body";
-      case Part::Line: return "line";
-      case Part::Load: return "load";
-      case Part::Contact: return "contact";
-      case Part::Parachute: return "parachute";
-      case Part::Deployment: return "deployment";
-      case Part::Event: return "event";
+      case Part::Model:
+        return "model";
+      case Part::VirtualBody:
+        return "virtual_body";
+      case Part::Body:
+        return "body";
+      case Part::Line:
+        return "line";
+      case Part::Load:
+        return "load";
+      case Part::Contact:
+        return "contact";
+      case Part::Parachute:
+        return "parachute";
+      case Part::Deployment:
+        return "deployment";
+      case Part::Event:
+        return "event";
     }
     return "?";
   }

@@ -12,9 +12,9 @@ namespace ppsim {
 namespace {
 
 struct Target {
-  int body = -1;           // real body that gave it (-1: derived from a child)
-  Vector3d s = Vector3d::Zero();   // the targeted point, offset from the VGC's h (child frame) [m]
-  Vector3d p, v;           // its wanted global position and velocity
+  int body = -1;                  // real body that gave it (-1: derived from a child)
+  Vector3d s = Vector3d::Zero();  // the targeted point, offset from the VGC's h (child frame) [m]
+  Vector3d p, v;                  // its wanted global position and velocity
   bool has_attitude = false;
   Matrix3d attitude = Matrix3d::Identity();
   Vector3d w = Vector3d::Zero();  // wanted angular velocity, global
@@ -22,10 +22,10 @@ struct Target {
 
 // The parent's frame and motion at virtual body i's joint (the parent's kinematics are already computed).
 struct JointFrame {
-  Matrix3d Rp = Matrix3d::Identity();  // parent → global
+  Matrix3d Rp = Matrix3d::Identity();                                            // parent → global
   Vector3d pp = Vector3d::Zero(), vp = Vector3d::Zero(), wp = Vector3d::Zero();  // parent origin, velocity, ω
-  Vector3d ra = Vector3d::Zero();      // R_p a_i
-  Matrix3d Rm = Matrix3d::Identity();  // R_p · mount
+  Vector3d ra = Vector3d::Zero();                                                // R_p a_i
+  Matrix3d Rm = Matrix3d::Identity();                                            // R_p · mount
 };
 
 // A state for virtual body i: its (q_i, q̇_i).
@@ -128,7 +128,8 @@ JointFrame findJointFrame(const Model& model, const Data& data, int i) {
 JointState solveCartesian(const Model& model, int i, const JointFrame& f, const Target& tg) {
   const VirtualBody& vb = model.vbodies[i];
   if (tg.has_attitude && (tg.attitude - f.Rm).norm() > 1e-9)
-    failTarget(model, tg.body, i, "attitude_deg", "its attitude is fixed by a cartesian VGC (translation only); remove attitude_deg");
+    failTarget(model, tg.body, i, "attitude_deg",
+               "its attitude is fixed by a cartesian VGC (translation only); remove attitude_deg");
   JointState js;
   js.q = f.Rm.transpose() * (tg.p - f.pp - f.ra) - tg.s;
   const JointTerms jt = computeJointTerms(vb, js.q, js.qd);
@@ -145,13 +146,15 @@ JointState solveEuler(const Model& model, int i, const JointFrame& f, const Targ
   const Matrix3d R = f.Rp * jt.RJ;  // jt.RJ already holds the mount
   const Vector3d pos = f.pp + f.ra + R * tg.s;
   if ((pos - tg.p).norm() > 1e-6 * (1.0 + tg.p.norm()))
-    failTarget(model, tg.body, i, "position",
-               "the initial position does not fit: an euler VGC only rotates, so the CoM must be at " + fmt(pos) + ", not " + fmt(tg.p));
+    failTarget(
+        model, tg.body, i, "position",
+        "the initial position does not fit: an euler VGC only rotates, so the CoM must be at " + fmt(pos) + ", not " + fmt(tg.p));
   js.qd = solveFree(model, R * jt.HO, tg.w - f.wp, tg, i, "body_rate_deg", "angular velocity");
   const Vector3d vel = f.vp + f.wp.cross(f.ra) + tg.w.cross(R * tg.s);
   if ((vel - tg.v).norm() > 1e-6 * (1.0 + tg.v.norm()))
-    failTarget(model, tg.body, i, "velocity",
-               "the initial velocity does not fit: an euler VGC only rotates, so the CoM moves at " + fmt(vel) + ", not " + fmt(tg.v));
+    failTarget(
+        model, tg.body, i, "velocity",
+        "the initial velocity does not fit: an euler VGC only rotates, so the CoM moves at " + fmt(vel) + ", not " + fmt(tg.v));
   return js;
 }
 
@@ -179,7 +182,8 @@ JointState solveCable(const Model& model, const InitialConditions& ic, int i, co
   const JointTerms jt = computeJointTerms(vb, js.q, js.qd);
   const Matrix3d R = f.Rp * jt.RJ;  // jt.RJ already holds the mount
   const Vector3d hs = jt.h + s;
-  js.qd = solveFree(model, R * (jt.Hh - skew(hs) * jt.HO), tg.v - f.vp - f.wp.cross(f.ra + R * hs), tg, i, "velocity", "velocity");
+  js.qd =
+      solveFree(model, R * (jt.Hh - skew(hs) * jt.HO), tg.v - f.vp - f.wp.cross(f.ra + R * hs), tg, i, "velocity", "velocity");
   return js;
 }
 
@@ -194,8 +198,8 @@ void checkBodiesReached(const Model& model, Data& data, const State& st, const I
     const bool position_off = (pk.p - bi.position).norm() > 1e-6 * (1.0 + bi.position.norm());
     if (position_off || (pk.v - bi.velocity).norm() > 1e-6 * (1.0 + bi.velocity.norm()))
       failTarget(model, b, rb.vbody, position_off ? "position" : "velocity",
-                 "its initial position/velocity conflict with the virtual-body tree: it is at " + fmt(pk.p) + " moving at " + fmt(pk.v) +
-                     "; give the initial state to one body per virtual body");
+                 "its initial position/velocity conflict with the virtual-body tree: it is at " + fmt(pk.p) + " moving at " +
+                     fmt(pk.v) + "; give the initial state to one body per virtual body");
     if (bi.has_attitude && (data.kin.R[rb.vbody] - bi.attitude).norm() > 1e-6)
       failTarget(model, b, rb.vbody, "attitude_deg", "its initial attitude conflicts with the virtual-body tree");
   }
@@ -218,14 +222,21 @@ State makeInitialState(const Model& model, const InitialConditions& ic) {
     Target tg;
     if (!findTarget(model, ic, i, tg))
       throw ModelError(ModelError::Part::VirtualBody, i, vb.name, "",
-                       "an initial state for virtual body \"" + vb.name + "\": q, or a position for a [[body]] riding on it", "neither");
+                       "an initial state for virtual body \"" + vb.name + "\": q, or a position for a [[body]] riding on it",
+                       "neither");
     computeKinematics_BaseToTip(model, data, st);
     const JointFrame f = findJointFrame(model, data, i);
     JointState js;
     switch (vb.type) {
-      case VgcType::Cartesian: js = solveCartesian(model, i, f, tg); break;
-      case VgcType::Euler: js = solveEuler(model, i, f, tg); break;
-      case VgcType::Cable: js = solveCable(model, ic, i, f, tg); break;
+      case VgcType::Cartesian:
+        js = solveCartesian(model, i, f, tg);
+        break;
+      case VgcType::Euler:
+        js = solveEuler(model, i, f, tg);
+        break;
+      case VgcType::Cable:
+        js = solveCable(model, ic, i, f, tg);
+        break;
     }
     st.q.segment<3>(3 * i) = js.q;
     st.qd.segment<3>(3 * i) = js.qd;

@@ -12,8 +12,8 @@ namespace ppsim {
 
 struct BodyInitial {
   bool given = false;
-  Vector3d position = Vector3d::Zero();   // CoM, global [m]
-  Vector3d velocity = Vector3d::Zero();   // CoM, global [m/s]
+  Vector3d position = Vector3d::Zero();  // CoM, global [m]
+  Vector3d velocity = Vector3d::Zero();  // CoM, global [m/s]
   bool has_attitude = false;
   Matrix3d attitude = Matrix3d::Identity();  // body → global
   bool has_rate = false;
@@ -27,8 +27,8 @@ struct VirtualBodyInitial {
 };
 
 struct InitialConditions {
-  std::vector<BodyInitial> bodies;           // one per real body
-  std::vector<VirtualBodyInitial> vbodies;   // one per virtual body
+  std::vector<BodyInitial> bodies;          // one per real body
+  std::vector<VirtualBodyInitial> vbodies;  // one per virtual body
 };
 
 // The state of the initial conditions (base to tip). Throws ModelError (core/errors.hpp) when it cannot be

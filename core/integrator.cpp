@@ -4,8 +4,7 @@
 
 namespace ppsim {
 
-Rk4::Rk4(int dim, double h)
-    : h_(h), k2_(dim), k3_(dim), k4_(dim), tmp_(dim), x_old_(dim), f_old_(dim), x_new_(dim), f_new_(dim) {
+Rk4::Rk4(int dim, double h) : h_(h), k2_(dim), k3_(dim), k4_(dim), tmp_(dim), x_old_(dim), f_old_(dim), x_new_(dim), f_new_(dim) {
   if (!(h > 0.0)) throw std::invalid_argument("Rk4: expected a step h > 0, found " + std::to_string(h));
 }
 

@@ -12,9 +12,12 @@ namespace ppsim {
 
 const char* vgcTypeName(VgcType t) {
   switch (t) {
-    case VgcType::Cable: return "cable";
-    case VgcType::Euler: return "euler";
-    case VgcType::Cartesian: return "cartesian";
+    case VgcType::Cable:
+      return "cable";
+    case VgcType::Euler:
+      return "euler";
+    case VgcType::Cartesian:
+      return "cartesian";
   }
   return "?";
 }
@@ -24,18 +27,24 @@ const std::array<const char*, 3>& vgcComponentNames(VgcType t) {
   static const std::array<const char*, 3> euler{"gamma", "phi", "theta"};
   static const std::array<const char*, 3> cart{"x", "y", "z"};
   switch (t) {
-    case VgcType::Cable: return cable;
-    case VgcType::Euler: return euler;
-    case VgcType::Cartesian: return cart;
+    case VgcType::Cable:
+      return cable;
+    case VgcType::Euler:
+      return euler;
+    case VgcType::Cartesian:
+      return cart;
   }
   return cart;
 }
 
 bool vgcComponentIsAngle(VgcType t, int k) {
   switch (t) {
-    case VgcType::Cable: return k != 1;
-    case VgcType::Euler: return true;
-    case VgcType::Cartesian: return false;
+    case VgcType::Cable:
+      return k != 1;
+    case VgcType::Euler:
+      return true;
+    case VgcType::Cartesian:
+      return false;
   }
   return false;
 }
@@ -43,9 +52,12 @@ bool vgcComponentIsAngle(VgcType t, int k) {
 int findSingularComponent(const VirtualBody& vb, double cos_singular) {
   if (!(std::abs(cos_singular) < kSingularCos)) return -1;
   switch (vb.type) {
-    case VgcType::Euler: return vb.locked[2] ? -1 : 2;
-    case VgcType::Cable: return vb.locked[2] ? -1 : 0;
-    case VgcType::Cartesian: return -1;
+    case VgcType::Euler:
+      return vb.locked[2] ? -1 : 2;
+    case VgcType::Cable:
+      return vb.locked[2] ? -1 : 0;
+    case VgcType::Cartesian:
+      return -1;
   }
   return -1;
 }
@@ -90,17 +102,21 @@ std::string cableNames(const Model& m) {
 // increasing within [0, π], values finite.
 void checkAeroTable(const CoefficientTable& t, const std::string& key, int body, const std::string& name) {
   if (t.alpha.size() != t.value.size())
-    throw ModelError(Part::Body, body, name, "aero." + key, "as many values as alpha_deg has rows (" + std::to_string(t.alpha.size()) + ")",
+    throw ModelError(Part::Body, body, name, "aero." + key,
+                     "as many values as alpha_deg has rows (" + std::to_string(t.alpha.size()) + ")",
                      std::to_string(t.value.size()));
   const double deg = 180.0 / M_PI;
   for (std::size_t r = 0; r < t.alpha.size(); ++r) {
     const int e = static_cast<int>(r);
     if (!(t.alpha[r] >= 0.0 && t.alpha[r] <= M_PI))
-      throw ModelError(Part::Body, body, name, "aero.alpha_deg", "an angle of attack in [0, 180] deg", describeNumber(t.alpha[r] * deg), e);
-    if (r > 0 && !(t.alpha[r] > t.alpha[r - 1]))
-      throw ModelError(Part::Body, body, name, "aero.alpha_deg", "an angle above the previous one (" + describeNumber(t.alpha[r - 1] * deg) + " deg)",
+      throw ModelError(Part::Body, body, name, "aero.alpha_deg", "an angle of attack in [0, 180] deg",
                        describeNumber(t.alpha[r] * deg), e);
-    if (!std::isfinite(t.value[r])) throw ModelError(Part::Body, body, name, "aero." + key, "a finite number", describeNumber(t.value[r]), e);
+    if (r > 0 && !(t.alpha[r] > t.alpha[r - 1]))
+      throw ModelError(Part::Body, body, name, "aero.alpha_deg",
+                       "an angle above the previous one (" + describeNumber(t.alpha[r - 1] * deg) + " deg)",
+                       describeNumber(t.alpha[r] * deg), e);
+    if (!std::isfinite(t.value[r]))
+      throw ModelError(Part::Body, body, name, "aero." + key, "a finite number", describeNumber(t.value[r]), e);
   }
 }
 
@@ -111,9 +127,10 @@ void finalizeTree(Model& m) {
   for (int i = 0; i < n; ++i) {
     const auto& vb = m.vbodies[i];
     if (vb.parent >= i || vb.parent < -1)
-      throw ModelError(Part::VirtualBody, i, vb.name, "parent", "a parent that comes before it (parent < " + std::to_string(i) + ")",
-                       std::to_string(vb.parent));
-    if (!vb.attach.allFinite()) throw ModelError(Part::VirtualBody, i, vb.name, "attach", "a finite vector [m]", "a non-finite one");
+      throw ModelError(Part::VirtualBody, i, vb.name, "parent",
+                       "a parent that comes before it (parent < " + std::to_string(i) + ")", std::to_string(vb.parent));
+    if (!vb.attach.allFinite())
+      throw ModelError(Part::VirtualBody, i, vb.name, "attach", "a finite vector [m]", "a non-finite one");
   }
   m.ancestors.assign(n, {});
   for (int i = 0; i < n; ++i) {
@@ -152,18 +169,24 @@ void checkLineTable(const Line& ln, int l) {
   const auto bad = [&](const std::string& key, const std::string& expected, const std::string& found, int e = -1) {
     throw ModelError(Part::Line, l, ln.name, key, expected, found, e);
   };
-  if (!ln.tension_only) bad("table", "a load-elongation table only on a tension-only line (tension_only = true)", "a table with tension_only = false");
+  if (!ln.tension_only)
+    bad("table", "a load-elongation table only on a tension-only line (tension_only = true)",
+        "a table with tension_only = false");
   if (tb.elongation.size() < 2) bad("table.elongation", "at least 2 rows (the first at 0)", std::to_string(tb.elongation.size()));
   if (tb.force.size() != tb.elongation.size())
-    bad("table.force", "as many forces as elongation values (" + std::to_string(tb.elongation.size()) + ")", std::to_string(tb.force.size()));
-  if (tb.elongation[0] != 0.0) bad("table.elongation", "0 (the table starts at the unstretched length)", describeNumber(tb.elongation[0]), 0);
+    bad("table.force", "as many forces as elongation values (" + std::to_string(tb.elongation.size()) + ")",
+        std::to_string(tb.force.size()));
+  if (tb.elongation[0] != 0.0)
+    bad("table.elongation", "0 (the table starts at the unstretched length)", describeNumber(tb.elongation[0]), 0);
   if (tb.force[0] != 0.0) bad("table.force", "0 (no tension at the unstretched length)", describeNumber(tb.force[0]), 0);
   for (std::size_t r = 1; r < tb.elongation.size(); ++r) {
     const int e = static_cast<int>(r);
     if (!(tb.elongation[r] > tb.elongation[r - 1]) || !std::isfinite(tb.elongation[r]))
-      bad("table.elongation", "a value above the previous one (" + describeNumber(tb.elongation[r - 1]) + ")", describeNumber(tb.elongation[r]), e);
+      bad("table.elongation", "a value above the previous one (" + describeNumber(tb.elongation[r - 1]) + ")",
+          describeNumber(tb.elongation[r]), e);
     if (!(tb.force[r] >= tb.force[r - 1]) || !std::isfinite(tb.force[r]))
-      bad("table.force", "a force no smaller than the previous one (" + describeNumber(tb.force[r - 1]) + " N)", describeNumber(tb.force[r]), e);
+      bad("table.force", "a force no smaller than the previous one (" + describeNumber(tb.force[r - 1]) + " N)",
+          describeNumber(tb.force[r]), e);
   }
 }
 
@@ -187,13 +210,15 @@ void finalizeLines(Model& m) {
       if (cv.type != VgcType::Cable) bad("along", expected, quoted(cv.name) + ", of type " + quoted(vgcTypeName(cv.type)));
       if (cv.locked[1]) bad("along", "a cable virtual body whose d is free", quoted(cv.name) + ", whose d is locked");
       if (const int other = m.cable_line_of[ln.cable_vbody]; other >= 0)
-        bad("along", "a cable virtual body that carries no other line", quoted(cv.name) + ", already carrying line[" + std::to_string(other) + "]");
+        bad("along", "a cable virtual body that carries no other line",
+            quoted(cv.name) + ", already carrying line[" + std::to_string(other) + "]");
       m.cable_line_of[ln.cable_vbody] = l;
       ln.a = {cv.parent, cv.attach};
       ln.b = {ln.cable_vbody, Vector3d::Zero()};
     }
     for (const auto& [key, e] : {std::pair<const char*, const Endpoint*>{"from", &ln.a}, {"to", &ln.b}})
-      if (e->vbody < -1 || e->vbody >= n) bad(key, "an end on a virtual body of the model or the ground", "index " + std::to_string(e->vbody));
+      if (e->vbody < -1 || e->vbody >= n)
+        bad(key, "an end on a virtual body of the model or the ground", "index " + std::to_string(e->vbody));
     if (!(ln.breaking_strength > 0.0)) bad("breaking_strength", "a positive number [N]", describeNumber(ln.breaking_strength));
     if (!ln.table.empty()) checkLineTable(ln, l);
   }
@@ -211,11 +236,13 @@ void checkContacts(const Model& m) {
     for (std::size_t a = 0; a < c.bodies.size(); ++a) {
       const int b = c.bodies[a], e = static_cast<int>(a);
       if (b < 0 || b >= nb) bad("bodies", "a body of the model", "index " + std::to_string(b), e);
-      if (!(m.bodies[b].contact_radius > 0.0)) bad("radius", "a contact sphere of radius > 0 on body " + quoted(m.bodies[b].name), "none", e);
+      if (!(m.bodies[b].contact_radius > 0.0))
+        bad("radius", "a contact sphere of radius > 0 on body " + quoted(m.bodies[b].name), "none", e);
       for (std::size_t a2 = 0; a2 < a; ++a2)
         if (c.bodies[a2] == b) bad("bodies", "a body not already in the contact", quoted(m.bodies[b].name) + ", listed twice", e);
     }
-    if (!(c.stiffness > 0.0) || !std::isfinite(c.stiffness)) bad("stiffness", "a positive number [N/m^n, K]", describeNumber(c.stiffness));
+    if (!(c.stiffness > 0.0) || !std::isfinite(c.stiffness))
+      bad("stiffness", "a positive number [N/m^n, K]", describeNumber(c.stiffness));
     if (!(c.damping >= 0.0) || !std::isfinite(c.damping)) bad("damping", "a number >= 0 [N s/m, D]", describeNumber(c.damping));
     if (!(c.exponent >= 1.0) || !std::isfinite(c.exponent)) bad("exponent", "a number >= 1 [1], n", describeNumber(c.exponent));
   }
@@ -226,7 +253,8 @@ void finalizeLoadsAndAero(Model& m) {
   const int n = m.numVirtualBodies();
   for (int k = 0; k < static_cast<int>(m.loads.size()); ++k)
     if (m.loads[k].vbody < 0 || m.loads[k].vbody >= n)
-      throw ModelError(Part::Load, k, m.loads[k].name, "body", "a body on a virtual body of the model", "index " + std::to_string(m.loads[k].vbody));
+      throw ModelError(Part::Load, k, m.loads[k].name, "body", "a body on a virtual body of the model",
+                       "index " + std::to_string(m.loads[k].vbody));
   for (BodyAero& a : m.body_aero) {
     const int b = m.findBody(a.name);
     const auto bad = [&](const char* key, const std::string& expected, const std::string& found) {
@@ -252,15 +280,22 @@ void finalizeLoadsAndAero(Model& m) {
 // The config key of an event's value, by trigger.
 const char* eventValueKey(TriggerKind k) {
   switch (k) {
-    case TriggerKind::Time: return "time";
-    case TriggerKind::After: return "delay";
-    case TriggerKind::Altitude: return "altitude";
-    case TriggerKind::LineForce: return "force";
-    case TriggerKind::Speed: return "speed";
-    case TriggerKind::GroundContact: return "height";
+    case TriggerKind::Time:
+      return "time";
+    case TriggerKind::After:
+      return "delay";
+    case TriggerKind::Altitude:
+      return "altitude";
+    case TriggerKind::LineForce:
+      return "force";
+    case TriggerKind::Speed:
+      return "speed";
+    case TriggerKind::GroundContact:
+      return "height";
     case TriggerKind::LineStretch:
     case TriggerKind::InflationComplete:
-    case TriggerKind::LineBreak: return "trigger";
+    case TriggerKind::LineBreak:
+      return "trigger";
   }
   return "trigger";
 }
@@ -277,7 +312,8 @@ void checkEvents(const Model& m) {
     if (!std::isfinite(ev.value)) bad(eventValueKey(ev.trigger), "a finite number", describeNumber(ev.value));
     switch (ev.trigger) {
       case TriggerKind::After:
-        if (ev.event < 0 || ev.event >= ne || ev.event == e) bad("after", "the name of another event", "index " + std::to_string(ev.event));
+        if (ev.event < 0 || ev.event >= ne || ev.event == e)
+          bad("after", "the name of another event", "index " + std::to_string(ev.event));
         break;
       case TriggerKind::Altitude:
       case TriggerKind::Speed:
@@ -293,16 +329,20 @@ void checkEvents(const Model& m) {
           bad("trigger", "a break event of a line with a breaking strength", "index " + std::to_string(ev.line));
         break;
       case TriggerKind::InflationComplete:
-        if (ev.parachute < 0 || ev.parachute >= np) bad("parachute", "a parachute of the model", "index " + std::to_string(ev.parachute));
+        if (ev.parachute < 0 || ev.parachute >= np)
+          bad("parachute", "a parachute of the model", "index " + std::to_string(ev.parachute));
         break;
       case TriggerKind::Time:
         break;
     }
     for (std::size_t k = 0; k < ev.cut_lines.size(); ++k)
-      if (ev.cut_lines[k] < 0 || ev.cut_lines[k] >= nl) bad("cut", "a line of the model", "index " + std::to_string(ev.cut_lines[k]), static_cast<int>(k));
-    for (const auto& [key, v] : {std::pair<const char*, const std::vector<int>*>{"start_inflation", &ev.start_inflation}, {"disreef", &ev.disreef}})
+      if (ev.cut_lines[k] < 0 || ev.cut_lines[k] >= nl)
+        bad("cut", "a line of the model", "index " + std::to_string(ev.cut_lines[k]), static_cast<int>(k));
+    for (const auto& [key, v] :
+         {std::pair<const char*, const std::vector<int>*>{"start_inflation", &ev.start_inflation}, {"disreef", &ev.disreef}})
       for (std::size_t k = 0; k < v->size(); ++k)
-        if ((*v)[k] < 0 || (*v)[k] >= np) bad(key, "a parachute of the model", "index " + std::to_string((*v)[k]), static_cast<int>(k));
+        if ((*v)[k] < 0 || (*v)[k] >= np)
+          bad(key, "a parachute of the model", "index " + std::to_string((*v)[k]), static_cast<int>(k));
   }
 }
 

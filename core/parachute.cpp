@@ -18,10 +18,14 @@ namespace ppsim {
 
 const char* canopyPhaseName(CanopyPhase p) {
   switch (p) {
-    case CanopyPhase::Packed: return "packed";
-    case CanopyPhase::Inflating: return "inflating";
-    case CanopyPhase::Reefed: return "reefed";
-    case CanopyPhase::Inflated: return "inflated";
+    case CanopyPhase::Packed:
+      return "packed";
+    case CanopyPhase::Inflating:
+      return "inflating";
+    case CanopyPhase::Reefed:
+      return "reefed";
+    case CanopyPhase::Inflated:
+      return "inflated";
   }
   return "?";
 }
@@ -164,7 +168,7 @@ CanopyAddedMass findCanopyAddedMass(const Parachute& p, const CanopyInflation& i
   const double phi = std::max(0.0, inf.drag_area) / p.drag_area;
   const double rv_full = rho * M_PI / 12.0 * p.projected_diameter * p.projected_diameter * p.projected_diameter;
   const double sq = std::sqrt(phi);
-  const double m = rv_full * phi * sq;                          // ρ V
+  const double m = rv_full * phi * sq;                              // ρ V
   const double mdot = rv_full * 1.5 * sq * inf.rate / p.drag_area;  // ρ dV/dt
   out.axial = p.added_mass_axial * m;
   out.normal = p.added_mass_normal * m;
@@ -190,7 +194,8 @@ double findScheduledTransitionTime(const Model& model, const State& state, int p
   const CanopyState& c = state.discrete.canopies[static_cast<std::size_t>(p)];
   const double none = std::numeric_limits<double>::infinity();
   if (c.phase == CanopyPhase::Packed) return std::isfinite(par.inflation_start) ? par.inflation_start : none;
-  if (c.segment < static_cast<int>(par.reef.size())) return c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time;
+  if (c.segment < static_cast<int>(par.reef.size()))
+    return c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time;
   return none;
 }
 
@@ -284,11 +289,15 @@ void checkReefStages(const Parachute& pc, int k) {
       throw ModelError(ModelError::Part::Parachute, k, pc.name, at + key, expected, describeNumber(found));
     };
     if (!(st.drag_area > prev_area))
-      bad("drag_area", "a drag area above " + std::string(i ? "the previous stage's " : "start_drag_area = ") + describeNumber(prev_area) + " m^2",
+      bad("drag_area",
+          "a drag area above " + std::string(i ? "the previous stage's " : "start_drag_area = ") + describeNumber(prev_area) +
+              " m^2",
           st.drag_area);
-    if (!(st.drag_area < pc.drag_area)) bad("drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2", st.drag_area);
+    if (!(st.drag_area < pc.drag_area))
+      bad("drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2", st.drag_area);
     if (!(st.disreef_time > prev_time))
-      bad("disreef_time", "a time after the previous stage's disreef_time = " + describeNumber(prev_time) + " s", st.disreef_time);
+      bad("disreef_time", "a time after the previous stage's disreef_time = " + describeNumber(prev_time) + " s",
+          st.disreef_time);
     prev_area = st.drag_area;
     prev_time = st.disreef_time;
   }
@@ -303,46 +312,60 @@ void finalizeParachutes(Model& model) {
     const auto fail = [&](const std::string& key, const std::string& expected, const std::string& found, int element = -1) {
       throw ModelError(ModelError::Part::Parachute, k, pc.name, key, expected, found, element);
     };
-    if (pc.body < 0 || pc.body >= static_cast<int>(model.bodies.size())) fail("body", "a body of the model", "index " + std::to_string(pc.body));
+    if (pc.body < 0 || pc.body >= static_cast<int>(model.bodies.size()))
+      fail("body", "a body of the model", "index " + std::to_string(pc.body));
     for (int j = 0; j < k; ++j)
       if (model.parachutes[static_cast<std::size_t>(j)].body == pc.body)
         fail("body", "a body that is no other parachute's canopy",
-             "\"" + model.bodies[static_cast<std::size_t>(pc.body)].name + "\", already the canopy of parachute[" + std::to_string(j) + "]");
+             "\"" + model.bodies[static_cast<std::size_t>(pc.body)].name + "\", already the canopy of parachute[" +
+                 std::to_string(j) + "]");
     pc.vbody = model.bodies[static_cast<std::size_t>(pc.body)].vbody;
     if (!pc.axis.allFinite() || !(pc.axis.norm() > 0.0)) fail("axis", "a non-zero vector", "the zero vector");
     pc.axis.normalize();
     if (!pc.center_of_pressure.allFinite()) fail("center_of_pressure", "a finite point [m]", "a non-finite one");
-    for (const auto& [key, v] : {std::pair<const char*, double>{"nominal_diameter", pc.nominal_diameter}, {"projected_diameter", pc.projected_diameter},
-                                 {"reference_area", pc.reference_area}, {"drag_area", pc.drag_area}})
+    for (const auto& [key, v] : {std::pair<const char*, double>{"nominal_diameter", pc.nominal_diameter},
+                                 {"projected_diameter", pc.projected_diameter},
+                                 {"reference_area", pc.reference_area},
+                                 {"drag_area", pc.drag_area}})
       if (!(v > 0.0) || !std::isfinite(v)) fail(key, "a positive number", describeNumber(v));
-    for (const auto& [key, t] : {std::pair<const char*, const CoefficientTable*>{"axial_coefficient", &pc.axial}, {"normal_coefficient", &pc.normal},
+    for (const auto& [key, t] : {std::pair<const char*, const CoefficientTable*>{"axial_coefficient", &pc.axial},
+                                 {"normal_coefficient", &pc.normal},
                                  {"moment_coefficient", &pc.moment}}) {
       if (t->alpha.size() != t->value.size()) fail(key, "rows [alpha_deg, value]", "columns of different lengths");
       for (std::size_t r = 0; r < t->alpha.size(); ++r)
-        if (!(t->alpha[r] >= 0.0 && t->alpha[r] <= pi) || (r > 0 && !(t->alpha[r] > t->alpha[r - 1])) || !std::isfinite(t->value[r]))
-          fail(key, "a row of an angle of attack in [0, 180] deg, above the previous row's, and a finite value", "one that is not",
-               static_cast<int>(r));
+        if (!(t->alpha[r] >= 0.0 && t->alpha[r] <= pi) || (r > 0 && !(t->alpha[r] > t->alpha[r - 1])) ||
+            !std::isfinite(t->value[r]))
+          fail(key, "a row of an angle of attack in [0, 180] deg, above the previous row's, and a finite value",
+               "one that is not", static_cast<int>(r));
     }
-    if (pc.axial.empty() && !pc.normal.empty()) fail("normal_coefficient", "normal_coefficient only together with axial_coefficient", "no axial table");
-    if (pc.axial.empty() && !pc.moment.empty()) fail("moment_coefficient", "moment_coefficient only together with axial_coefficient", "no axial table");
+    if (pc.axial.empty() && !pc.normal.empty())
+      fail("normal_coefficient", "normal_coefficient only together with axial_coefficient", "no axial table");
+    if (pc.axial.empty() && !pc.moment.empty())
+      fail("moment_coefficient", "moment_coefficient only together with axial_coefficient", "no axial table");
     if (!(pc.fill_exponent >= 1.0))
       fail("fill_exponent", "a number >= 1 (a finite rate of the apparent mass at the start)", describeNumber(pc.fill_exponent));
-    for (const auto& [key, v] : {std::pair<const char*, double>{"overshoot", pc.overshoot}, {"start_drag_area", pc.start_drag_area},
-                                 {"added_mass_axial", pc.added_mass_axial}, {"added_mass_normal", pc.added_mass_normal}})
+    for (const auto& [key, v] : {std::pair<const char*, double>{"overshoot", pc.overshoot},
+                                 {"start_drag_area", pc.start_drag_area},
+                                 {"added_mass_axial", pc.added_mass_axial},
+                                 {"added_mass_normal", pc.added_mass_normal}})
       if (!(v >= 0.0)) fail(key, "a number >= 0", describeNumber(v));
     if (!std::isfinite(pc.cmq)) fail("cmq", "a finite number [1/rad]", describeNumber(pc.cmq));
-    if (pc.overshoot > 0.0 && !(pc.overshoot_decay > 0.0)) fail("overshoot_decay", "a positive number [s] with an overshoot", describeNumber(pc.overshoot_decay));
+    if (pc.overshoot > 0.0 && !(pc.overshoot_decay > 0.0))
+      fail("overshoot_decay", "a positive number [s] with an overshoot", describeNumber(pc.overshoot_decay));
     if (pc.initial_phase != CanopyPhase::Packed && pc.initial_phase != CanopyPhase::Inflated)
       fail("initial_phase", "one of \"packed\" | \"inflated\"", "another phase");
     if (pc.initial_phase == CanopyPhase::Inflated && std::isfinite(pc.inflation_start))
-      fail("inflation_start", "inflation_start only with initial_phase = \"packed\" (an inflated canopy does not fill)", describeNumber(pc.inflation_start));
+      fail("inflation_start", "inflation_start only with initial_phase = \"packed\" (an inflated canopy does not fill)",
+           describeNumber(pc.inflation_start));
     if (pc.initial_phase == CanopyPhase::Inflated && !pc.reef.empty())
-      fail("reef", "reef only with initial_phase = \"packed\" (an inflated canopy does not fill)", std::to_string(pc.reef.size()) + " stage(s)");
+      fail("reef", "reef only with initial_phase = \"packed\" (an inflated canopy does not fill)",
+           std::to_string(pc.reef.size()) + " stage(s)");
     if (pc.initial_phase == CanopyPhase::Packed && !(pc.fill_time > 0.0) && !(pc.fill_constant > 0.0))
       fail("fill_time", "fill_time or fill_constant for a canopy that starts packed", "neither");
     checkReefStages(pc, k);
     if (!(pc.start_drag_area < pc.drag_area))
-      fail("start_drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2", describeNumber(pc.start_drag_area));
+      fail("start_drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2",
+           describeNumber(pc.start_drag_area));
   }
 }
 

@@ -17,14 +17,14 @@
 namespace ppsim {
 
 struct SimulationSettings {
-  double end_time = 1.0;          // [s]
-  double step = 1e-4;             // [s]
-  double output_interval = 0.01;  // [s], rounded to a whole number of steps
+  double end_time = 1.0;           // [s]
+  double step = 1e-4;              // [s]
+  double output_interval = 0.01;   // [s], rounded to a whole number of steps
   std::string integrator = "rk4";  // "rk4" (fixed step `step`) or "dopri5" (adaptive, dense output)
   Solver solver = Solver::Articulated;
-  double rtol = 1e-8;             // dopri5: relative tolerance per step
-  double atol = 1e-10;            // dopri5: absolute tolerance per step [units of q, q̇]
-  double max_step = 0.01;         // dopri5: largest step [s]
+  double rtol = 1e-8;      // dopri5: relative tolerance per step
+  double atol = 1e-10;     // dopri5: absolute tolerance per step [units of q, q̇]
+  double max_step = 0.01;  // dopri5: largest step [s]
 };
 
 // A table of sampled signals: one row per output time, named columns with units.
@@ -61,8 +61,8 @@ class Simulator final : public OdeFunction {
   // parachute's configured transition); locate the earliest motion trigger crossed inside the step on the
   // integrator's interpolant; rewind to it; fire every event that is ready there (and the configured
   // transitions); restart the integrator if that changed the dynamics.
-  // Does nothing once an event ended the run (ended()). Throws SimulationError (with body, coordinate and time) if the state stops being finite
-  // or a singularity is met.
+  // Does nothing once an event ended the run (ended()). Throws SimulationError (with body, coordinate and time) if the state
+  // stops being finite or a singularity is met.
   void step();
   // Runs to settings.end_time, recording every output_interval (and the first and last instants).
   void run(Trajectory* traj);
@@ -109,11 +109,11 @@ class Simulator final : public OdeFunction {
   SimulationSettings settings_;
   const bool on_grid_;  // rk4: the steps keep to the grid t0 + k h; dopri5 samples its interpolant
   Data data_;
-  State state_, scratch_;  // the state; the one derivative() and the locator evaluate
+  State state_, scratch_;      // the state; the one derivative() and the locator evaluate
   Eigen::VectorXd x_, dense_;  // (q, q̇, W_nc) of state_; an interpolated one
   std::unique_ptr<Integrator> integrator_;
   double t0_ = 0.0;
-  long grid_index_ = 0;  // rk4: the grid point t0 + k h the state is on or last passed
+  long grid_index_ = 0;    // rk4: the grid point t0 + k h the state is on or last passed
   double released_ = 0.0;  // elastic energy of the lines cut so far [J] (nonconservativeWork)
   // What the current step started from and was integrated with (run() samples inside the step with it).
   struct StepStart {

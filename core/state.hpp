@@ -16,8 +16,8 @@ namespace ppsim {
 // model is a plain assignment that allocates nothing. A State built by hand without a model has empty
 // vectors, which the readers below take as "nothing happened yet".
 struct DiscreteState {
-  std::vector<char> line_cut;  // per model line: 1 once cut or broken; it carries no force afterwards
-  std::vector<double> event_time;  // per model event: the instant it fired [s], NaN before
+  std::vector<char> line_cut;         // per model line: 1 once cut or broken; it carries no force afterwards
+  std::vector<double> event_time;     // per model event: the instant it fired [s], NaN before
   std::vector<CanopyState> canopies;  // per model parachute (parachute.hpp)
   std::vector<char> deployment_done;  // per model deployment: 1 once its line stretched (deployment.hpp); the
                                       // pay-out is over for good
@@ -26,7 +26,8 @@ struct DiscreteState {
   // Every vector sized from `m`: nothing cut, fired or done, every canopy in its configured initial phase;
   // then the entries `given` holds (a state carried from a stage, or set by hand) replace those.
   explicit DiscreteState(const Model& m, const DiscreteState& given = {})
-      : line_cut(m.lines.size(), 0), event_time(m.events.size(), std::numeric_limits<double>::quiet_NaN()),
+      : line_cut(m.lines.size(), 0),
+        event_time(m.events.size(), std::numeric_limits<double>::quiet_NaN()),
         deployment_done(m.deployments.size(), 0) {
     canopies.reserve(m.parachutes.size());
     for (const Parachute& p : m.parachutes) canopies.push_back(makeInitialCanopyState(p));
@@ -42,9 +43,9 @@ struct DiscreteState {
 };
 
 struct State {
-  double t = 0.0;       // [s]
-  Eigen::VectorXd q;    // dim 3n: (q_1 … q_n), each [rad] or [m] by VGC type
-  Eigen::VectorXd qd;   // dim 3n: q̇ [rad/s] or [m/s]; locked components stay 0
+  double t = 0.0;      // [s]
+  Eigen::VectorXd q;   // dim 3n: (q_1 … q_n), each [rad] or [m] by VGC type
+  Eigen::VectorXd qd;  // dim 3n: q̇ [rad/s] or [m/s]; locked components stay 0
   DiscreteState discrete;
 
   State() = default;

@@ -303,14 +303,16 @@ std::vector<std::size_t> correlatedColumns(const Reader& r, std::size_t k, Dispe
       ++found;
       DispersedParameter& p = spec.parameters[c];
       if (p.group >= 0)
-        r.failAt(e.source(), at, "a parameter in no other correlation (or listed once)",
-                 inQuotes(p.name) + (p.group == static_cast<int>(k) ? ", listed twice"
-                                                                    : ", already in correlation[" + std::to_string(p.group) + "]"));
+        r.failAt(
+            e.source(), at, "a parameter in no other correlation (or listed once)",
+            inQuotes(p.name) + (p.group == static_cast<int>(k) ? ", listed twice"
+                                                               : ", already in correlation[" + std::to_string(p.group) + "]"));
       p.group = static_cast<int>(k);
       columns.push_back(c);
     }
     if (found == 0)
-      r.failAt(e.source(), at, "the name of a dispersed parameter (" + join(names, ", ", false) + ")", inQuotes(*s) + didYouMean(*s, names));
+      r.failAt(e.source(), at, "the name of a dispersed parameter (" + join(names, ", ", false) + ")",
+               inQuotes(*s) + didYouMean(*s, names));
   }
   return columns;
 }

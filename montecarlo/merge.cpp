@@ -50,7 +50,7 @@ struct Shard {
   std::string path;
   h5::Handle file;
   std::map<std::string, std::string> meta;  // by /meta attribute; seed as its number
-  std::size_t k = 1, n = 1;  // a whole study is shard 1 of 1
+  std::size_t k = 1, n = 1;                 // a whole study is shard 1 of 1
   std::vector<std::uint8_t> codes;
 };
 
@@ -66,8 +66,8 @@ Shard openShard(const std::string& path) {
     const std::string a = fl.attr;
     if (a == kMetaShardCount) continue;
     if (!h5::hasAttribute(m, a))
-      throw ConfigError(path + ": expected a study shard to merge (a file of ppsim mc … --shard k/N), found a study without /meta " +
-                        a);
+      throw ConfigError(path +
+                        ": expected a study shard to merge (a file of ppsim mc … --shard k/N), found a study without /meta " + a);
     if (a == kMetaTrajectoryInterval) {
       char buf[40];
       std::snprintf(buf, sizeof buf, "%.17g", h5::readDoubleAttribute(m, a));
@@ -103,8 +103,9 @@ std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
   std::vector<hsize_t> dims;
   const std::vector<double> outputs = h5::readDoubles(f, layout::kOutputValues, &dims);
   if (dims.size() != 2 || dims[0] != N || dims[1] != M || h5::readStrings(f, layout::kOutputNames) != def.output_names)
-    throw ConfigError(s.path + ": expected the outputs this ppsim computes for the study, found others in /outputs (made by "
-                               "another ppsim version?)");
+    throw ConfigError(s.path +
+                      ": expected the outputs this ppsim computes for the study, found others in /outputs (made by "
+                      "another ppsim version?)");
   const std::size_t E = names.size();
   std::vector<double> times, pos, vel;
   if (E > 0) {
@@ -123,7 +124,8 @@ std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
     r.end_time = end[i];
     r.steps = static_cast<long>(steps[i]);
     r.stream = runStreamId(def, i);
-    r.outputs.assign(outputs.begin() + static_cast<std::ptrdiff_t>(i * M), outputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * M));
+    r.outputs.assign(outputs.begin() + static_cast<std::ptrdiff_t>(i * M),
+                     outputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * M));
     for (std::size_t c = 0; c < E; ++c) {
       const double t = times[i * E + c];
       if (std::isnan(t)) continue;
@@ -181,17 +183,19 @@ void requireOneStudy(const std::vector<Shard>& shards) {
     for (const Field& fl : kFields) {
       const std::string &a = first.meta.at(fl.attr), &b = s.meta.at(fl.attr);
       if (a == b) continue;
-      std::string msg = "cannot merge " + first.path + " and " + s.path + ": they are not shards of one study, their " + fl.what +
-                        " differs";
+      std::string msg =
+          "cannot merge " + first.path + " and " + s.path + ": they are not shards of one study, their " + fl.what + " differs";
       if (fl.show) msg += " (" + a + " in " + first.path + ", " + b + " in " + s.path + ")";
-      msg += "; merge only the shards of one study (ppsim mc with the same config, dispersions, --seed, --runs, --shard k/N "
-             "count and ppsim version)";
+      msg +=
+          "; merge only the shards of one study (ppsim mc with the same config, dispersions, --seed, --runs, --shard k/N "
+          "count and ppsim version)";
       throw ConfigError(msg);
     }
   const std::string& version = first.meta.at(layout::kMetaPpsimVersion);
   if (version != PPSIM_VERSION)
     throw ConfigError("cannot merge " + first.path + ": its shards were made by ppsim " + version + " and this is ppsim " +
-                      PPSIM_VERSION + " (the merge draws the inputs again and computes the statistics: "
+                      PPSIM_VERSION +
+                      " (the merge draws the inputs again and computes the statistics: "
                       "merge with the ppsim that made the shards)");
 }
 
@@ -240,7 +244,8 @@ StudyDefinition remakeStudy(const std::vector<Shard>& shards, std::vector<double
     if (stored.size() != inputs.size() || !std::equal(stored.begin(), stored.end(), inputs.begin(), [](double a, double b) {
           return a == b || (std::isnan(a) && std::isnan(b));
         }))
-      throw ConfigError(s.path + ": expected the inputs this ppsim draws for the study, found different ones in /" + kInputValues);
+      throw ConfigError(s.path + ": expected the inputs this ppsim draws for the study, found different ones in /" +
+                        kInputValues);
   }
   return def;
 }
@@ -264,8 +269,8 @@ MergeReport planMerge(const std::vector<Shard>& shards, const std::vector<int>& 
   rep.seed_text = first.meta.at(kMetaSeedText);
   rep.keep_trajectories = first.meta.at(kMetaKeepTrajectories);
   if (!rep.complete && !opt.allow_incomplete) {
-    std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) + " of the " +
-                      std::to_string(N) + " runs";
+    std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) +
+                      " of the " + std::to_string(N) + " runs";
     if (!rep.missing_shards.empty())
       msg += " (no file of shard " + describeRuns(rep.missing_shards) + " of " + std::to_string(n) + ")";
     msg += ": runs " + describeRuns(rep.missing_runs) +

@@ -247,7 +247,8 @@ std::size_t reserveRuns(int threads, std::size_t runs_done, double seconds_done)
 
 // A kToRoot message: the finished runs, how many more the rank wants, and with `cpu` (the final message)
 // its threads' CPU times.
-std::vector<unsigned char> toRootMessage(std::size_t wanted, const std::vector<RunResult>& results, const std::vector<double>* cpu) {
+std::vector<unsigned char> toRootMessage(std::size_t wanted, const std::vector<RunResult>& results,
+                                         const std::vector<double>* cpu) {
   codec::Writer out;
   out.put<std::uint8_t>(cpu ? 1 : 0);
   out.put<std::uint64_t>(wanted);

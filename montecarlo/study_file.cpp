@@ -48,7 +48,6 @@ std::string keepText(long keep_trajectories) {
   return keep_trajectories < 0 ? layout::kKeepAll : std::to_string(keep_trajectories);
 }
 
-
 // The parts of a new study file (StudyFile::create), in the order they are written.
 
 void writeMeta(hid_t f, const StudyDefinition& def, const StudyFileSettings& settings, const std::string& created_utc) {
@@ -250,8 +249,9 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
     }
     requireSame(meta.id(), path, layout::kMetaKeepTrajectories, keepText(settings.keep_trajectories), "--keep-trajectories");
     if (h5::readDoubleAttribute(meta.id(), layout::kMetaTrajectoryInterval) != settings.trajectory_interval)
-      throw ConfigError(path + ": expected a study made with the same --trajectory-rate to resume, found a different one "
-                               "(trajectory_interval_s differs); start a new study with --force or another --out");
+      throw ConfigError(path +
+                        ": expected a study made with the same --trajectory-rate to resume, found a different one "
+                        "(trajectory_interval_s differs); start a new study with --force or another --out");
     std::vector<hsize_t> dims;
     const std::vector<double> stored = h5::readDoubles(f, layout::kInputValues, &dims);
     if (stored.size() != inputs.size() || !std::equal(stored.begin(), stored.end(), inputs.begin(), [](double a, double b) {
@@ -401,8 +401,9 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
     if (moved) {
       std::vector<std::string> names;
       for (std::size_t c = 0; c < E; ++c) names.push_back(keytime_names_[order[c]]);
-      for (const auto& [table, width] :
-           {std::pair<const char*, std::size_t>{layout::kKeyTimeTime, 1}, {layout::kKeyTimePosition, 3}, {layout::kKeyTimeVelocity, 3}}) {
+      for (const auto& [table, width] : {std::pair<const char*, std::size_t>{layout::kKeyTimeTime, 1},
+                                         {layout::kKeyTimePosition, 3},
+                                         {layout::kKeyTimeVelocity, 3}}) {
         const std::vector<double> v = h5::readDoubles(f, table);
         std::vector<double> p(v.size());
         for (std::size_t r = 0; r < N; ++r)

@@ -6,8 +6,8 @@
 namespace ppsim::cfg {
 
 const std::vector<std::string>& bodyAeroKeys() {
-  static const std::vector<std::string> keys{"reference_area", "reference_length", "axis", "reference_point", "alpha_deg",
-                                             "axial",          "normal",           "moment", "cmq",            "clp"};
+  static const std::vector<std::string> keys{
+      "reference_area", "reference_length", "axis", "reference_point", "alpha_deg", "axial", "normal", "moment", "cmq", "clp"};
   return keys;
 }
 
@@ -24,7 +24,8 @@ void readBodyAero(const std::string& file, const Reader& r, const RealBody& b, M
   ba.vbody = b.vbody;
   ba.reference_area = a.positive("reference_area", std::nullopt, "m^2, S");
   ba.reference_length = a.positive("reference_length", std::nullopt, "m, L");
-  ba.axis = a.vec3("axis", Vector3d::UnitX(), "body axes, the nose: the angle of attack is measured from it");  // finalize: non-zero
+  ba.axis =
+      a.vec3("axis", Vector3d::UnitX(), "body axes, the nose: the angle of attack is measured from it");  // finalize: non-zero
   ba.point = b.com + a.vec3("reference_point", Vector3d::Zero(), "m, from the body's CoM, body axes");
   // The columns: alpha_deg, and C_A (required), C_N, C_m (optional) of as many rows (the angles' range and
   // order, and the columns' lengths, are Model::finalize's checks).

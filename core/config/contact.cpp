@@ -16,7 +16,9 @@ const std::vector<std::string>& lineTableKeys() {
 
 namespace {
 
-std::string indexed(const Reader& r, const std::string& key, std::size_t i) { return r.full(key) + "[" + std::to_string(i) + "]"; }
+std::string indexed(const Reader& r, const std::string& key, std::size_t i) {
+  return r.full(key) + "[" + std::to_string(i) + "]";
+}
 
 }  // namespace
 
@@ -39,14 +41,17 @@ void readLineElasticity(const std::string& file, const Reader& r, Line& line) {
   if (x.size() < 2) t.fail(xkey, "at least 2 rows (the first at 0)", std::to_string(x.size()));
   if (f.size() != x.size())
     t.fail("force", "as many forces as " + xkey + " values (" + std::to_string(x.size()) + ")", std::to_string(f.size()));
-  if (x[0] != 0.0) t.failAt(t.elementRegion(xkey, 0), indexed(t, xkey, 0), "0 (the table starts at the unstretched length)", num(x[0]));
-  if (f[0] != 0.0) t.failAt(t.elementRegion("force", 0), indexed(t, "force", 0), "0 (no tension at the unstretched length)", num(f[0]));
+  if (x[0] != 0.0)
+    t.failAt(t.elementRegion(xkey, 0), indexed(t, xkey, 0), "0 (the table starts at the unstretched length)", num(x[0]));
+  if (f[0] != 0.0)
+    t.failAt(t.elementRegion("force", 0), indexed(t, "force", 0), "0 (no tension at the unstretched length)", num(f[0]));
   for (std::size_t i = 1; i < x.size(); ++i) {
     if (!(x[i] > x[i - 1]))
-      t.failAt(t.elementRegion(xkey, i), indexed(t, xkey, i), "a value above the previous one (" + num(x[i - 1]) + ")", num(x[i]));
+      t.failAt(t.elementRegion(xkey, i), indexed(t, xkey, i), "a value above the previous one (" + num(x[i - 1]) + ")",
+               num(x[i]));
     if (!(f[i] >= f[i - 1]))
-      t.failAt(t.elementRegion("force", i), indexed(t, "force", i), "a force no smaller than the previous one (" + num(f[i - 1]) + " N)",
-               num(f[i]));
+      t.failAt(t.elementRegion("force", i), indexed(t, "force", i),
+               "a force no smaller than the previous one (" + num(f[i - 1]) + " N)", num(f[i]));
   }
   if (strain && !(line.length > 0.0))
     t.fail("strain", "elongation instead of strain on a line of length 0", "strain with length = 0");
@@ -64,7 +69,8 @@ std::vector<int> readContactBodies(const Reader& r, const std::map<std::string, 
   if (r.has("bodies") && r.has("group")) r.fail("group", "either bodies (one pair) or group (every pair), not both", "both");
   if (!r.has("bodies") && !r.has("group")) r.missing("bodies", "bodies = [\"a\", \"b\"] (one pair) or group = [..] (every pair)");
   key = r.has("bodies") ? "bodies" : "group";
-  const std::string expected = key == "bodies" ? "an array of exactly 2 [[body]] names (use group for more)" : "an array of at least 2 [[body]] names";
+  const std::string expected =
+      key == "bodies" ? "an array of exactly 2 [[body]] names (use group for more)" : "an array of at least 2 [[body]] names";
   const toml::node* bn = r.node(key);
   const toml::array* ba = bn->as_array();
   if (!ba || ba->size() < 2 || (key == "bodies" && ba->size() != 2)) r.fail(key, expected, describe(*bn));
@@ -79,14 +85,16 @@ std::vector<int> readContactBodies(const Reader& r, const std::map<std::string, 
     const auto it = bodies.find(*s);
     if (it == bodies.end()) r.failAt(e.source(), at, expected_body, inQuotes(*s) + didYouMean(*s, known));
     for (std::size_t j = 0; j < i; ++j)
-      if (out[j] == it->second) r.failAt(e.source(), at, "a body not already in " + r.full(key), inQuotes(*s) + ", already " + indexed(r, key, j));
+      if (out[j] == it->second)
+        r.failAt(e.source(), at, "a body not already in " + r.full(key), inQuotes(*s) + ", already " + indexed(r, key, j));
     out.push_back(it->second);
   }
   return out;
 }
 
 // contact.radius and contact.center: one for all nb bodies, or one per body in the order of `key`.
-void readContactSpheres(const Reader& r, const std::string& key, std::size_t nb, std::vector<double>& radius, std::vector<Vector3d>& center) {
+void readContactSpheres(const Reader& r, const std::string& key, std::size_t nb, std::vector<double>& radius,
+                        std::vector<Vector3d>& center) {
   radius.assign(nb, 0.0);
   center.assign(nb, Vector3d::Zero());
   const std::string per = std::to_string(nb) + " for the " + std::to_string(nb) + " bodies of " + key;
@@ -108,7 +116,8 @@ void readContactSpheres(const Reader& r, const std::string& key, std::size_t nb,
     center.assign(nb, r.vec3("center", std::nullopt, "m, from the body's CoM, body axes"));
     return;
   }
-  if (ca->size() != nb) r.fail("center", "[x, y, z] or an array of " + per + " [m, from the body's CoM, body axes]", describe(*cn));
+  if (ca->size() != nb)
+    r.fail("center", "[x, y, z] or an array of " + per + " [m, from the body's CoM, body axes]", describe(*cn));
   for (std::size_t i = 0; i < nb; ++i) {
     const toml::node& e = *ca->get(i);
     const toml::array* row = e.as_array();
@@ -133,7 +142,8 @@ void readContacts(const std::string& file, const Reader& top, const std::map<std
     Contact c;
     c.name = r.name();
     if (cindex.count(c.name))
-      r.fail("name", "a name no other contact has", inQuotes(c.name) + ", already contact[" + std::to_string(cindex[c.name]) + "]");
+      r.fail("name", "a name no other contact has",
+             inQuotes(c.name) + ", already contact[" + std::to_string(cindex[c.name]) + "]");
     std::string key;
     c.bodies = readContactBodies(r, bodies, key);
     c.stiffness = r.positive("stiffness", std::nullopt, "N/m^n, K");
@@ -150,9 +160,10 @@ void readContacts(const std::string& file, const Reader& top, const std::map<std
         const bool by_radius = b.contact_radius != radius[i];
         const Vector3d c0 = b.contact_center - b.com;
         r.fail(by_radius ? "radius" : "center",
-               "the sphere contact[" + std::to_string(prev->second) + "] gave body " + inQuotes(b.name) + " (radius " + num(b.contact_radius) +
-                   " m, center [" + num(c0.x()) + ", " + num(c0.y()) + ", " + num(c0.z()) + "])",
-               by_radius ? "radius " + num(radius[i]) + " m" : "center [" + num(center[i].x()) + ", " + num(center[i].y()) + ", " + num(center[i].z()) + "]");
+               "the sphere contact[" + std::to_string(prev->second) + "] gave body " + inQuotes(b.name) + " (radius " +
+                   num(b.contact_radius) + " m, center [" + num(c0.x()) + ", " + num(c0.y()) + ", " + num(c0.z()) + "])",
+               by_radius ? "radius " + num(radius[i]) + " m"
+                         : "center [" + num(center[i].x()) + ", " + num(center[i].y()) + ", " + num(center[i].z()) + "]");
       }
       b.contact_radius = radius[i];
       b.contact_center = cv;

@@ -47,7 +47,8 @@ int readParent(const Reader& r, const Model& m, const RealBody& bag, const std::
     const auto& anc = m.ancestors[static_cast<std::size_t>(bag.vbody)];
     for (const RealBody& b : m.bodies)
       if (b.vbody != bag.vbody && std::find(anc.begin(), anc.end(), b.vbody) != anc.end()) above.push_back(b.name);
-    r.fail("parent", "\"ground\" or a [[body]] on a virtual body above the bag's cable (" + join(above, ", ", true) + ")", inQuotes(pn) + didYouMean(pn, bodies));
+    r.fail("parent", "\"ground\" or a [[body]] on a virtual body above the bag's cable (" + join(above, ", ", true) + ")",
+           inQuotes(pn) + didYouMean(pn, bodies));
   }
   return parent;
 }
@@ -84,7 +85,8 @@ void readDeployments(const Reader& top, const std::string& file, LoadedModel& ou
       r.fail("name", "a name no other deployment has", inQuotes(dp.name) + ", already deployment[" + std::to_string(j) + "]");
     const std::string bn = r.string("bag", std::nullopt, "the name of a [[body]]");  // on a free cable d: finalizeDeployments
     dp.bag = findIndex(bodies, bn);
-    if (dp.bag < 0) r.fail("bag", "the name of a [[body]] (" + join(bodies, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, bodies));
+    if (dp.bag < 0)
+      r.fail("bag", "the name of a [[body]] (" + join(bodies, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, bodies));
     const RealBody& bag = m.bodies[static_cast<std::size_t>(dp.bag)];
     dp.parent = readParent(r, m, bag, bodies);
     dp.mass_per_length = r.positive("mass_per_length", std::nullopt, "kg/m");

@@ -29,27 +29,28 @@ using namespace cfg;
 namespace {
 
 // The keys each table accepts; docs/config.md lists them in this order (configKeys() lets a test check).
-const std::vector<std::string> kTopKeys{"simulation", "environment", "initial", "virtual_body", "body",  "line",
-                                        "load",       "parachute",   "deployment", "contact", "event", "stage", "phase"};
-const std::vector<std::string> kSimulationKeys{"end_time", "step",   "output_interval", "integrator",
-                                               "solver",   "rtol",   "atol",            "max_step"};
-const std::vector<std::string> kEnvironmentKeys{"gravity",         "gravity_model", "gravitational_parameter", "planet_radius",
-                                                "atmosphere",      "ground_altitude", "density", "wind"};
+const std::vector<std::string> kTopKeys{"simulation", "environment", "initial", "virtual_body", "body",  "line", "load",
+                                        "parachute",  "deployment",  "contact", "event",        "stage", "phase"};
+const std::vector<std::string> kSimulationKeys{"end_time", "step", "output_interval", "integrator", "solver",
+                                               "rtol",     "atol", "max_step"};
+const std::vector<std::string> kEnvironmentKeys{
+    "gravity", "gravity_model", "gravitational_parameter", "planet_radius", "atmosphere", "ground_altitude", "density", "wind"};
 const std::vector<std::string> kWindKeys{"constant", "profile", "shear", "gust", "turbulence"};
 const std::vector<std::string> kShearKeys{"wind_at_reference", "reference_height", "exponent"};
 const std::vector<std::string> kGustKeys{"start", "duration", "amplitude"};
-const std::vector<std::string> kTurbulenceKeys{"wind_speed_20ft", "airspeed", "reference_height", "sample_interval", "direction", "seed"};
+const std::vector<std::string> kTurbulenceKeys{"wind_speed_20ft", "airspeed",  "reference_height",
+                                               "sample_interval", "direction", "seed"};
 const std::vector<std::string> kInitialKeys{"velocity"};
 const std::vector<std::string> kVirtualBodyKeys{"name", "parent", "type", "attach", "mount_deg", "lock", "q", "qdot"};
-const std::vector<std::string> kBodyKeys{"name",          "virtual_body", "mass",     "com",          "inertia",      "added_mass",
-                                         "added_inertia", "position",     "velocity", "attitude_deg", "body_rate_deg",
-                                         "drag_area",     "center_of_pressure", "aero", "appears_at", "appear_offset"};
-const std::vector<std::string> kLineKeys{"name",   "along",        "from",  "to",   "stiffness", "damping",
-                                         "length", "tension_only", "table", "breaking_strength"};
+const std::vector<std::string> kBodyKeys{
+    "name",       "virtual_body", "mass",         "com",           "inertia",   "added_mass",         "added_inertia",
+    "position",   "velocity",     "attitude_deg", "body_rate_deg", "drag_area", "center_of_pressure", "aero",
+    "appears_at", "appear_offset"};
+const std::vector<std::string> kLineKeys{"name",    "along",  "from",         "to",    "stiffness",
+                                         "damping", "length", "tension_only", "table", "breaking_strength"};
 const std::vector<std::string> kEndpointKeys{"body", "point", "ground"};
 const std::vector<std::string> kLoadKeys{"name", "body", "point", "force", "torque", "frame"};
 const std::vector<std::string> kIntegrators{"rk4", "dopri5"};
-
 
 }  // namespace
 
@@ -118,15 +119,19 @@ void readSimulation(const Reader& top, const std::string& file, SimulationSettin
   if (s.step > s.end_time) r.fail("step", "a step no longer than simulation.end_time = " + num(s.end_time) + " s", num(s.step));
   s.output_interval = r.positive("output_interval", 0.01, "s");
   if (s.output_interval < s.step)
-    r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)", num(s.output_interval));
+    r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)",
+           num(s.output_interval));
   s.integrator = r.choice("integrator", "rk4", kIntegrators);
   if (s.integrator != "dopri5")
     for (const char* key : {"rtol", "atol", "max_step"})
-      if (r.has(key)) r.fail(key, std::string(key) + " only with integrator = \"dopri5\"", std::string(key) + " with " + inQuotes(s.integrator));
+      if (r.has(key))
+        r.fail(key, std::string(key) + " only with integrator = \"dopri5\"",
+               std::string(key) + " with " + inQuotes(s.integrator));
   s.rtol = r.positive("rtol", s.rtol, "1, relative error per step");
   s.atol = r.positive("atol", s.atol, "units of q and q̇, absolute error per step");
   s.max_step = r.positive("max_step", s.max_step, "s");
-  s.solver = r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
+  s.solver =
+      r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
 }
 
 // environment.wind.profile: [height, vx, vz] rows, heights increasing.
@@ -185,13 +190,15 @@ void readWind(const Reader& r, const std::string& file, double end_time, WindFie
   readWindProfile(w, wind);
   if (const toml::table* st = w.table("shear", "a table { wind_at_reference = [..], reference_height = .., exponent = .. }")) {
     Reader sr(file, *st, "environment.wind.shear", kShearKeys);
-    wind.shear.emplace(sr.vec3("wind_at_reference", std::nullopt, "m/s, global"), sr.positive("reference_height", std::nullopt, "m above the ground"),
+    wind.shear.emplace(sr.vec3("wind_at_reference", std::nullopt, "m/s, global"),
+                       sr.positive("reference_height", std::nullopt, "m above the ground"),
                        sr.nonNegative("exponent", std::nullopt, "1, the power-law exponent"));
   }
   const auto gusts = w.tables("gust");
   for (std::size_t i = 0; i < gusts.size(); ++i) {
     Reader gr(file, *gusts[i], "environment.wind.gust[" + std::to_string(i) + "]", kGustKeys);
-    wind.gusts.emplace_back(gr.number("start", std::nullopt, "the gust's start time [s]"), gr.positive("duration", std::nullopt, "s"),
+    wind.gusts.emplace_back(gr.number("start", std::nullopt, "the gust's start time [s]"),
+                            gr.positive("duration", std::nullopt, "s"),
                             gr.vec3("amplitude", std::nullopt, "m/s, global, the peak"));
   }
   readTurbulence(w, file, end_time, wind);
@@ -209,12 +216,16 @@ void readEnvironment(const Reader& top, const std::string& file, double end_time
     if (r.has("gravity")) r.fail("gravity", "no uniform gravity vector with gravity_model = \"inverse_square\"", "both");
   } else {
     for (const char* key : {"gravitational_parameter", "planet_radius"})
-      if (r.has(key)) r.fail(key, std::string(key) + " only with gravity_model = \"inverse_square\"", std::string(key) + " with uniform gravity");
+      if (r.has(key))
+        r.fail(key, std::string(key) + " only with gravity_model = \"inverse_square\"",
+               std::string(key) + " with uniform gravity");
   }
   m.gravity_model.mu = r.positive("gravitational_parameter", m.gravity_model.mu, "m^3/s^2");
   m.gravity_model.radius = r.positive("planet_radius", m.gravity_model.radius, "m");
   const std::string atm = r.choice("atmosphere", "us1976", {"us1976", "mars", "constant"});
-  m.atmosphere.kind = atm == "mars" ? Atmosphere::Kind::Mars : atm == "constant" ? Atmosphere::Kind::Constant : Atmosphere::Kind::Us1976;
+  m.atmosphere.kind = atm == "mars"       ? Atmosphere::Kind::Mars
+                      : atm == "constant" ? Atmosphere::Kind::Constant
+                                          : Atmosphere::Kind::Us1976;
   if (m.atmosphere.kind == Atmosphere::Kind::Constant) {
     m.atmosphere.constant.density = r.nonNegative("density", m.atmosphere.constant.density, "kg/m^3");
   } else if (r.has("density")) {
@@ -224,7 +235,8 @@ void readEnvironment(const Reader& top, const std::string& file, double end_time
   try {
     (void)m.atmosphere.at(m.atmosphere.ground_altitude);
   } catch (const std::out_of_range& e) {
-    r.fail("ground_altitude", "an altitude inside the atmosphere model", num(m.atmosphere.ground_altitude) + " (" + e.what() + ")");
+    r.fail("ground_altitude", "an altitude inside the atmosphere model",
+           num(m.atmosphere.ground_altitude) + " (" + e.what() + ")");
   }
   readWind(r, file, end_time, m.wind);
 }
@@ -253,7 +265,8 @@ void readLock(const Reader& r, VirtualBody& vb) {
     const auto s = e.value<std::string>();
     const auto it = s ? std::find(compv.begin(), compv.end(), *s) : compv.end();
     if (it == compv.end())
-      r.failAt(e.source(), r.full("lock") + "[" + std::to_string(j) + "]", "one of the " + expected, describe(e) + (s ? didYouMean(*s, compv) : ""));
+      r.failAt(e.source(), r.full("lock") + "[" + std::to_string(j) + "]", "one of the " + expected,
+               describe(e) + (s ? didYouMean(*s, compv) : ""));
     vb.locked[static_cast<std::size_t>(it - compv.begin())] = true;
   }
 }
@@ -290,21 +303,24 @@ VirtualBodyIn readVirtualBody(const std::string& file, const toml::table& t, std
   const std::string type = r.choice("type", std::nullopt, {"cable", "euler", "cartesian"});
   v.vb.type = type == "cable" ? VgcType::Cable : type == "euler" ? VgcType::Euler : VgcType::Cartesian;
   v.vb.attach = r.vec3("attach", Vector3d::Zero(), "m, in the parent's frame");
-  v.vb.mount = rotationFromEulerVgc(r.vec3("mount_deg", Vector3d::Zero(), "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
+  v.vb.mount =
+      rotationFromEulerVgc(r.vec3("mount_deg", Vector3d::Zero(), "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
   readLock(r, v.vb);
   readCoordinates(r, v);
   return v;
 }
 
 // The file indices of the virtual bodies, parent before child; fails at a cycle or an unknown parent.
-std::vector<int> sortParentFirst(const std::string& file, const std::vector<VirtualBodyIn>& vin, const std::map<std::string, int>& vindex) {
+std::vector<int> sortParentFirst(const std::string& file, const std::vector<VirtualBodyIn>& vin,
+                                 const std::map<std::string, int>& vindex) {
   std::vector<int> order, visit_state(vin.size(), 0);  // 0 new, 1 on the current chain, 2 done
   std::function<void(int, std::vector<int>&)> visit = [&](int k, std::vector<int>& chain) {
     if (visit_state[k] == 2) return;
     const Reader r(file, *vin[k].table, vin[k].path, kVirtualBodyKeys);
     if (visit_state[k] == 1) {
       std::string cyc;
-      for (auto it = std::find(chain.begin(), chain.end(), k); it != chain.end(); ++it) cyc += inQuotes(vin[*it].vb.name) + " -> ";
+      for (auto it = std::find(chain.begin(), chain.end(), k); it != chain.end(); ++it)
+        cyc += inQuotes(vin[*it].vb.name) + " -> ";
       r.fail("parent", "a tree (every chain of parents ends at \"ground\")", "a cycle " + cyc + inQuotes(vin[k].vb.name));
     }
     visit_state[k] = 1;
@@ -341,7 +357,8 @@ std::vector<Reader> readVirtualBodies(const Reader& top, const std::string& file
     VirtualBodyIn v = readVirtualBody(file, *vtables[k], k);
     if (vindex.count(v.vb.name))
       Reader(file, *vtables[k], v.path, kVirtualBodyKeys)
-          .fail("name", "a name no other virtual body has", inQuotes(v.vb.name) + ", already virtual_body[" + std::to_string(vindex[v.vb.name]) + "]");
+          .fail("name", "a name no other virtual body has",
+                inQuotes(v.vb.name) + ", already virtual_body[" + std::to_string(vindex[v.vb.name]) + "]");
     vindex[v.vb.name] = static_cast<int>(k);
     vin.push_back(std::move(v));
   }
@@ -366,7 +383,8 @@ BodyInitial readBodyInitial(const Reader& r, VgcType vtype, const std::string& v
     bi.velocity = r.vec3("velocity", default_velocity, "m/s, global");
   }
   for (const char* key : {"velocity", "attitude_deg", "body_rate_deg"})
-    if (r.has(key) && !bi.given) r.fail(key, std::string(key) + " only together with position", std::string(key) + " without position");
+    if (r.has(key) && !bi.given)
+      r.fail(key, std::string(key) + " only together with position", std::string(key) + " without position");
   if (vtype == VgcType::Cable)
     for (const char* key : {"attitude_deg", "body_rate_deg"})
       if (r.has(key))
@@ -377,7 +395,8 @@ BodyInitial readBodyInitial(const Reader& r, VgcType vtype, const std::string& v
            "body_rate_deg on a body of cartesian virtual body " + inQuotes(vb));
   if (r.has("attitude_deg")) {
     bi.has_attitude = true;
-    bi.attitude = rotationFromEulerVgc(r.vec3("attitude_deg", std::nullopt, "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
+    bi.attitude =
+        rotationFromEulerVgc(r.vec3("attitude_deg", std::nullopt, "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
   }
   if (r.has("body_rate_deg")) {
     bi.has_rate = true;
@@ -391,14 +410,16 @@ void readBody(const Reader& r, const std::string& file, const Vector3d& default_
   Model& m = out.model;
   RealBody b;
   b.name = r.name();
-  if (const int j = m.findBody(b.name); j >= 0) r.fail("name", "a name no other body has", inQuotes(b.name) + ", already body[" + std::to_string(j) + "]");
+  if (const int j = m.findBody(b.name); j >= 0)
+    r.fail("name", "a name no other body has", inQuotes(b.name) + ", already body[" + std::to_string(j) + "]");
   const std::string vb = r.string("virtual_body", std::nullopt, "the name of a [[virtual_body]]");
   b.vbody = m.findVirtualBody(vb);
   if (b.vbody < 0) {
     std::vector<std::string> known;
     for (const VirtualBody& v : m.vbodies) known.push_back(v.name);
     std::sort(known.begin(), known.end());
-    r.fail("virtual_body", "the name of a [[virtual_body]] (" + join(known, ", ", true) + ")", inQuotes(vb) + didYouMean(vb, known));
+    r.fail("virtual_body", "the name of a [[virtual_body]] (" + join(known, ", ", true) + ")",
+           inQuotes(vb) + didYouMean(vb, known));
   }
   b.mass = r.positive("mass", std::nullopt, "kg");
   b.com = r.vec3("com", Vector3d::Zero(), "m, in the virtual body's frame");
@@ -407,7 +428,8 @@ void readBody(const Reader& r, const std::string& file, const Vector3d& default_
   b.added_inertia = readSymmetric(r, "added_inertia", "kg m^2", MatrixRule::SemiDefinite);
   if (r.has("appears_at")) b.appears_at = r.name("appears_at");
   b.appear_offset = r.vec3("appear_offset", Vector3d::Zero(), "m, global, from the body it appears at");
-  if (r.has("appear_offset") && b.appears_at.empty()) r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
+  if (r.has("appear_offset") && b.appears_at.empty())
+    r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
   readBodyAero(file, r, b, m);  // [body.aero]; it excludes drag_area and center_of_pressure
   if (r.has("drag_area") || r.has("center_of_pressure")) {
     BodyDrag d;
@@ -458,7 +480,8 @@ Line readLine(const Reader& r, const std::string& file, const Model& m, const st
   Line l;
   l.name = r.name();
   for (std::size_t j = 0; j < lines.size(); ++j)
-    if (lines[j].name == l.name) r.fail("name", "a name no other line has", inQuotes(l.name) + ", already line[" + std::to_string(j) + "]");
+    if (lines[j].name == l.name)
+      r.fail("name", "a name no other line has", inQuotes(l.name) + ", already line[" + std::to_string(j) + "]");
   l.damping = r.nonNegative("damping", 0.0, "N s/m");
   l.length = r.nonNegative("length", std::nullopt, "m");
   l.tension_only = r.boolean("tension_only", true);
@@ -487,7 +510,8 @@ AppliedLoad readLoad(const Reader& r, const Model& m) {
   AppliedLoad ld;
   ld.name = r.name();
   for (std::size_t j = 0; j < m.loads.size(); ++j)
-    if (m.loads[j].name == ld.name) r.fail("name", "a name no other load has", inQuotes(ld.name) + ", already load[" + std::to_string(j) + "]");
+    if (m.loads[j].name == ld.name)
+      r.fail("name", "a name no other load has", inQuotes(ld.name) + ", already load[" + std::to_string(j) + "]");
   const std::string bn = r.string("body", std::nullopt, "the name of a [[body]]");
   const int b = m.findBody(bn);
   if (b < 0) {
@@ -512,7 +536,8 @@ void readBodiesLinesLoads(const Reader& top, const std::string& file, const Vect
   for (std::size_t k = 0; k < ltables.size(); ++k)
     m.lines.push_back(readLine(Reader(file, *ltables[k], "line[" + std::to_string(k) + "]", kLineKeys), file, m, m.lines));
   const auto dtables = top.tables("load");
-  for (std::size_t k = 0; k < dtables.size(); ++k) m.loads.push_back(readLoad(Reader(file, *dtables[k], "load[" + std::to_string(k) + "]", kLoadKeys), m));
+  for (std::size_t k = 0; k < dtables.size(); ++k)
+    m.loads.push_back(readLoad(Reader(file, *dtables[k], "load[" + std::to_string(k) + "]", kLoadKeys), m));
 }
 
 // A free coordinate with no mass beyond it has no inertia: λ would be singular.
@@ -538,11 +563,13 @@ void checkInitialSingularity(const Model& m, const State& st, const std::vector<
   const VirtualBody& vb = m.vbodies[s->vbody];
   const Reader& r = vbody_readers[s->vbody];
   const std::string comp = vgcComponentNames(vb.type)[static_cast<std::size_t>(s->component)];
-  const std::string expected = "an initial state away from the " + std::string(vgcTypeName(vb.type)) + " VGC's coordinate singularity (|cos " + comp +
-                               "| >= " + num(kSingularCos) + "; aim mount_deg away from it)";
+  const std::string expected = "an initial state away from the " + std::string(vgcTypeName(vb.type)) +
+                               " VGC's coordinate singularity (|cos " + comp + "| >= " + num(kSingularCos) +
+                               "; aim mount_deg away from it)";
   const std::string found = comp + " = " + num(st.q[3 * s->vbody + s->component] / kDeg) + " deg";
   if (r.has("q"))
-    r.failAt(r.elementRegion("q", static_cast<std::size_t>(s->component)), r.full("q") + "[" + std::to_string(s->component) + "]", expected, found);
+    r.failAt(r.elementRegion("q", static_cast<std::size_t>(s->component)), r.full("q") + "[" + std::to_string(s->component) + "]",
+             expected, found);
   r.fail("mount_deg", expected, found);
 }
 
@@ -555,7 +582,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
   const std::string& file = out.path;
   Reader top(file, root, "", kTopKeys);
   if (top.has("stage"))
-    top.fail("stage", "no [[stage]] in a single-stage model (load it with loadStagedModelFile: ppsim run does)", "[[stage]] tables");
+    top.fail("stage", "no [[stage]] in a single-stage model (load it with loadStagedModelFile: ppsim run does)",
+             "[[stage]] tables");
   readSimulation(top, file, out.settings);
   Model& m = out.model;
   readEnvironment(top, file, out.settings.end_time, m);

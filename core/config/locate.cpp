@@ -51,8 +51,8 @@ std::pair<std::string, int> splitIndex(const std::string& segment) {
   }
   if (key.empty()) r.failTable(e.expected, e.found);
   if (e.element >= 0)
-    r.failAt(r.elementRegion(key, static_cast<std::size_t>(e.element)), r.full(key) + "[" + std::to_string(e.element) + "]", e.expected,
-             e.found);
+    r.failAt(r.elementRegion(key, static_cast<std::size_t>(e.element)), r.full(key) + "[" + std::to_string(e.element) + "]",
+             e.expected, e.found);
   r.fail(key, e.expected, e.found);
 }
 

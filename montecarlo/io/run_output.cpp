@@ -24,8 +24,8 @@ std::string isoNow() {
 }
 
 // Gathers columns "<prefix><c>" for c in comps into an (N × comps) row-major array.
-bool gather(const Trajectory& tr, const std::string& prefix, std::initializer_list<const char*> comps,
-            std::vector<double>& out, std::string& units) {
+bool gather(const Trajectory& tr, const std::string& prefix, std::initializer_list<const char*> comps, std::vector<double>& out,
+            std::string& units) {
   std::vector<int> cols;
   for (const char* c : comps) {
     const int k = tr.column(prefix + c);
@@ -60,8 +60,8 @@ void forEachSignal(const Model& model, const Trajectory& traj, Fn&& fn) {
                          Sig{kBodyQuaternion, {"qw", "qx", "qy", "qz"}}, Sig{kBodyAttitude, {"roll", "pitch", "yaw"}},
                          Sig{kBodyAngularVelocity, {"wx", "wy", "wz"}}})
       if (gather(traj, p, s.comps, buf, units))
-        fn(std::string(kBodies) + "/" + b.name + "/" + s.name, std::vector<hsize_t>{n, static_cast<hsize_t>(s.comps.size())},
-           buf, units);
+        fn(std::string(kBodies) + "/" + b.name + "/" + s.name, std::vector<hsize_t>{n, static_cast<hsize_t>(s.comps.size())}, buf,
+           units);
   }
   for (const Line& l : model.lines)
     for (const char* s : {kLineLength, kLineTension})
@@ -77,22 +77,24 @@ void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& tra
     writePackedGroup(group, packTrajectory(model, traj));
     return;
   }
-  forEachSignal(model, traj, [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
-                                 const std::string& units) {
-    const std::size_t slash = path.rfind('/');
-    if (slash == std::string::npos) {
-      h5::writeDoubles(group, path, dims, data.data(), units);
-    } else {
-      h5::Handle g = h5::makeGroup(group, path.substr(0, slash));
-      h5::writeDoubles(g.id(), path.substr(slash + 1), dims, data.data(), units);
-    }
-  });
+  forEachSignal(
+      model, traj,
+      [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data, const std::string& units) {
+        const std::size_t slash = path.rfind('/');
+        if (slash == std::string::npos) {
+          h5::writeDoubles(group, path, dims, data.data(), units);
+        } else {
+          h5::Handle g = h5::makeGroup(group, path.substr(0, slash));
+          h5::writeDoubles(g.id(), path.substr(slash + 1), dims, data.data(), units);
+        }
+      });
 }
 
 std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj) {
   std::vector<h5::PackedDataset> out;
-  forEachSignal(model, traj, [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
-                                 const std::string& units) { out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units)); });
+  forEachSignal(model, traj,
+                [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
+                    const std::string& units) { out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units)); });
   return out;
 }
 

@@ -48,8 +48,7 @@ std::string layoutPy() {
      << "(the ctest Layout.PythonIsGenerated fails when this file differs from what the C++ names give).\n"
      << "Paths are from the file's root unless study_layout.hpp says they are relative to a group.\"\"\"\n\n"
      << "# /status/code values (RunCode)\n";
-  for (const Code& c : runCodes())
-    os << "RUN_" << pythonName(c.identifier) << " = " << static_cast<int>(c.value) << "\n";
+  for (const Code& c : runCodes()) os << "RUN_" << pythonName(c.identifier) << " = " << static_cast<int>(c.value) << "\n";
   os << "\n# Names\n";
   for (const Name& n : allNames()) os << pythonName(n.identifier) << " = " << pythonString(n.value) << "\n";
   os << "\n# What makes an HDF5 file a study: /meta kind = STUDY_KIND and these datasets\n"

@@ -39,7 +39,8 @@ const std::string kFast = kSrc + "/tests/configs/mc/bungee_fast.toml";  // for t
 // Starts a study into `out`, waits for its first flushed batch and sends `sig`. A study that finished
 // before the signal arrived (a fast machine, or this process descheduled) is started again, up to five
 // times. Returns the wait status of the signalled process, and the runs it had reported on disk.
-std::pair<int, long> signalPartWay(const std::vector<std::string>& args, const std::string& out, const std::string& err, int sig) {
+std::pair<int, long> signalPartWay(const std::vector<std::string>& args, const std::string& out, const std::string& err,
+                                   int sig) {
   int status = 0;
   long flushed = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {
@@ -233,7 +234,7 @@ TEST(McCli, TheH5pyExampleOfDocsOutputMdReadsAStudy) {
   std::filesystem::create_directories(dir);
   std::filesystem::remove(dir + "/study.h5");
   const CliResult s = runPpsim("mc " + kSrc + "/tests/configs/mc/bungee_events.toml --dispersions " + kSrc +
-                       "/tests/configs/mc/vertical.disp.toml --runs 12 --seed 1 -q --out " + dir + "/study.h5");
+                               "/tests/configs/mc/vertical.disp.toml --runs 12 --seed 1 -q --out " + dir + "/study.h5");
   ASSERT_EQ(s.code, 0) << s.err;
   // The python block of the study section, run as it stands, in the directory of study.h5.
   const std::string docs = slurp(kSrc + "/docs/output.md");
@@ -243,7 +244,7 @@ TEST(McCli, TheH5pyExampleOfDocsOutputMdReadsAStudy) {
   ASSERT_NE(a, std::string::npos);
   std::ofstream(dir + "/example.py") << docs.substr(a + 10, b - a - 10);
   const CliResult py{WEXITSTATUS(std::system(("cd " + dir + " && /usr/bin/python3 example.py >out.txt 2>err.txt").c_str())),
-                  slurp(dir + "/out.txt"), slurp(dir + "/err.txt")};
+                     slurp(dir + "/out.txt"), slurp(dir + "/err.txt")};
   EXPECT_EQ(py.code, 0) << py.err;
   EXPECT_NE(py.out.find("12 of 12 runs ok"), std::string::npos) << py.out;
   EXPECT_NE(py.out.find("peak tension"), std::string::npos) << py.out;

@@ -19,9 +19,9 @@
 namespace ppsim {
 namespace {
 
+using test::tempPath;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
-using test::tempPath;
 
 const std::string kSrc = PPSIM_SOURCE_DIR;
 
@@ -75,8 +75,9 @@ TEST(OpenStudy, APpsimRunFileIsBadInputThatSaysWhatItIs) {
 TEST(OpenStudy, ANonHdf5FileIsBadInput) {
   const std::string path = tempPath("text.h5");
   test::writeText(path, "drop_id,event,time_s\n1,taut,0.5\n");
-  EXPECT_THAT([&] { (void)openStudy(path, StudyAccess::ReadOnly); },
-              ThrowsMessage<ConfigError>(HasSubstr(path + ": expected a study file (made by ppsim mc), found a file HDF5 cannot open")));
+  EXPECT_THAT(
+      [&] { (void)openStudy(path, StudyAccess::ReadOnly); },
+      ThrowsMessage<ConfigError>(HasSubstr(path + ": expected a study file (made by ppsim mc), found a file HDF5 cannot open")));
   EXPECT_THAT([&] { (void)openStudy(tempPath("none.h5"), StudyAccess::ReadWrite); },
               ThrowsMessage<ConfigError>(HasSubstr("found no such file")));
   EXPECT_THAT([&] { (void)openStudy(::testing::TempDir(), StudyAccess::ReadOnly); },
