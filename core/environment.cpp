@@ -235,6 +235,15 @@ Vector3d WindProfile::at(double height) const {
   return Vector3d((1.0 - f) * lo->vx + f * hi->vx, 0.0, (1.0 - f) * lo->vz + f * hi->vz);
 }
 
+Vector3d WindProfile::slope(double height) const {
+  if (height < rows_.front().height || height >= rows_.back().height) return Vector3d::Zero();
+  const auto hi = std::upper_bound(rows_.begin(), rows_.end(), height,
+                                   [](double h, const WindProfileRow& r) { return h < r.height; });
+  const auto lo = hi - 1;
+  const double dh = hi->height - lo->height;
+  return Vector3d((hi->vx - lo->vx) / dh, 0.0, (hi->vz - lo->vz) / dh);
+}
+
 PowerLawShear::PowerLawShear(const Vector3d& v_ref, double h_ref, double alpha)
     : v_ref_(v_ref), h_ref_(h_ref), alpha_(alpha) {
   if (!(h_ref > 0.0) || !std::isfinite(h_ref))
@@ -250,6 +259,11 @@ Vector3d PowerLawShear::at(double height) const {
   return v_ref_ * std::pow(height / h_ref_, alpha_);  // v = v_ref (h/h_ref)^α
 }
 
+Vector3d PowerLawShear::slope(double height) const {
+  if (height <= 0.0 || alpha_ == 0.0) return Vector3d::Zero();
+  return v_ref_ * (alpha_ * std::pow(height / h_ref_, alpha_ - 1.0) / h_ref_);  // dv/dh = v_ref α (h/h_ref)^(α−1)/h_ref
+}
+
 OneMinusCosineGust::OneMinusCosineGust(double start, double duration, const Vector3d& amplitude)
     : start_(start), duration_(duration), amplitude_(amplitude) {
   if (!(duration > 0.0) || !std::isfinite(duration))
@@ -262,6 +276,12 @@ Vector3d OneMinusCosineGust::at(double t) const {
   const double s = (t - start_) / duration_;
   if (s < 0.0 || s > 1.0) return Vector3d::Zero();
   return 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * s)) * amplitude_;  // (A/2)(1 − cos 2π(t − t0)/T)
+}
+
+Vector3d OneMinusCosineGust::rate(double t) const {
+  const double s = (t - start_) / duration_;
+  if (s < 0.0 || s > 1.0) return Vector3d::Zero();
+  return (std::numbers::pi / duration_) * std::sin(2.0 * std::numbers::pi * s) * amplitude_;  // (π A/T) sin 2π(t − t0)/T
 }
 
 DrydenScales findDrydenScales(double height, double wind_speed_20ft) {
@@ -378,6 +398,13 @@ Vector3d DrydenTurbulence::at(double t, double height) const {
   return sigma[0] * nu[0] * axis_u_ + sigma[1] * nu[1] * axis_v_ + sigma[2] * nu[2] * Vector3d::UnitY();
 }
 
+Vector3d DrydenTurbulence::rateAlong(double t, double height, double vy) const {
+  const double delta = 0.5 * params_.sample_interval;
+  const double t1 = std::max(0.0, t - delta), t2 = std::min(params_.duration, t + delta);
+  if (!(t2 > t1)) return Vector3d::Zero();
+  return (at(t2, height + vy * (t2 - t)) - at(t1, height + vy * (t1 - t))) / (t2 - t1);
+}
+
 Vector3d WindField::at(const Vector3d& /*p_global*/, double t, double height) const {
   Vector3d v = constant;
   if (profile) v += profile->at(height);
@@ -385,6 +412,15 @@ Vector3d WindField::at(const Vector3d& /*p_global*/, double t, double height) co
   for (const auto& g : gusts) v += g.at(t);
   if (turbulence) v += turbulence->at(t, height);
   return v;
+}
+
+Vector3d WindField::rateAlong(const Vector3d& /*p_global*/, const Vector3d& v, double t, double height) const {
+  Vector3d r = Vector3d::Zero();
+  if (profile) r += profile->slope(height) * v.y();  // the height rises at v_y (flat Earth: height = Y)
+  if (shear) r += shear->slope(height) * v.y();
+  for (const auto& g : gusts) r += g.rate(t);
+  if (turbulence) r += turbulence->rateAlong(t, height, v.y());
+  return r;
 }
 
 }  // namespace ppsim

@@ -147,6 +147,8 @@ class WindProfile {
  public:
   explicit WindProfile(std::vector<WindProfileRow> rows);
   Vector3d at(double height) const;  // (vx, 0, vz) [m/s]
+  // dw/dh [1/s]: the slope of the segment holding `height` (of the one above at a row), 0 beyond the ends.
+  Vector3d slope(double height) const;
   const std::vector<WindProfileRow>& rows() const { return rows_; }
 
  private:
@@ -159,6 +161,8 @@ class PowerLawShear {
  public:
   PowerLawShear(const Vector3d& v_ref, double h_ref, double alpha);
   Vector3d at(double height) const;
+  // dw/dh = v_ref α (h/h_ref)^(α−1) / h_ref [1/s] for h > 0 (unbounded at the ground for α < 1), 0 at and below it.
+  Vector3d slope(double height) const;
 
  private:
   Vector3d v_ref_;
@@ -172,6 +176,8 @@ class OneMinusCosineGust {
  public:
   OneMinusCosineGust(double start, double duration, const Vector3d& amplitude);
   Vector3d at(double t) const;
+  // dw/dt = (π A / T) sin(2π (t − t0)/T) inside the gust, 0 outside [m/s^2].
+  Vector3d rate(double t) const;
 
  private:
   double start_, duration_;
@@ -221,6 +227,12 @@ class DrydenTurbulence {
 
   // Turbulent velocity [m/s, global] at time t [s] in [0, t_end] (else std::out_of_range) and height [m AGL].
   Vector3d at(double t, double height) const;
+  // Its rate along a path at `height` climbing at vy [m/s]: the central difference
+  // (w(t + δ, h + vy δ) − w(t − δ, h − vy δ)) / 2δ with δ = dt/2 (one-sided within δ of the series' ends). The
+  // series is linear between samples, so this is its exact slope except within δ of a sample, where it blends
+  // the two neighbouring slopes linearly: a rate continuous in t (an integrator does not see it jump at the
+  // samples), that of the interpolant to O(dt) there [m/s^2].
+  Vector3d rateAlong(double t, double height, double vy) const;
 
   // The unit-variance (u, v, w) series at t = k dt, k = 0 … n−1 (n dt ≥ t_end + dt).
   const std::vector<Vector3d>& samples() const { return samples_; }
@@ -246,6 +258,10 @@ struct WindField {
   // Air velocity [m/s, global] at p_global [m], time t [s], height [m AGL] (= p_global.y() on flat Earth;
   // p_global is for spatially varying fields and unused by the present parts).
   Vector3d at(const Vector3d& p_global, double t, double height) const;
+  // The wind's rate along a path through p_global with velocity v [m/s] at time t: d/dt w(p(t), t) =
+  // ∂w/∂t + (∇w) v [m/s^2, global]. Analytic for the profile and shear (their slope times v_y, the rate of
+  // the height) and for the gusts; the turbulence's central difference (DrydenTurbulence::rateAlong).
+  Vector3d rateAlong(const Vector3d& p_global, const Vector3d& v, double t, double height) const;
 };
 
 }  // namespace ppsim
