@@ -31,6 +31,9 @@ int System::addBody(const Body& body) {
   }
   b.attitude.normalize();
   Eigen::Matrix3d inv = Eigen::Matrix3d::Zero();
+  if (!b.added_mass.isZero(0.0) && (b.isPointMass() || b.fixed)) {
+    throw std::invalid_argument("ppsim::ref::System::addBody: added mass needs a free rigid body");
+  }
   if (!b.isPointMass()) {
     const Eigen::Matrix3d& J = b.inertia;
     Eigen::LLT<Eigen::Matrix3d> llt(J);
@@ -161,6 +164,10 @@ void System::derivative(const std::vector<State>& s, std::vector<State>& ds) {
       continue;
     }
     d.p = s[i].v;
+    if (!b.added_mass.isZero(0.0)) {
+      addedMassDerivative(b, s[i], rot_[i], force_[i], torque_[i], d);
+      continue;
+    }
     d.v = force_[i] / b.mass;
     if (b.isPointMass()) {
       d.q.setZero();
@@ -175,6 +182,46 @@ void System::derivative(const std::vector<State>& s, std::vector<State>& ds) {
     const Eigen::Quaterniond qd = toQuat(s[i].q) * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
     d.q = 0.5 * qd.coeffs();
   }
+}
+
+void System::addedMassDerivative(const Body& b, const State& s, const Eigen::Matrix3d& R, const Eigen::Vector3d& force,
+                                 const Eigen::Vector3d& torque, State& d) const {
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  auto S = [](const Eigen::Vector3d& x) {
+    Eigen::Matrix3d m;
+    m << 0.0, -x.z(), x.y(), x.z(), 0.0, -x.x(), -x.y(), x.x(), 0.0;
+    return m;
+  };
+  const Eigen::Vector3d& w = s.w;
+  const Eigen::Vector3d vB = R.transpose() * s.v;
+  Vector6d nu;
+  nu << vB, w;
+  Vector6d nu_c = Vector6d::Zero(), dnu_c = Vector6d::Zero();
+  if (wind_) {
+    const Eigen::Vector3d wc = R.transpose() * wind_(s.p, stage_time_);
+    nu_c.head<3>() = wc;
+    dnu_c.head<3>() = R.transpose() * wind_rate_(s.p, s.v, stage_time_) - w.cross(wc);
+  }
+  const Vector6d nu_r = nu - nu_c;
+  const Matrix6d& MA = b.added_mass;
+  Matrix6d MRB = Matrix6d::Zero();
+  MRB.topLeftCorner<3, 3>() = b.mass * Eigen::Matrix3d::Identity();
+  MRB.bottomRightCorner<3, 3>() = b.inertia;
+  Vector6d CRB;  // C_RB(nu) nu, CoM origin
+  CRB << b.mass * w.cross(vB), w.cross(b.inertia * w);
+  const Eigen::Vector3d a1 = MA.topRows<3>() * nu_r, a2 = MA.bottomRows<3>() * nu_r;  // A11 nu1 + A12 nu2, A21 nu1 + A22 nu2
+  Matrix6d CA = Matrix6d::Zero();
+  CA.topRightCorner<3, 3>() = -S(a1);
+  CA.bottomLeftCorner<3, 3>() = -S(a1);
+  CA.bottomRightCorner<3, 3>() = -S(a2);
+  Vector6d tau;
+  tau << R.transpose() * force, R.transpose() * torque;
+  const Vector6d dnu = (MRB + MA).ldlt().solve(tau - CRB - CA * nu_r + MA * dnu_c);
+  d.v = R * (dnu.head<3>() + w.cross(vB));  // d/dt (R v_B) = R (dv_B/dt + w_B x v_B)
+  d.w = dnu.tail<3>();
+  const Eigen::Quaterniond qd = toQuat(s.q) * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
+  d.q = 0.5 * qd.coeffs();
 }
 
 void System::ensureScratch() {
@@ -198,12 +245,15 @@ void System::step(double h) {
     }
   };
 
+  stage_time_ = time_;
   derivative(y0_, k1_);
   stage(k1_, 0.5 * h);
+  stage_time_ = time_ + 0.5 * h;
   derivative(ytmp_, k2_);
   stage(k2_, 0.5 * h);
   derivative(ytmp_, k3_);
   stage(k3_, h);
+  stage_time_ = time_ + h;
   derivative(ytmp_, k4_);
 
   const double c = h / 6.0;

@@ -19,10 +19,21 @@
 //     dq/dt          = 0.5 * q ⊗ (0, w_B)
 // A body whose inertia tensor is exactly zero is a point mass: its rotation is
 // not integrated (q and w_B keep their initial values, torques are ignored).
+//
+// Added mass (Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, 2011, §6.3 and §10.3):
+// a rigid body with a 6 x 6 added-mass matrix M_A (body axes, about its CoM, linear first: nu = [v_B; w_B])
+// in a current of global velocity w(p, t) obeys, in body axes,
+//     (M_RB + M_A) dnu/dt + C_RB(nu) nu + C_A(nu_r) nu_r - M_A dnu_c/dt = tau
+//   M_RB = diag(m I, J_B),  C_RB(nu) nu = [m w_B x v_B;  w_B x (J_B w_B)],
+//   nu_c = [R^T w; 0],  nu_r = nu - nu_c,  dnu_c/dt = [R^T dw/dt - w_B x (R^T w); 0]
+//   C_A(nu_r) = [[0, -S(A11 nu_r1 + A12 nu_r2)], [-S(A11 nu_r1 + A12 nu_r2), -S(A21 nu_r1 + A22 nu_r2)]]
+// (dw/dt the current's rate along the body's path; nu_c's rotational part is zero: the current does not
+// rotate). tau holds the external force and torque in body axes.
 #pragma once
 
 #include <Eigen/Dense>
 
+#include <functional>
 #include <vector>
 
 namespace ppsim::ref {
@@ -41,6 +52,9 @@ struct Body {
   Eigen::Vector3d external_force = Eigen::Vector3d::Zero();   ///< constant force at CoM, global [N]
   Eigen::Vector3d external_torque = Eigen::Vector3d::Zero();  ///< constant torque, global [N m]
   bool fixed = false;  ///< fixed bodies never move; their velocities are treated as zero
+  /// M_A: Fossen's added-mass matrix, body axes about the CoM, linear first [kg, kg m, kg m^2];
+  /// zero: none. Only for rigid (non-point-mass) bodies.
+  Eigen::Matrix<double, 6, 6> added_mass = Eigen::Matrix<double, 6, 6>::Zero();
 
   /// True if the inertia tensor is exactly zero (rotation not integrated).
   bool isPointMass() const { return inertia.isZero(0.0); }
@@ -83,6 +97,16 @@ class System {
   /// Adds a line and returns its index.  Throws std::out_of_range for a bad
   /// body index and std::invalid_argument for negative k, c or L0.
   int addLine(const Line& line);
+
+  /// The current (wind) the added mass moves in: velocity w(p, t) [m/s] and its rate along a path through
+  /// p with velocity v, dw/dt = dw/dt|_p + (grad w) v [m/s^2], both global. Default: still air.
+  using WindFunction = std::function<Eigen::Vector3d(const Eigen::Vector3d& p, double t)>;
+  using WindRateFunction =
+      std::function<Eigen::Vector3d(const Eigen::Vector3d& p, const Eigen::Vector3d& v, double t)>;
+  void setWind(WindFunction wind, WindRateFunction rate) {
+    wind_ = std::move(wind);
+    wind_rate_ = std::move(rate);
+  }
 
   /// Gravity acceleration vector, global [m/s^2]; default (0, -9.80665, 0).
   void setGravity(const Eigen::Vector3d& g) { gravity_ = g; }
@@ -148,6 +172,9 @@ class System {
   LineEval evalLine(const Line& line, const std::vector<State>& s) const;
   static void rotations(const std::vector<State>& s, std::vector<Eigen::Matrix3d>& R);
   void derivative(const std::vector<State>& s, std::vector<State>& ds);
+  // Fossen's body-axes equation (file comment) for a body with added mass; force, torque global.
+  void addedMassDerivative(const Body& b, const State& s, const Eigen::Matrix3d& R, const Eigen::Vector3d& force,
+                           const Eigen::Vector3d& torque, State& d) const;
   void loadState(std::vector<State>& s) const;
   void ensureScratch();
 
@@ -155,7 +182,10 @@ class System {
   std::vector<Eigen::Matrix3d> inv_inertia_;  // zero for point masses
   std::vector<Line> lines_;
   Eigen::Vector3d gravity_{0.0, -9.80665, 0.0};
+  WindFunction wind_;
+  WindRateFunction wind_rate_;
   double time_ = 0.0;
+  double stage_time_ = 0.0;  // the time of the state being differentiated (RK4 stage)
 
   // RK4 scratch buffers (resized only when the body count changes).
   std::vector<State> y0_, ytmp_, k1_, k2_, k3_, k4_;
