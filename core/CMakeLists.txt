@@ -3,6 +3,7 @@
 # It links Eigen only; the TOML loader is the layer above it (core/config/, ppsim::config).
 add_library(ppsim_core
   aero.cpp
+  apparent_mass.cpp
   contact.cpp
   data.cpp
   deployment.cpp

@@ -29,6 +29,7 @@ BodyData::BodyData(const Model& m) {
     mass.push_back(rb.mass);
     added_mass.push_back(rb.added_mass);
     added_inertia.push_back(rb.added_inertia);
+    added_wrench.push_back(Vector6d::Zero());
     contact_radius.push_back(rb.contact_radius);
     contact_radius_rate.push_back(0.0);
   }

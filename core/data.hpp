@@ -78,6 +78,8 @@ struct BodyData {
   std::vector<double> mass;              // [kg]
   std::vector<Matrix3d> added_mass;      // translational apparent mass, virtual-body axes [kg]
   std::vector<Matrix3d> added_inertia;   // rotational apparent mass, virtual-body axes [kg m^2]
+  std::vector<Vector6d> added_wrench;    // the apparent mass's velocity terms at the CoM, (M_v [N m], F_v [N]),
+                                         // global (computeApparentMassTerms, core/apparent_mass.hpp)
   std::vector<double> contact_radius;       // radius of the contact sphere (Eq. 24) [m]; 0: none
   std::vector<double> contact_radius_rate;  // its time derivative [m/s] (an inflating canopy grows)
   explicit BodyData(const Model& m);

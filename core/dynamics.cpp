@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/apparent_mass.hpp"
 #include "core/deployment.hpp"
 #include "core/errors.hpp"
 #include "core/forces.hpp"
@@ -222,7 +223,12 @@ void computeBodyInertias(const Model& model, Data& data) {
       if (added) Mt += Ma;
       // Eq. (7) velocity term at P: Mt ω × (ω × r_c).
       const Vector3d wwr = w.cross(w.cross(rc));
-      const Vector3d fc = added ? Vector3d(m * wwr + Ma * wwr) : Vector3d(m * wwr);
+      Vector3d fc = added ? Vector3d(m * wwr + Ma * wwr) : Vector3d(m * wwr);
+      if (added || !isZero(added_inertia)) {  // the apparent mass's velocity terms, an inertia wrench −(M_v, F_v)
+        const Vector6d& aw = data.body.added_wrench[b];
+        fc -= aw.tail<3>();
+        n -= aw.head<3>();
+      }
       n += rc.cross(fc);
       f += fc;
     }
@@ -250,8 +256,9 @@ void computeMassMatrixAndBias_Reference(const Model& model, Data& data) {
       const Matrix3d Jr = J + R * data.body.added_inertia[b] * R.transpose();
       const Matrix3d Sc = skew(rc);
       const Vector3d etaP = k.eta[i] - Sc * k.sigma[i] + w.cross(w.cross(rc));
-      const Vector3d fIn = -Mt * etaP;                              // Eq. (7) at q̈ = 0
-      const Vector3d mIn = -Jr * k.sigma[i] - w.cross(J * w);       // Eq. (8) at q̈ = 0
+      const Vector6d& aw = data.body.added_wrench[b];               // apparent mass: (M_v, F_v), KANE.md
+      const Vector3d fIn = -Mt * etaP + aw.tail<3>();               // Eq. (7) at q̈ = 0
+      const Vector3d mIn = -Jr * k.sigma[i] - w.cross(J * w) + aw.head<3>();  // Eq. (8) at q̈ = 0
       for (int ja : anc) {
         const Matrix3d aj = pd.alpha[i].middleCols<3>(3 * ja) - Sc * pd.beta[i].middleCols<3>(3 * ja);
         const Matrix3d bj = pd.beta[i].middleCols<3>(3 * ja);
@@ -396,6 +403,7 @@ void evaluate(const Model& model, Data& data, const State& state, Solver solver)
   }
   updateBodyProperties(model, data, state);
   computeForces(model, data, state);
+  computeApparentMassTerms(model, data, state);
   computeBodyInertias(model, data);
   switch (solver) {
     case Solver::Articulated:

@@ -23,11 +23,12 @@ void updateBodyProperties(const Model& model, Data& data, const State& state);
 
 // Fills data.dyn.M_J and data.dyn.bias: the rigid + apparent inertia of the real bodies on each virtual
 // body about its joint point J_i = p_i − r_h (6 × 6, global, angular first) and their velocity-product
-// inertia wrench about its origin p_i.
+// inertia wrench about its origin p_i, less the apparent mass's velocity terms (data.body.added_wrench).
 void computeBodyInertias(const Model& model, Data& data);
 
-// Eqs. (9)-(12): λ = Σ α_Pᵀ(mI + M_a)α_P + βᵀ(J + J_a)β and μ, with unit rows for locked components.
-// Needs kinematics, partials, forces and body inertias.
+// Eqs. (9)-(12): λ = Σ α_Pᵀ(mI + M_a)α_P + βᵀ(J + J_a)β and μ, with unit rows for locked components; μ
+// takes the apparent mass's velocity terms (M_v, F_v) at P through β_iᵀ and α_Pᵀ (KANE.md).
+// Needs kinematics, partials, forces and the apparent-mass terms (computeApparentMassTerms).
 void computeMassMatrixAndBias_Reference(const Model& model, Data& data);
 
 // Solves λ q̈ = μ by Cholesky into data.dyn.qdd. Throws SimulationError if λ is not positive definite.
@@ -41,7 +42,8 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t);
 void checkCoordinateSingularities(const Model& model, const State& state);
 
 // One evaluation, in the only order there is: kinematics → singularity check (from the cosines the
-// kinematics computed) → body properties → forces → inertias → accelerations. The result is data.dyn.qdd.
+// kinematics computed) → body properties → forces → apparent-mass velocity terms → inertias →
+// accelerations. The result is data.dyn.qdd.
 void evaluate(const Model& model, Data& data, const State& state, Solver solver = Solver::Articulated);
 
 // Inverse dynamics (recursive Newton-Euler): the generalized forces Φᵀ(M A + b − W) − τ that the

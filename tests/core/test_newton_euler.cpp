@@ -62,6 +62,8 @@ struct BodySpec {
   Matrix3d attitude = Matrix3d::Identity();       // body → global
   Vector3d body_rate = Vector3d::Zero();          // body axes [rad/s]
   Vector3d force = Vector3d::Zero();              // constant force at the CoM, global [N]
+  Matrix3d added_mass = Matrix3d::Zero();         // apparent mass at the CoM, body axes [kg]
+  Matrix3d added_inertia = Matrix3d::Zero();      // rotational apparent mass, body axes [kg m^2]
   bool isPointMass() const { return inertia.isZero(0.0); }
 };
 
@@ -77,7 +79,27 @@ struct LinkSpec {
 struct Scenario {
   std::vector<BodySpec> bodies;
   std::vector<LinkSpec> links;
+  bool wind = false;  // the test wind below (a linear shear and a gust) instead of still air
 };
+
+// The test wind: a linear shear w = w0 + s·Y (a two-row profile for ppsim, heights 0 and 2000 m, so the
+// bodies near Y = 1000 m stay between the rows) plus a 1 − cos gust (A/2)(1 − cos 2π(t − t0)/T); for the
+// Newton–Euler side written out with its rate along a path, dw/dt = s v_Y + (π A/T) sin 2π(t − t0)/T.
+const Vector3d kShearW0(-8.0, 0.0, 4.0);          // [m/s] at Y = 0
+const Vector3d kShearSlope(0.01, 0.0, -0.005);    // [1/s]
+const Vector3d kGustAmplitude(3.0, 0.5, -2.0);    // A [m/s]
+constexpr double kGustStart = 0.5, kGustDuration = 1.5;  // t0, T [s]
+
+Vector3d testWind(const Vector3d& p, double t) {
+  const double s = (t - kGustStart) / kGustDuration;
+  const Vector3d gust = s < 0.0 || s > 1.0 ? Vector3d::Zero() : Vector3d(0.5 * (1.0 - std::cos(2.0 * M_PI * s)) * kGustAmplitude);
+  return kShearW0 + kShearSlope * p.y() + gust;
+}
+Vector3d testWindRate(const Vector3d& /*p*/, const Vector3d& v, double t) {
+  const double s = (t - kGustStart) / kGustDuration;
+  const Vector3d gust = s < 0.0 || s > 1.0 ? Vector3d::Zero() : Vector3d(M_PI / kGustDuration * std::sin(2.0 * M_PI * s) * kGustAmplitude);
+  return kShearSlope * v.y() + gust;
+}
 
 Vector3d attachmentPosition(const BodySpec& b, const Vector3d& r) { return b.position + b.attitude * r; }
 
@@ -183,8 +205,11 @@ ref::System makeNewtonEuler(const Scenario& sc) {
     rb.attitude = Eigen::Quaterniond(b.attitude);
     rb.omega = b.body_rate;
     rb.external_force = b.force;
+    rb.added_mass.topLeftCorner<3, 3>() = b.added_mass;
+    rb.added_mass.bottomRightCorner<3, 3>() = b.added_inertia;
     sys.addBody(rb);
   }
+  if (sc.wind) sys.setWind(testWind, testWindRate);
   for (const LinkSpec& l : sc.links) {
     ref::Line rl;
     rl.a = {l.a, l.ra};
@@ -230,7 +255,9 @@ KaneSystem makeKane(const Scenario& sc) {
         }
       carrier[b] = addVirtualBody(m, bs.name, parent, parent >= 0 ? VgcType::Cable : VgcType::Cartesian, attach);
     }
-    addBody(m, bs.name, carrier[b], bs.mass, com[b], bs.inertia);
+    const int body = addBody(m, bs.name, carrier[b], bs.mass, com[b], bs.inertia);
+    m.bodies[body].added_mass = bs.added_mass;  // the carrier's axes are the body axes
+    m.bodies[body].added_inertia = bs.added_inertia;
     if (!bs.force.isZero(0.0)) {
       AppliedLoad load;
       load.name = bs.name + "_drag";
@@ -246,6 +273,11 @@ KaneSystem makeKane(const Scenario& sc) {
                                     : makePointLine(l.name, {carrier[l.a], Vector3d(l.ra + com[l.a])},
                                                     {carrier[l.b], Vector3d(l.rb + com[l.b])}, l.stiffness, l.damping,
                                                     l0, true));
+  }
+  if (sc.wind) {
+    const Vector3d top = kShearW0 + 2000.0 * kShearSlope;
+    m.wind.profile = WindProfile({{0.0, kShearW0.x(), kShearW0.z()}, {2000.0, top.x(), top.z()}});
+    m.wind.gusts.emplace_back(kGustStart, kGustDuration, kGustAmplitude);
   }
   m.finalize();
 
@@ -277,16 +309,16 @@ struct Comparison {
   std::string worst;
 };
 
-Comparison runBoth(const Scenario& sc) {
+Comparison runBoth(const Scenario& sc, double end_time = kEndTime) {
   const KaneSystem ks = makeKane(sc);
   ref::System ne = makeNewtonEuler(sc);
   SimulationSettings set;
   set.step = kStep;
-  set.end_time = kEndTime;
+  set.end_time = end_time;
   Simulator sim(ks.model, set, ks.initial);
   const int nb = static_cast<int>(sc.bodies.size());
   Comparison cmp;
-  const long nsteps = std::lround(kEndTime / kStep);
+  const long nsteps = std::lround(end_time / kStep);
   for (long s = 0; s <= nsteps; ++s) {
     if (s > 0) {
       sim.step();
@@ -415,4 +447,92 @@ TEST(NewtonEuler, ComparisonIsSensitiveToRotationalInertia) {
                 kSensitivityTime);
     EXPECT_GT(diff, 100.0 * kPositionTol) << b.name;
   }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Apparent mass: Fossen's form in the Newton–Euler reference (M_A ν̇_r + C_A(ν_r) ν_r, body axes) against
+// ppsim's λ and μ terms (KANE.md "Apparent mass").
+
+namespace {
+
+// A canopy–riser–payload pendulum: a rigid canopy with anisotropic apparent mass (and rotational apparent
+// mass) held up by a constant force at its CoM equal to the total weight, a rigid payload with anisotropic
+// apparent mass of its own hanging on one elastic riser from its top to the canopy's skirt, both every-way
+// free (cartesian + euler). The payload starts swinging sideways; the canopy turns with the riser.
+Scenario makeApparentMassPendulum(bool wind) {
+  Scenario sc;
+  sc.wind = wind;
+  const double m_payload = 60.0, m_canopy = 15.0, k_riser = 3e4;
+  const Vector3d v0(3.0, -1.0, 0.5);
+  BodySpec payload;
+  payload.name = "payload";
+  payload.mass = m_payload;
+  const Matrix3d Q = rotX(0.2) * rotZ(0.1);
+  payload.inertia = Q * Vector3d(12.0, 15.0, 9.0).asDiagonal() * Q.transpose();
+  payload.kane_origin = Vector3d(-0.05, 0.08, -0.03);
+  payload.position = Vector3d(0.0, 1000.0, 0.0);
+  payload.velocity = v0 + Vector3d(0.8, 0.0, -0.5);
+  payload.attitude = rotY(0.5) * rotZ(0.02) * rotX(-0.015);
+  payload.body_rate = Vector3d(0.05, 0.6, -0.04);
+  payload.added_mass = Vector3d(5.0, 2.0, 8.0).asDiagonal();
+  sc.bodies.push_back(payload);
+  BodySpec canopy;
+  canopy.name = "canopy";
+  canopy.mass = m_canopy;
+  canopy.inertia = Vector3d(18.0, 30.0, 22.0).asDiagonal();
+  canopy.kane_origin = Vector3d(0.0, -1.5, 0.0);  // the skirt
+  canopy.position = payload.position + Vector3d(0.3, 8.0, -0.2);
+  canopy.velocity = v0 + Vector3d(-0.2, 0.1, 0.3);
+  canopy.attitude = rotZ(-0.04) * rotX(0.03);  // body Y (its axis) roughly along the riser
+  canopy.body_rate = Vector3d(0.1, 0.4, -0.2);
+  canopy.force = Vector3d(0.0, (m_payload + m_canopy) * kG, 0.0);
+  canopy.added_mass = Vector3d(15.0, 40.0, 20.0).asDiagonal();
+  canopy.added_inertia = Vector3d(6.0, 3.0, 8.0).asDiagonal();
+  sc.bodies.push_back(canopy);
+  LinkSpec riser;
+  riser.name = "riser";
+  riser.a = 0;
+  riser.ra = Vector3d(0.0, 0.5, 0.0);
+  riser.b = 1;
+  riser.rb = Vector3d(0.0, -1.5, 0.0);
+  riser.stiffness = k_riser;
+  riser.damping = 50.0;
+  riser.initial_stretch = m_payload * kG / k_riser;
+  sc.links.push_back(riser);
+  return sc;
+}
+
+constexpr double kApparentMassTime = 3.0;  // [s]
+
+}  // namespace
+
+TEST(NewtonEuler, ApparentMassPendulumAgreesWithFossensFormInStillAirAndWind) {
+  for (bool wind : {false, true}) {
+    const Scenario sc = makeApparentMassPendulum(wind);
+    const Comparison c = runBoth(sc, kApparentMassTime);
+    report(wind ? "apparent mass, shear + gust" : "apparent mass, still air", sc, c);
+    EXPECT_LT(c.max_position_diff, kPositionTol) << "worst: " << c.worst;
+    EXPECT_LT(c.max_attitude_diff, kAttitudeTol);
+    EXPECT_GT(c.min_tension[0], 0.0) << "the riser went slack";
+    EXPECT_GT(c.max_relative_motion, 0.1) << "the payload hardly swung";
+  }
+}
+
+// The comparison sees the apparent mass and the wind: a 1 % change of the canopy's apparent mass, or the
+// wind, moves the bodies by far more than the tolerance within the same time.
+TEST(NewtonEuler, ApparentMassComparisonIsSensitive) {
+  const Scenario base = makeApparentMassPendulum(true);
+  Scenario heavier = base, still = base;
+  heavier.bodies[1].added_mass *= 1.01;
+  still.wind = false;
+  ref::System a = makeNewtonEuler(base), b = makeNewtonEuler(heavier), c = makeNewtonEuler(still);
+  for (ref::System* s : {&a, &b, &c}) s->advance(kApparentMassTime, kStep);
+  double d_mass = 0.0, d_wind = 0.0;
+  for (int i = 0; i < a.bodyCount(); ++i) {
+    d_mass = std::max(d_mass, (a.body(i).position - b.body(i).position).norm());
+    d_wind = std::max(d_wind, (a.body(i).position - c.body(i).position).norm());
+  }
+  std::printf("[ ne ] 1%% apparent-mass change: max |dp| = %.3g m; wind vs still air: %.3g m\n", d_mass, d_wind);
+  EXPECT_GT(d_mass, 100.0 * kPositionTol);
+  EXPECT_GT(d_wind, 100.0 * kPositionTol);
 }
