@@ -19,7 +19,7 @@
 #include "core/forces.hpp"
 #include "core/kinematics.hpp"
 #include "core/simulator.hpp"
-#include "support/builders.hpp"
+#include "tests/support/builders.hpp"
 
 using namespace ppsim;
 using namespace ppsim::test;
