@@ -297,7 +297,9 @@ TEST(StudyFile, KeyTimeUnionIsIndependentOfTheOrderRunsFinishIn) {
       for (std::size_t i : b) batch.push_back(all[i]);
       f->writeBatch(batch);
     }
-    return f->finish("then");
+    analysis::StudyStatistics statistics;
+    f->finish("then", test::statisticsStep(&statistics));
+    return statistics;
   };
   const std::string a = tmp("a.h5"), b = tmp("b.h5");
   const analysis::StudyStatistics sa = make(a, {{0}, {1}, {2, 3}});
