@@ -65,6 +65,7 @@ MergeOptions mergeOptions(const std::vector<std::string>& in, const std::string&
   m.inputs = in;
   m.out = out;
   m.threads = 2;
+  m.finish_step = test::statisticsStep();  // as ppsim merge does
   return m;
 }
 
