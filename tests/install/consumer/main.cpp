@@ -1,7 +1,6 @@
 // Loads a model file, simulates it and writes the run's HDF5 file, through the installed ppsim libraries only.
 // Usage: consumer MODEL.toml OUT.h5; prints "consumer: ok <end time> <key times>", exit 0 when the run reached
-// its end time, 1 otherwise, 2 for a config error (as ppsim run).
-#include <cmath>
+// its end time or an event that ends it, 1 otherwise, 2 for a config error (as ppsim run).
 #include <cstdio>
 
 #include "core/config/config.hpp"
@@ -19,7 +18,7 @@ int main(int argc, char** argv) {
     const ppsim::StagedModel sm = ppsim::loadStagedModelFile(argv[1]);
     const ppsim::LoadedModel lm = ppsim::makeOutputView(sm);
     const ppsim::RunOutcome out = ppsim::simulateStaged(sm);
-    if (!out.ok || std::abs(out.end_time - lm.settings.end_time) > 1e-9) {
+    if (!out.ok) {
       std::fprintf(stderr, "consumer: the run failed at t = %g s: %s\n", out.end_time, out.reason.c_str());
       return 1;
     }
