@@ -41,9 +41,12 @@ std::string number(double v) {
 
 const char* tableOf(QuantityKind k) {
   switch (k) {
-    case QuantityKind::KeyTime: return "keytimes";
-    case QuantityKind::Phase: return "phases";
-    case QuantityKind::Output: return "outputs";
+    case QuantityKind::KeyTime:
+      return "keytimes";
+    case QuantityKind::Phase:
+      return "phases";
+    case QuantityKind::Output:
+      return "outputs";
   }
   return "?";
 }
@@ -107,7 +110,8 @@ Baseline parseBaseline(const std::string& text, const std::string& path) {
       const std::string u = e.unit.empty() ? "1" : e.unit;
       const toml::node* n = r.node("n");
       if (!n) r.missing("n", "the number of runs (an integer >= 2)");
-      if (!n->is_integer() || *n->value<std::int64_t>() < 2) r.fail("n", "the number of runs (an integer >= 2)", cfg::describe(*n));
+      if (!n->is_integer() || *n->value<std::int64_t>() < 2)
+        r.fail("n", "the number of runs (an integer >= 2)", cfg::describe(*n));
       e.summary.n = static_cast<std::size_t>(*n->value<std::int64_t>());
       e.summary.mean = r.number("mean", std::nullopt, "a finite number [" + u + "]");
       e.summary.std = r.nonNegative("std", std::nullopt, u);
@@ -121,7 +125,8 @@ Baseline parseBaseline(const std::string& text, const std::string& path) {
       b.entries.push_back(std::move(e));
     }
   }
-  std::stable_sort(b.entries.begin(), b.entries.end(), [](const BaselineEntry& x, const BaselineEntry& y) { return x.line < y.line; });
+  std::stable_sort(b.entries.begin(), b.entries.end(),
+                   [](const BaselineEntry& x, const BaselineEntry& y) { return x.line < y.line; });
   return b;
 }
 
@@ -142,7 +147,8 @@ std::string formatBaseline(const StudyView& study, const std::vector<std::string
   os << "# ppsim check baseline (docs/compare_check.md): the mean and sigma of every key time and phase duration of a\n"
      << "# study, and the tolerances a later study is held to.\n"
      << "# made by:     " << made_by << "\n"
-     << "# study:       " << in.path << " (ppsim " << orUnknown(in.ppsim_version) << ", created " << orUnknown(in.created_utc) << ")\n"
+     << "# study:       " << in.path << " (ppsim " << orUnknown(in.ppsim_version) << ", created " << orUnknown(in.created_utc)
+     << ")\n"
      << "# config:      " << orUnknown(in.config_path) << "\n"
      << "# dispersions: " << orUnknown(in.dispersion_path) << "\n"
      << "# seed " << orUnknown(in.seed) << ", " << orUnknown(in.runs_text) << " runs, " << in.ok << " ok\n"
@@ -172,7 +178,10 @@ std::string formatBaseline(const StudyView& study, const std::vector<std::string
     if (prev) {
       for (const std::string& k : prev->overrides) {
         const Tolerance& t = prev->tolerance;
-        const double v = k == "mean_z" ? t.mean_z : k == "sigma_confidence" ? t.sigma_confidence : k == "abs_mean" ? t.abs_mean : t.abs_std;
+        const double v = k == "mean_z"             ? t.mean_z
+                         : k == "sigma_confidence" ? t.sigma_confidence
+                         : k == "abs_mean"         ? t.abs_mean
+                                                   : t.abs_std;
         os << k << " = " << number(v) << "\n";
       }
     } else if (q.kind == QuantityKind::Output) {

@@ -41,10 +41,14 @@ SampleSummary summarizeSample(const std::vector<double>& values) {
 
 const char* verdictName(Verdict v) {
   switch (v) {
-    case Verdict::Ok: return "ok";
-    case Verdict::Moved: return "MOVED";
-    case Verdict::New: return "NEW";
-    case Verdict::Missing: return "MISSING";
+    case Verdict::Ok:
+      return "ok";
+    case Verdict::Moved:
+      return "MOVED";
+    case Verdict::New:
+      return "NEW";
+    case Verdict::Missing:
+      return "MISSING";
   }
   return "?";
 }
@@ -73,9 +77,12 @@ QuantityCheck checkQuantity(const SampleSummary& base, const SampleSummary& now,
 
 std::string CheckRow::label() const {
   switch (kind) {
-    case QuantityKind::KeyTime: return name;
-    case QuantityKind::Phase: return "phase:" + name;
-    case QuantityKind::Output: return "output:" + name;
+    case QuantityKind::KeyTime:
+      return name;
+    case QuantityKind::Phase:
+      return "phase:" + name;
+    case QuantityKind::Output:
+      return "output:" + name;
   }
   return name;
 }
@@ -92,8 +99,8 @@ CheckReport checkStudy(const StudyView& study, const Baseline& baseline) {
     row.tolerance = e.tolerance;
     const StudyQuantity* q = study.find(e.kind, e.name);
     if (q && e.kind == QuantityKind::Output && !e.unit.empty() && e.unit != q->unit)
-      throw ConfigError(baseline.path + ":" + std::to_string(e.line) + ": outputs." + e.name + ".unit: expected the study's unit \"" +
-                        q->unit + "\", found \"" + e.unit + "\"");
+      throw ConfigError(baseline.path + ":" + std::to_string(e.line) + ": outputs." + e.name +
+                        ".unit: expected the study's unit \"" + q->unit + "\", found \"" + e.unit + "\"");
     if (q) {
       row.unit = q->unit;
       row.now = summarizeSample(q->values);
@@ -110,12 +117,12 @@ CheckReport checkStudy(const StudyView& study, const Baseline& baseline) {
       row.verdict = c.moved() ? Verdict::Moved : Verdict::Ok;
       const std::string u = unitText(row.unit);
       if (c.mean_moved())
-        row.why += "mean " + fmt("%+.4g", c.shift) + u + " = " + fmt("%+.3g", c.shift_se) + " SE (limit " + fmt("%.3g", row.tolerance.mean_z) +
-                   "), beyond " + fmt("%.4g", row.tolerance.abs_mean) + u;
+        row.why += "mean " + fmt("%+.4g", c.shift) + u + " = " + fmt("%+.3g", c.shift_se) + " SE (limit " +
+                   fmt("%.3g", row.tolerance.mean_z) + "), beyond " + fmt("%.4g", row.tolerance.abs_mean) + u;
       if (c.sigma_moved())
-        row.why += std::string(row.why.empty() ? "" : "; ") + "σ " + fmt("%.4g", row.base->std) + " -> " + fmt("%.4g", row.now->std) + u +
-                   " (ratio " + fmt("%.3g", c.ratio) + " outside [" + fmt("%.3g", c.bounds.lo) + ", " + fmt("%.3g", c.bounds.hi) +
-                   "]), beyond " + fmt("%.4g", row.tolerance.abs_std) + u;
+        row.why += std::string(row.why.empty() ? "" : "; ") + "σ " + fmt("%.4g", row.base->std) + " -> " +
+                   fmt("%.4g", row.now->std) + u + " (ratio " + fmt("%.3g", c.ratio) + " outside [" + fmt("%.3g", c.bounds.lo) +
+                   ", " + fmt("%.3g", c.bounds.hi) + "]), beyond " + fmt("%.4g", row.tolerance.abs_std) + u;
       // Significant but within the engineering tolerance: ok, and said so.
       if (!c.moved() && (c.mean_significant || c.sigma_significant))
         row.why = std::string("significant but within the tolerance (") + (c.mean_significant ? "mean" : "") +
@@ -142,10 +149,18 @@ CheckReport checkStudy(const StudyView& study, const Baseline& baseline) {
   }
   for (const CheckRow& r : rep.rows) {
     switch (r.verdict) {
-      case Verdict::Ok: ++rep.ok; break;
-      case Verdict::Moved: ++rep.moved; break;
-      case Verdict::New: ++rep.added; break;
-      case Verdict::Missing: ++rep.missing; break;
+      case Verdict::Ok:
+        ++rep.ok;
+        break;
+      case Verdict::Moved:
+        ++rep.moved;
+        break;
+      case Verdict::New:
+        ++rep.added;
+        break;
+      case Verdict::Missing:
+        ++rep.missing;
+        break;
     }
   }
   return rep;

@@ -22,10 +22,10 @@
 namespace ppsim::analysis {
 
 struct Tolerance {
-  double mean_z = 4.0;               // limit of |d|/SE (standard errors of the shift)
-  double sigma_confidence = 0.999;   // two-sided confidence of the σ-ratio bounds
-  double abs_mean = 0.010;           // engineering tolerance of the mean [the quantity's unit; default s]
-  double abs_std = 0.005;            // engineering tolerance of σ [unit]
+  double mean_z = 4.0;              // limit of |d|/SE (standard errors of the shift)
+  double sigma_confidence = 0.999;  // two-sided confidence of the σ-ratio bounds
+  double abs_mean = 0.010;          // engineering tolerance of the mean [the quantity's unit; default s]
+  double abs_std = 0.005;           // engineering tolerance of σ [unit]
 };
 
 // Bounds of s_a/s_b: √ of the F(n_a − 1, n_b − 1) quantiles at (1 ∓ c)/2 (Boost.Math fisher_f).
@@ -65,9 +65,9 @@ struct BaselineEntry {
   QuantityKind kind = QuantityKind::KeyTime;
   std::string name, unit;  // unit: "s" for key times and phases
   SampleSummary summary;
-  Tolerance tolerance;     // [tolerance] with this entry's overrides
+  Tolerance tolerance;                 // [tolerance] with this entry's overrides
   std::vector<std::string> overrides;  // the tolerance keys the entry's table gives
-  int line = 0;            // where its table starts, for messages
+  int line = 0;                        // where its table starts, for messages
 };
 
 struct Baseline {

@@ -102,8 +102,8 @@ TestData parseTestCsv(const std::string& text, const std::string& path) {
       continue;
     }
     if (fields.size() != col_of.size())
-      fail(path, lineno, 1, "row", std::to_string(col_of.size()) + " comma-separated fields (as the header on line " +
-                                       std::to_string(header_line) + ")",
+      fail(path, lineno, 1, "row",
+           std::to_string(col_of.size()) + " comma-separated fields (as the header on line " + std::to_string(header_line) + ")",
            std::to_string(fields.size()));
     TestValue v;
     v.line = lineno;
@@ -319,19 +319,28 @@ void writeComparison(const std::string& study_path, const Comparison& c, const s
     h5::writeStrings(g.id(), "quantity", quantity);
     h5::writeStrings(g.id(), "drop_id", drop);
     h5::writeDoubles(g.id(), "n", {R}, n.data(), "1");
-    for (const auto& [name, data] : {std::pair<const char*, const std::vector<double>*>{"test_value", &tv}, {"mean", &mean}, {"std", &sd},
-                                     {"lo_3sigma", &lo3}, {"hi_3sigma", &hi3}, {"q_lo", &qlo}, {"q_hi", &qhi}, {"min", &mn}, {"max", &mx}})
+    for (const auto& [name, data] : {std::pair<const char*, const std::vector<double>*>{"test_value", &tv},
+                                     {"mean", &mean},
+                                     {"std", &sd},
+                                     {"lo_3sigma", &lo3},
+                                     {"hi_3sigma", &hi3},
+                                     {"q_lo", &qlo},
+                                     {"q_hi", &qhi},
+                                     {"min", &mn},
+                                     {"max", &mx}})
       h5::writeDoubles(g.id(), name, {R}, data->data(), "s");
     h5::writeDoubles(g.id(), "z", {R}, z.data(), "1");
     h5::writeDoubles(g.id(), "percentile", {R}, pct.data(), "%");
     for (const auto& [name, data] : {std::pair<const char*, const std::vector<std::uint8_t>*>{"inside_3sigma", &in3},
-                                     {"inside_quantiles", &inq}, {"inside_minmax", &inm}}) {
+                                     {"inside_quantiles", &inq},
+                                     {"inside_minmax", &inm}}) {
       h5::createTable(g.id(), name, h5::Type::U8, R, 0, "1");
       h5::writeRows(g.id(), name, h5::Type::U8, 0, R, data->data());
     }
     if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("HDF5: cannot flush " + partial);
   }
-  if (std::rename(partial.c_str(), study_path.c_str()) != 0) throw std::runtime_error("cannot rename " + partial + " to " + study_path);
+  if (std::rename(partial.c_str(), study_path.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + partial + " to " + study_path);
   guard.done = true;
 }
 

@@ -20,9 +20,9 @@ struct TestValue {
 
 struct TestData {
   std::string path;
-  std::vector<TestValue> values;       // file order
-  std::vector<std::string> drops;      // drop ids in order of first appearance
-  bool illustrative = false;           // a comment line contains "ILLUSTRATIVE" (any case)
+  std::vector<TestValue> values;   // file order
+  std::vector<std::string> drops;  // drop ids in order of first appearance
+  bool illustrative = false;       // a comment line contains "ILLUSTRATIVE" (any case)
 };
 
 // Lines starting with '#' (after blanks) are comments, blank lines are skipped; then one header line naming
@@ -44,7 +44,7 @@ struct ScalarEnvelope {
   double lo_3sigma = 0.0, hi_3sigma = 0.0;  // mean ∓ 3σ
   double q_lo = 0.0, q_hi = 0.0;            // 0.135 % and 99.865 % quantiles
   double min = 0.0, max = 0.0;
-  std::vector<double> sorted;               // the finite values, ascending
+  std::vector<double> sorted;  // the finite values, ascending
 };
 ScalarEnvelope computeScalarEnvelope(const std::vector<double>& values);
 
@@ -77,8 +77,8 @@ struct Comparison {
   bool illustrative = false;
   std::vector<ComparedQuantity> quantities;  // those with at least one row, in study order
   std::vector<ComparisonRow> rows;           // grouped by quantity, drops in file order
-  std::vector<std::string> warnings;    // test events the study does not have (not errors)
-  std::vector<std::string> notes;       // phases a drop lacks an event of
+  std::vector<std::string> warnings;         // test events the study does not have (not errors)
+  std::vector<std::string> notes;            // phases a drop lacks an event of
   std::size_t outside_3sigma = 0, outside_quantiles = 0, outside_minmax = 0;
   // "all inside" or "<k> outside", over the quantile envelope (the one --strict gates).
   std::string verdict() const;

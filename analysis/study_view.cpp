@@ -45,9 +45,12 @@ void readColumns(hid_t f, const std::string& names_path, const std::string& valu
 
 std::string StudyQuantity::label() const {
   switch (kind) {
-    case QuantityKind::KeyTime: return name;
-    case QuantityKind::Phase: return "phase:" + name;
-    case QuantityKind::Output: return "output:" + name;
+    case QuantityKind::KeyTime:
+      return name;
+    case QuantityKind::Phase:
+      return "phase:" + name;
+    case QuantityKind::Output:
+      return "output:" + name;
   }
   return name;
 }
@@ -66,7 +69,8 @@ StudyView readStudyView(const std::string& path) {
   if (file.id() < 0) throw ConfigError(path + ": expected a study file (made by ppsim mc), found a file HDF5 cannot open");
   const hid_t f = file.id();
   if (!h5::exists(f, "status/code") || !h5::exists(f, "keytimes/names") || !h5::exists(f, "keytimes/time"))
-    throw ConfigError(path + ": expected a study file (made by ppsim mc, with /status/code and /keytimes), found another kind of file");
+    throw ConfigError(path +
+                      ": expected a study file (made by ppsim mc, with /status/code and /keytimes), found another kind of file");
   StudyView sv;
   sv.info.path = path;
   std::string complete;
@@ -81,8 +85,10 @@ StudyView readStudyView(const std::string& path) {
     complete = stringAttribute(meta.id(), "complete");
   }
   if (!h5::exists(f, "statistics") || complete == "false")
-    throw ConfigError(path + ": expected a complete study, found one without /statistics (it was interrupted or is still running); "
-                             "finish it with the same `ppsim mc ... --out " + path + " --resume` first");
+    throw ConfigError(path +
+                      ": expected a complete study, found one without /statistics (it was interrupted or is still running); "
+                      "finish it with the same `ppsim mc ... --out " +
+                      path + " --resume` first");
   const std::vector<std::uint8_t> status = h5::readU8(f, "status/code");
   sv.info.runs = status.size();
   sv.info.ok = static_cast<std::size_t>(std::count(status.begin(), status.end(), kOk));

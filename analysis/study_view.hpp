@@ -30,7 +30,7 @@ struct StudyInfo {
 struct StudyView {
   StudyInfo info;
   std::vector<StudyQuantity> quantities;  // key times (file order), then phases (file order), then outputs
-  std::vector<Phase> phases;  // the /phases definitions (none when the study has no /phases)
+  std::vector<Phase> phases;              // the /phases definitions (none when the study has no /phases)
   const StudyQuantity* find(QuantityKind kind, const std::string& name) const;
 };
 

@@ -36,22 +36,24 @@ std::string num(const char* f, double v) {
 void printReport(const analysis::StudyView& sv, const analysis::Baseline& b, const analysis::CheckReport& rep) {
   std::printf("ppsim check %s --baseline %s\n", sv.info.path.c_str(), b.path.c_str());
   std::printf("  study: %zu runs, %zu ok; baseline: %zu quantities\n", sv.info.runs, sv.info.ok, b.entries.size());
-  std::printf("  MOVED = statistically significant AND beyond the engineering tolerance: mean |shift| > z-limit·SE with\n"
-              "  SE = √(se_base² + se_new²) and |shift| > abs_mean; or σ ratio outside the F bounds and |Δσ| > abs_std.\n");
+  std::printf(
+      "  MOVED = statistically significant AND beyond the engineering tolerance: mean |shift| > z-limit·SE with\n"
+      "  SE = √(se_base² + se_new²) and |shift| > abs_mean; or σ ratio outside the F bounds and |Δσ| > abs_std.\n");
   std::size_t w = 8;
   for (const analysis::CheckRow& r : rep.rows) w = std::max(w, r.label().size());
   using ppsim::cli::pad;
-  const auto line = [&](const std::string& q, const std::string& unit, const std::string& bm, const std::string& nm, const std::string& shift,
-                        const std::string& shift_se, const std::string& zl, const std::string& bs, const std::string& ns,
-                        const std::string& ratio, const std::string& bounds, const std::string& verdict) {
-    std::printf("%s\n", ppsim::cli::rstrip("  " + pad(q, w) + " " + pad(unit, 4) + " " + pad(bm, 11, true) + " " + pad(nm, 11, true) + " " +
-                                           pad(shift, 10, true) + " " + pad(shift_se, 9, true) + " " + pad(zl, 7, true) + " " +
-                                           pad(bs, 10, true) + " " + pad(ns, 10, true) + " " + pad(ratio, 8, true) + " " +
-                                           pad(bounds, 17, true) + "  " + verdict)
-                             .c_str());
+  const auto line = [&](const std::string& q, const std::string& unit, const std::string& bm, const std::string& nm,
+                        const std::string& shift, const std::string& shift_se, const std::string& zl, const std::string& bs,
+                        const std::string& ns, const std::string& ratio, const std::string& bounds, const std::string& verdict) {
+    std::printf("%s\n", ppsim::cli::rstrip("  " + pad(q, w) + " " + pad(unit, 4) + " " + pad(bm, 11, true) + " " +
+                                           pad(nm, 11, true) + " " + pad(shift, 10, true) + " " + pad(shift_se, 9, true) + " " +
+                                           pad(zl, 7, true) + " " + pad(bs, 10, true) + " " + pad(ns, 10, true) + " " +
+                                           pad(ratio, 8, true) + " " + pad(bounds, 17, true) + "  " + verdict)
+                            .c_str());
   };
   std::printf("\n");
-  line("quantity", "unit", "base mean", "new mean", "shift", "shift/SE", "z-limit", "base σ", "new σ", "σ ratio", "ratio bounds", "verdict");
+  line("quantity", "unit", "base mean", "new mean", "shift", "shift/SE", "z-limit", "base σ", "new σ", "σ ratio", "ratio bounds",
+       "verdict");
   for (const analysis::CheckRow& r : rep.rows) {
     const double nan = std::nan("");
     const double bm = r.base ? r.base->mean : nan, nm = r.now ? r.now->mean : nan;
@@ -59,13 +61,13 @@ void printReport(const analysis::StudyView& sv, const analysis::Baseline& b, con
     const bool compared = r.verdict == analysis::Verdict::Ok || r.verdict == analysis::Verdict::Moved;
     const analysis::QuantityCheck& c = r.check;
     const std::string bounds = compared ? "[" + num("%.3f", c.bounds.lo) + ", " + num("%.3f", c.bounds.hi) + "]" : "-";
-    line(r.label(), r.unit, num("%.5g", bm), num("%.5g", nm), compared ? num("%+.3g", c.shift) : "-", compared ? num("%+.2f", c.shift_se) : "-",
-         num("%.3g", r.tolerance.mean_z), num("%.4g", bs), num("%.4g", ns), compared ? num("%.3f", c.ratio) : "-", bounds,
-         analysis::verdictName(r.verdict));
+    line(r.label(), r.unit, num("%.5g", bm), num("%.5g", nm), compared ? num("%+.3g", c.shift) : "-",
+         compared ? num("%+.2f", c.shift_se) : "-", num("%.3g", r.tolerance.mean_z), num("%.4g", bs), num("%.4g", ns),
+         compared ? num("%.3f", c.ratio) : "-", bounds, analysis::verdictName(r.verdict));
     if (!r.why.empty() && r.verdict != analysis::Verdict::New) std::printf("  %s   %s\n", pad("", w).c_str(), r.why.c_str());
   }
-  std::printf("\n  summary: %zu quantities: %zu ok, %zu MOVED, %zu NEW, %zu MISSING -> %s\n", rep.rows.size(), rep.ok, rep.moved, rep.added,
-              rep.missing, rep.regressed() ? "REGRESSION (exit 1)" : "no regression");
+  std::printf("\n  summary: %zu quantities: %zu ok, %zu MOVED, %zu NEW, %zu MISSING -> %s\n", rep.rows.size(), rep.ok, rep.moved,
+              rep.added, rep.missing, rep.regressed() ? "REGRESSION (exit 1)" : "no regression");
 }
 
 }  // namespace
@@ -99,28 +101,31 @@ Command addCheckCommand(CLI::App& app) {
                 try {
                   previous = std::make_unique<analysis::Baseline>(analysis::readBaseline(a->baseline));
                 } catch (const ConfigError& e) {
-                  throw ConfigError(std::string(e.what()) +
-                                    " (--write-baseline keeps the tolerances of an existing baseline: fix it, or remove it to start afresh)");
+                  throw ConfigError(
+                      std::string(e.what()) +
+                      " (--write-baseline keeps the tolerances of an existing baseline: fix it, or remove it to start afresh)");
                 }
               }
-              const std::string text = analysis::formatBaseline(
-                  sv, a->outputs, previous.get(), "ppsim " PPSIM_VERSION " check --write-baseline, " + utcNow());
+              const std::string text = analysis::formatBaseline(sv, a->outputs, previous.get(),
+                                                                "ppsim " PPSIM_VERSION " check --write-baseline, " + utcNow());
               analysis::writeTextAtomically(a->baseline, text);
               const analysis::Baseline written = analysis::parseBaseline(text, a->baseline);
               if (!a->quiet)
-                std::printf("ppsim check: wrote %s: %zu quantities of %s (%zu ok runs)%s\n", a->baseline.c_str(), written.entries.size(),
-                            a->study.c_str(), sv.info.ok, previous ? ", with the tolerances of the previous baseline" : "");
+                std::printf("ppsim check: wrote %s: %zu quantities of %s (%zu ok runs)%s\n", a->baseline.c_str(),
+                            written.entries.size(), a->study.c_str(), sv.info.ok,
+                            previous ? ", with the tolerances of the previous baseline" : "");
               return 0;
             }
-            if (!a->outputs.empty()) throw ConfigError("--output: expected with --write-baseline only (a check gates the outputs its baseline names)");
+            if (!a->outputs.empty())
+              throw ConfigError("--output: expected with --write-baseline only (a check gates the outputs its baseline names)");
             const analysis::Baseline b = analysis::readBaseline(a->baseline);
             const analysis::CheckReport rep = analysis::checkStudy(sv, b);
             if (a->quiet) {
               for (const analysis::CheckRow& r : rep.rows)
                 if (analysis::isRegression(r.verdict))
                   std::printf("%s %s: %s\n", analysis::verdictName(r.verdict), r.label().c_str(), r.why.c_str());
-              std::printf("ppsim check: %zu quantities: %zu ok, %zu MOVED, %zu NEW, %zu MISSING -> %s\n", rep.rows.size(), rep.ok, rep.moved,
-                          rep.added, rep.missing, rep.regressed() ? "REGRESSION" : "no regression");
+              std::printf("ppsim check: %zu quantities: %zu ok, %zu MOVED, %zu NEW, %zu MISSING -> %s\n", rep.rows.size(), rep.ok,
+                          rep.moved, rep.added, rep.missing, rep.regressed() ? "REGRESSION" : "no regression");
             } else {
               printReport(sv, b, rep);
             }

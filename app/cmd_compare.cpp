@@ -31,7 +31,6 @@ void printIllustrative(const std::string& tests) {
 
 const char* inOut(bool in) { return in ? "in" : "OUT"; }
 
-
 std::string zText(double z) {
   char buf[32];
   std::snprintf(buf, sizeof buf, std::abs(z) < 1e4 || !std::isfinite(z) ? "%+.2f" : "%+.2e", z);
@@ -44,17 +43,19 @@ void printComparison(const analysis::StudyView& sv, const analysis::TestData& td
   std::printf("  study: %zu runs, %zu ok%s%s; test data: %zu drops, %zu values\n", sv.info.runs, sv.info.ok,
               sv.info.config_path.empty() ? "" : ", config ", sv.info.config_path.c_str(), td.drops.size(), td.values.size());
   for (const std::string& w : c.warnings) std::printf("  warning: %s\n", w.c_str());
-  std::printf("  Envelopes over the ok runs: mean ± 3σ, the 0.135–99.865 %% quantiles, min–max (closed intervals).\n"
-              "  z = (value − mean)/σ; percentile = 100·(#runs below + ½·#runs equal)/n. Values outside are marked OUT.\n");
+  std::printf(
+      "  Envelopes over the ok runs: mean ± 3σ, the 0.135–99.865 %% quantiles, min–max (closed intervals).\n"
+      "  z = (value − mean)/σ; percentile = 100·(#runs below + ½·#runs equal)/n. Values outside are marked OUT.\n");
   for (std::size_t qi = 0; qi < c.quantities.size(); ++qi) {
     const analysis::ComparedQuantity& q = c.quantities[qi];
     const analysis::ScalarEnvelope& e = q.envelope;
     const char* u = q.unit.c_str();
     std::printf("\n  %s [%s]: n = %zu (of %zu ok runs), mean %.4f, σ %.4f\n", q.label.c_str(), u, e.n, sv.info.ok, e.mean, e.std);
-    std::printf("    ±3σ [%.4f, %.4f]   quantiles [%.4f, %.4f]   min–max [%.4f, %.4f]\n", e.lo_3sigma, e.hi_3sigma, e.q_lo, e.q_hi,
-                e.min, e.max);
-    std::printf("    %s %s %s %s   %s %s %s\n", pad("drop", 12).c_str(), pad("value", 12, true).c_str(), pad("z", 9, true).c_str(),
-                pad("percentile", 12, true).c_str(), pad("±3σ", 5).c_str(), pad("quantiles", 9).c_str(), pad("min–max", 7).c_str());
+    std::printf("    ±3σ [%.4f, %.4f]   quantiles [%.4f, %.4f]   min–max [%.4f, %.4f]\n", e.lo_3sigma, e.hi_3sigma, e.q_lo,
+                e.q_hi, e.min, e.max);
+    std::printf("    %s %s %s %s   %s %s %s\n", pad("drop", 12).c_str(), pad("value", 12, true).c_str(),
+                pad("z", 9, true).c_str(), pad("percentile", 12, true).c_str(), pad("±3σ", 5).c_str(),
+                pad("quantiles", 9).c_str(), pad("min–max", 7).c_str());
     for (const analysis::ComparisonRow& r : c.rows) {
       if (r.quantity != qi) continue;
       const bool all_in = r.inside_3sigma && r.inside_quantiles && r.inside_minmax;
@@ -62,18 +63,21 @@ void printComparison(const analysis::StudyView& sv, const analysis::TestData& td
       std::snprintf(value, sizeof value, "%.4f", r.test_value);
       std::snprintf(pct, sizeof pct, "%.1f %%", r.percentile);
       const std::string line = "    " + pad(r.drop_id, 12) + " " + pad(value, 12, true) + " " + pad(zText(r.z), 9, true) + " " +
-                               pad(pct, 12, true) + "   " + pad(inOut(r.inside_3sigma), 5) + " " + pad(inOut(r.inside_quantiles), 9) +
-                               " " + pad(inOut(r.inside_minmax), 7) +
-                               (all_in ? "" : r.inside_quantiles ? "  <- outside an envelope" : "  <== OUTSIDE the quantile envelope");
+                               pad(pct, 12, true) + "   " + pad(inOut(r.inside_3sigma), 5) + " " +
+                               pad(inOut(r.inside_quantiles), 9) + " " + pad(inOut(r.inside_minmax), 7) +
+                               (all_in               ? ""
+                                : r.inside_quantiles ? "  <- outside an envelope"
+                                                     : "  <== OUTSIDE the quantile envelope");
       std::printf("%s\n", ppsim::cli::rstrip(line).c_str());
     }
   }
   if (!c.notes.empty()) std::printf("\n");
   for (const std::string& n : c.notes) std::printf("  note: %s\n", n.c_str());
-  std::printf("\n  verdict: %s (%zu of %zu test values outside the quantile envelope 0.135–99.865 %%; outside ±3σ: %zu, "
-              "outside min–max: %zu)%s\n",
-              c.verdict().c_str(), c.outside_quantiles, c.rows.size(), c.outside_3sigma, c.outside_minmax,
-              c.illustrative ? " [ILLUSTRATIVE test data, not measurements]" : "");
+  std::printf(
+      "\n  verdict: %s (%zu of %zu test values outside the quantile envelope 0.135–99.865 %%; outside ±3σ: %zu, "
+      "outside min–max: %zu)%s\n",
+      c.verdict().c_str(), c.outside_quantiles, c.rows.size(), c.outside_3sigma, c.outside_minmax,
+      c.illustrative ? " [ILLUSTRATIVE test data, not measurements]" : "");
 }
 
 }  // namespace
@@ -86,7 +90,8 @@ Command addCompareCommand(CLI::App& app) {
     bool strict = false, quiet = false;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* sub = app.add_subcommand("compare", "Compare a study's key-time envelopes with drop-test data; store the result in the study");
+  CLI::App* sub =
+      app.add_subcommand("compare", "Compare a study's key-time envelopes with drop-test data; store the result in the study");
   sub->add_option("study", a->study, "The study file (ppsim mc --out; docs/output.md)")->required();
   sub->add_option("tests", a->tests, "Drop-test CSV: drop_id,event,time_s (data/hcads/README.md)")->required();
   sub->add_flag("--strict", a->strict, "Exit 1 when any test value lies outside the 0.135–99.865 % quantile envelope");

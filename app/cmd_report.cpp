@@ -50,7 +50,8 @@ int runReport(const ReportArgs& a) {
   const std::string python = envOr("PPSIM_REPORT_PYTHON", "/usr/bin/python3");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(script, ec)) {
-    std::fprintf(stderr, "ppsim report: cannot find the report script %s (set PPSIM_REPORT_SCRIPT to analysis/report/make_report.py)\n",
+    std::fprintf(stderr,
+                 "ppsim report: cannot find the report script %s (set PPSIM_REPORT_SCRIPT to analysis/report/make_report.py)\n",
                  script.c_str());
     return 1;
   }
@@ -65,8 +66,9 @@ int runReport(const ReportArgs& a) {
   pid_t pid = 0;
   const int err = posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ);
   if (err != 0) {
-    std::fprintf(stderr, "ppsim report: cannot run %s: %s (the report needs Debian's python3 with h5py, numpy and matplotlib: "
-                         "scripts/setup installs them)\n",
+    std::fprintf(stderr,
+                 "ppsim report: cannot run %s: %s (the report needs Debian's python3 with h5py, numpy and matplotlib: "
+                 "scripts/setup installs them)\n",
                  python.c_str(), std::strerror(err));
     return 1;
   }
@@ -87,9 +89,11 @@ int runReport(const ReportArgs& a) {
 
 Command addReportCommand(CLI::App& app) {
   auto a = std::make_shared<ReportArgs>();
-  CLI::App* sub = app.add_subcommand("report", "Write the envelope report of a dispersion study: DIR/report.html with PNG figures");
+  CLI::App* sub =
+      app.add_subcommand("report", "Write the envelope report of a dispersion study: DIR/report.html with PNG figures");
   sub->add_option("study", a->study, "The study file of ppsim mc (docs/output.md)")->required();
-  sub->add_option("-o,--out", a->out, "The report's directory (made if missing; report.html and fig*.png are replaced)")->required();
+  sub->add_option("-o,--out", a->out, "The report's directory (made if missing; report.html and fig*.png are replaced)")
+      ->required();
   sub->add_option("--tests", a->tests, "Drop-test data to overlay: CSV drop_id,event,time_s (data/hcads/README.md)");
   sub->add_option("--cargo", a->cargo, "The body whose attitude and landing point are shown (default: the heaviest body)");
   sub->footer(

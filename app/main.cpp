@@ -66,7 +66,8 @@ void printRunSummary(const StagedModel& sm, const LoadedModel& lm, const RunOutc
         return ev.size() == 1 ? ev[0] : std::string(last ? "last of " : "first of ") + joinEvents(ev);
       };
       if (std::isfinite(d))
-        std::printf("  %-24s %12.6f   %s -> %s\n", p.name.c_str(), d, side(p.start, p.start_last).c_str(), side(p.end, p.end_last).c_str());
+        std::printf("  %-24s %12.6f   %s -> %s\n", p.name.c_str(), d, side(p.start, p.start_last).c_str(),
+                    side(p.end, p.end_last).c_str());
       else
         std::printf("  %-24s %12s\n", p.name.c_str(), "not reached");
     }
@@ -120,16 +121,18 @@ int runCommand(const std::string& config, const std::string& out_h5, const std::
 
 // `ppsim run CONFIG --dispersions DISP --seed S --mc-run i`: run i of a study, alone. Its inputs, key times
 // and outputs (printed to 17 digits) equal the study's row.
-int replayCommand(const std::string& config, const std::string& disp, std::uint64_t seed, long run, long runs,
-                  double wall_limit, const std::string& out_h5, const std::string& out_csv, bool quiet) {
+int replayCommand(const std::string& config, const std::string& disp, std::uint64_t seed, long run, long runs, double wall_limit,
+                  const std::string& out_h5, const std::string& out_csv, bool quiet) {
   if (run < 0) throw ConfigError("--mc-run: expected a run index >= 0, found " + std::to_string(run));
   const auto i = static_cast<std::size_t>(run);
   // The definition only needs the number of runs where the rows depend on it (lhs).
   const StudyDefinition def = makeStudy(config, disp, seed, runs > 0 ? static_cast<std::size_t>(runs) : i + 1);
   if (def.spec.method == SamplingMethod::LatinHypercube && runs <= 0)
-    throw ConfigError("--runs: expected the study's number of runs with --mc-run (Latin hypercube rows depend on it), found none");
+    throw ConfigError(
+        "--runs: expected the study's number of runs with --mc-run (Latin hypercube rows depend on it), found none");
   if (i >= def.runs)
-    throw ConfigError("--mc-run: expected a run of the study (0 to " + std::to_string(def.runs - 1) + "), found " + std::to_string(i));
+    throw ConfigError("--mc-run: expected a run of the study (0 to " + std::to_string(def.runs - 1) + "), found " +
+                      std::to_string(i));
   const std::vector<double> values = drawRunInputs(def, i);
   RunOptions ro;
   ro.wall_limit = wall_limit;
@@ -145,8 +148,8 @@ int replayCommand(const std::string& config, const std::string& disp, std::uint6
   if (!r.ok) std::cerr << "ppsim run: " << config << ", run " << i << ": the run failed: " << r.reason << "\n";
   if (!quiet) {
     std::printf("ppsim run %s, run %zu of the study (%s, seed %llu, %s%s): %s\n", config.c_str(), i, disp.c_str(),
-                static_cast<unsigned long long>(seed), samplingMethodName(def.spec.method), def.isNominal(i) ? ", the nominal run" : "",
-                rec.status.c_str());
+                static_cast<unsigned long long>(seed), samplingMethodName(def.spec.method),
+                def.isNominal(i) ? ", the nominal run" : "", rec.status.c_str());
     std::printf("  inputs\n");
     for (std::size_t j = 0; j < values.size(); ++j)
       std::printf("    %-40s %.17g %s\n", def.spec.parameters[j].name.c_str(), values[j], def.spec.parameters[j].unit.c_str());
@@ -225,9 +228,10 @@ int mcCommand(const McArgs& a) {
   if (!ppsim::mpi::available() && ppsim::mpi::launcherSize() > 1) {
     // Every rank would run the whole study into the same file.
     if (ppsim::mpi::launcherRank() != 0) return 0;  // rank 0 reports it, and its exit code ends the job
-    throw ConfigError("ppsim mc: expected one process (this ppsim is built without MPI), found an MPI launcher with " +
-                      std::to_string(ppsim::mpi::launcherSize()) +
-                      " ranks; build with -DPPSIM_WITH_MPI=ON (Debian: libopenmpi-dev), or use --shard k/N for separate processes");
+    throw ConfigError(
+        "ppsim mc: expected one process (this ppsim is built without MPI), found an MPI launcher with " +
+        std::to_string(ppsim::mpi::launcherSize()) +
+        " ranks; build with -DPPSIM_WITH_MPI=ON (Debian: libopenmpi-dev), or use --shard k/N for separate processes");
   }
   ppsim::mpi::Session session;
   if (ppsim::mpi::worldRank() == 0) return mcStudy(a, a.quiet);
@@ -275,12 +279,13 @@ int mcStudy(const McArgs& a, bool quiet) {
   if (rep.rank > 0) return rep.exit_code;
   if (!quiet) {
     if (opt.shards > 0)
-      std::printf("ppsim mc %s: shard %zu/%zu, %zu of the %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s",
-                  a.out.c_str(), opt.shard, opt.shards, rep.shard_runs, rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed,
-                  rep.wall_time);
+      std::printf(
+          "ppsim mc %s: shard %zu/%zu, %zu of the %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s",
+          a.out.c_str(), opt.shard, opt.shards, rep.shard_runs, rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed,
+          rep.wall_time);
     else
-      std::printf("ppsim mc %s: %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s", a.out.c_str(), rep.runs,
-                  rep.ran, rep.already_done, rep.ok, rep.failed, rep.wall_time);
+      std::printf("ppsim mc %s: %zu runs (%zu this session, %zu from before), %zu ok, %zu failed; %.1f s", a.out.c_str(),
+                  rep.runs, rep.ran, rep.already_done, rep.ok, rep.failed, rep.wall_time);
     if (rep.ran > 0 && rep.wall_time > 0) std::printf(" (%.2f runs/s)", static_cast<double>(rep.ran) / rep.wall_time);
     std::printf("\n  time in runs %.2f s (summed over threads), in the writer %.2f s (one at a time: batches, statistics)\n",
                 rep.run_seconds, rep.writer_seconds);
@@ -305,7 +310,8 @@ int mcStudy(const McArgs& a, bool quiet) {
     }
   }
   if (rep.interrupted) {
-    std::fprintf(stderr, "ppsim mc: stopped by signal %d after %zu of %zu runs; every finished run is in %s. Finish it with --resume.\n",
+    std::fprintf(stderr,
+                 "ppsim mc: stopped by signal %d after %zu of %zu runs; every finished run is in %s. Finish it with --resume.\n",
                  rep.signal, rep.ok + rep.failed, rep.runs, a.out.c_str());
     return 128 + rep.signal;
   }
@@ -330,9 +336,11 @@ int main(int argc, char** argv) {
   run->add_option("--csv", out_csv, "Write the trajectory to this CSV file (columns in docs/output.md)");
   run->add_flag("-q,--quiet", quiet, "Print nothing but errors");
   CLI::Option* run_disp =
-      run->add_option("--dispersions", disp, "With --mc-run: the study's dispersion file (docs/dispersions.md)")->check(CLI::ExistingFile);
+      run->add_option("--dispersions", disp, "With --mc-run: the study's dispersion file (docs/dispersions.md)")
+          ->check(CLI::ExistingFile);
   CLI::Option* run_seed = run->add_option("--seed", seed, "With --mc-run: the study's master seed");
-  CLI::Option* run_i = run->add_option("--mc-run", mc_run, "Replay run i of the study alone (its key times and outputs equal the study's row)");
+  CLI::Option* run_i =
+      run->add_option("--mc-run", mc_run, "Replay run i of the study alone (its key times and outputs equal the study's row)");
   run->add_option("--runs", runs, "With --mc-run: the study's number of runs (needed for lhs sampling)");
   run->add_option("--wall-limit", wall_limit, "With --mc-run: the wall-time limit of the run [s]");
   run_i->needs(run_disp)->needs(run_seed);
@@ -346,7 +354,8 @@ int main(int argc, char** argv) {
   CLI::App* mcc = app.add_subcommand("mc", "Run a Monte Carlo dispersion study and write it to one HDF5 file");
   mcc->add_option("config", mc.config, "Model file (TOML; keys in docs/config.md)")->required()->check(CLI::ExistingFile);
   mcc->add_option("--dispersions", mc.disp, "Dispersion file (TOML; docs/dispersions.md)")->required()->check(CLI::ExistingFile);
-  mcc->add_option("--runs", mc.runs, "Number of runs N (run 0 is the nominal one unless [sampling] nominal_run = false)")->required();
+  mcc->add_option("--runs", mc.runs, "Number of runs N (run 0 is the nominal one unless [sampling] nominal_run = false)")
+      ->required();
   mcc->add_option("--seed", mc.seed, "Master seed: run i's numbers come from (seed, i) alone")->required();
   mcc->add_option("--out", mc.out, "The study's HDF5 file (layout in docs/output.md)")->required();
   mcc->add_option("--threads", mc.threads, "OpenMP threads (default: one per core); results do not depend on it");
@@ -356,9 +365,11 @@ int main(int argc, char** argv) {
   mcc->add_option("--trajectory-rate", mc.rate, "Sample rate of kept trajectories [Hz] (default: the model's output rate)");
   mcc->add_option("--target-se", mc.target_se, "Print the runs needed for this standard error of each mean key time [s]");
   mcc->add_option("--wall-limit", mc.wall_limit, "Wall-time limit per run [s]: a slower run is recorded as failed");
-  mcc->add_option("--progress-seconds", mc.progress_seconds, "Seconds between progress lines when stderr is not a terminal (default 5)");
-  mcc->add_option("--batch-seconds", mc.batch_seconds,
-                  "Finished runs are flushed to the file at least this often [s] (default 1): a kill loses at most that much work");
+  mcc->add_option("--progress-seconds", mc.progress_seconds,
+                  "Seconds between progress lines when stderr is not a terminal (default 5)");
+  mcc->add_option(
+      "--batch-seconds", mc.batch_seconds,
+      "Finished runs are flushed to the file at least this often [s] (default 1): a kill loses at most that much work");
   mcc->add_option("--shard", mc.shard,
                   "Run only shard k of N (1 <= k <= N): the runs i with i mod N = k-1, into a file of their own; "
                   "`ppsim merge` joins the shards");
@@ -384,7 +395,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run) {
-      if (mc_run >= 0 || run_i->count() > 0) return replayCommand(config, disp, seed, mc_run, runs, wall_limit, out_h5, out_csv, quiet);
+      if (mc_run >= 0 || run_i->count() > 0)
+        return replayCommand(config, disp, seed, mc_run, runs, wall_limit, out_h5, out_csv, quiet);
       return runCommand(config, out_h5, out_csv, quiet);
     }
     if (*mcc) return mcCommand(mc);

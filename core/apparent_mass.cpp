@@ -27,10 +27,10 @@ void computeApparentMassTerms(const Model& model, Data& data, const State& state
       const Matrix3d Ma = R * bd.added_mass[b] * R.transpose();
       const Vector3d vr = v - model.wind.at(p, state.t, p.y());
       const Vector3d wdot = model.wind.rateAlong(p, v, state.t, p.y());
-      const Vector3d Pf = Ma * vr;                                   // the fluid's impulse M_a v_r
-      F = Ma * wdot - (w.cross(Pf) - Ma * w.cross(vr));              // −d/dt(M_a v_r) less −M_a v̇_P
-      M = -vr.cross(Pf);                                             // the Munk moment
-      power = -(Ma * v).dot(w.cross(v));                             // ½ vᵀ(S(ω) M_a − M_a S(ω)) v
+      const Vector3d Pf = Ma * vr;                       // the fluid's impulse M_a v_r
+      F = Ma * wdot - (w.cross(Pf) - Ma * w.cross(vr));  // −d/dt(M_a v_r) less −M_a v̇_P
+      M = -vr.cross(Pf);                                 // the Munk moment
+      power = -(Ma * v).dot(w.cross(v));                 // ½ vᵀ(S(ω) M_a − M_a S(ω)) v
       power += v.dot(F);
     }
     if (rotational) M -= w.cross(R * bd.added_inertia[b] * R.transpose() * w);  // −ω × (J_a ω)

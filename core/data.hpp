@@ -18,18 +18,18 @@ using Matrix3Xd = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 constexpr bool isAngularColumn(VgcType t, int c) { return t == VgcType::Euler || (t == VgcType::Cable && c != 1); }
 
 struct KinematicsData {
-  std::vector<Matrix3d> R;                   // H_{0,i}
-  std::vector<Vector3d> p, v, w;             // origin position [m], velocity [m/s], ω [rad/s]
-  std::vector<Vector3d> sigma, eta;          // ω̇ = βq̈ + σ, v̇ = αq̈ + η at q̈ = 0 [rad/s^2], [m/s^2]
-  std::vector<Vector3d> r_a, r_h;            // R_p a_i and R_i h(q_i), global [m]
-  std::vector<Matrix3d> HO, Hh;              // H^Ω, H^h (child frame), locked columns zeroed
-  std::vector<Matrix63d> S;                  // motion subspace at the child origin, global (angular on top)
-  std::vector<Matrix63d> S_J;                // the same at the joint point p_i − r_h: [R H^Ω; R H^h]; each column
-                                             // is purely angular or purely linear (Table 2)
-  std::vector<Vector6d> c;                   // velocity-product acceleration of i relative to its parent's motion
-  std::vector<Vector6d> c_J;                 // the same at the joint point
-  std::vector<double> cos_singular;          // cos γ (cable), cos ϑ (euler), 1 (cartesian): zero at the
-                                             // coordinate singularity
+  std::vector<Matrix3d> R;           // H_{0,i}
+  std::vector<Vector3d> p, v, w;     // origin position [m], velocity [m/s], ω [rad/s]
+  std::vector<Vector3d> sigma, eta;  // ω̇ = βq̈ + σ, v̇ = αq̈ + η at q̈ = 0 [rad/s^2], [m/s^2]
+  std::vector<Vector3d> r_a, r_h;    // R_p a_i and R_i h(q_i), global [m]
+  std::vector<Matrix3d> HO, Hh;      // H^Ω, H^h (child frame), locked columns zeroed
+  std::vector<Matrix63d> S;          // motion subspace at the child origin, global (angular on top)
+  std::vector<Matrix63d> S_J;        // the same at the joint point p_i − r_h: [R H^Ω; R H^h]; each column
+                                     // is purely angular or purely linear (Table 2)
+  std::vector<Vector6d> c;           // velocity-product acceleration of i relative to its parent's motion
+  std::vector<Vector6d> c_J;         // the same at the joint point
+  std::vector<double> cos_singular;  // cos γ (cable), cos ϑ (euler), 1 (cartesian): zero at the
+                                     // coordinate singularity
   explicit KinematicsData(int n);
 };
 
@@ -40,14 +40,14 @@ struct PartialsData {
 };
 
 struct ForceData {
-  std::vector<Vector6d> wrench;   // applied wrench about each virtual-body origin: (torque [N m], force [N]), global
-  Eigen::VectorXd tau;            // generalized forces applied directly (Eq. 18), dim 3n
+  std::vector<Vector6d> wrench;  // applied wrench about each virtual-body origin: (torque [N m], force [N]), global
+  Eigen::VectorXd tau;           // generalized forces applied directly (Eq. 18), dim 3n
   std::vector<double> line_length, line_rate, line_tension;  // [m], [m/s], [N]
   // Per contact pair, in the order of forEachContactPair (core/contact.hpp): overlap δ (< 0: apart by −δ)
   // [m], its rate δ̇ [m/s], the push F ≥ 0 [N] (Eq. 24).
   std::vector<double> contact_depth, contact_rate, contact_force;
-  double potential = 0.0;         // potential energy of gravity, elastic lines and contact [J]
-  double power_nc = 0.0;          // power of non-conservative forces (damping, applied loads) [W]
+  double potential = 0.0;  // potential energy of gravity, elastic lines and contact [J]
+  double power_nc = 0.0;   // power of non-conservative forces (damping, applied loads) [W]
   ForceData(int n, int nlines, int npairs = 0);
 };
 
@@ -58,16 +58,16 @@ struct DynamicsData {
   Eigen::LLT<Eigen::MatrixXd> llt;
   // Fast path: articulated-body recursion (Featherstone RBDA ch. 7), run about the joint points
   // J_i = p_i − r_h where the motion subspace S_J is sparse.
-  std::vector<Matrix6d> Ia;                  // articulated inertia about J_i, global
-  std::vector<Vector6d> pa;                  // articulated bias wrench about J_i
-  std::vector<Matrix63d> U;                  // Ia S_J
-  std::vector<Matrix3d> Dinv;                // (S_Jᵀ Ia S_J)⁻¹
-  std::vector<Vector3d> u;                   // τ − S_Jᵀ pa
-  std::vector<Vector6d> A_J;                 // spatial acceleration at J_i
-  std::vector<Vector6d> A;                   // spatial acceleration (ω̇, v̇ of origin)
-  std::vector<Matrix6d> M_J;                 // rigid + apparent inertia of the bodies on i, about J_i = p_i − r_h
-  std::vector<Vector6d> bias;                // their velocity-product inertia wrench, about the origin
-  Eigen::VectorXd qdd;                       // result, dim 3n
+  std::vector<Matrix6d> Ia;    // articulated inertia about J_i, global
+  std::vector<Vector6d> pa;    // articulated bias wrench about J_i
+  std::vector<Matrix63d> U;    // Ia S_J
+  std::vector<Matrix3d> Dinv;  // (S_Jᵀ Ia S_J)⁻¹
+  std::vector<Vector3d> u;     // τ − S_Jᵀ pa
+  std::vector<Vector6d> A_J;   // spatial acceleration at J_i
+  std::vector<Vector6d> A;     // spatial acceleration (ω̇, v̇ of origin)
+  std::vector<Matrix6d> M_J;   // rigid + apparent inertia of the bodies on i, about J_i = p_i − r_h
+  std::vector<Vector6d> bias;  // their velocity-product inertia wrench, about the origin
+  Eigen::VectorXd qdd;         // result, dim 3n
   DynamicsData(int n);
 };
 
@@ -75,11 +75,11 @@ struct DynamicsData {
 // mass varies (a deployment bag paying out, a canopy's apparent mass growing as it inflates). Reset from
 // the model and updated at the start of every evaluation (updateBodyProperties in dynamics.hpp).
 struct BodyData {
-  std::vector<double> mass;              // [kg]
-  std::vector<Matrix3d> added_mass;      // translational apparent mass, virtual-body axes [kg]
-  std::vector<Matrix3d> added_inertia;   // rotational apparent mass, virtual-body axes [kg m^2]
-  std::vector<Vector6d> added_wrench;    // the apparent mass's velocity terms at the CoM, (M_v [N m], F_v [N]),
-                                         // global (computeApparentMassTerms, core/apparent_mass.hpp)
+  std::vector<double> mass;                 // [kg]
+  std::vector<Matrix3d> added_mass;         // translational apparent mass, virtual-body axes [kg]
+  std::vector<Matrix3d> added_inertia;      // rotational apparent mass, virtual-body axes [kg m^2]
+  std::vector<Vector6d> added_wrench;       // the apparent mass's velocity terms at the CoM, (M_v [N m], F_v [N]),
+                                            // global (computeApparentMassTerms, core/apparent_mass.hpp)
   std::vector<double> contact_radius;       // radius of the contact sphere (Eq. 24) [m]; 0: none
   std::vector<double> contact_radius_rate;  // its time derivative [m/s] (an inflating canopy grows)
   explicit BodyData(const Model& m);

@@ -15,8 +15,10 @@ namespace ppsim {
 
 const char* deploymentThrustName(DeploymentThrust t) {
   switch (t) {
-    case DeploymentThrust::Bag: return "bag";
-    case DeploymentThrust::Parent: return "parent";
+    case DeploymentThrust::Bag:
+      return "bag";
+    case DeploymentThrust::Parent:
+      return "parent";
   }
   return "?";
 }

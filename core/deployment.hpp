@@ -67,16 +67,16 @@ const char* deploymentThrustName(DeploymentThrust t);
 
 struct Deployment {
   std::string name;
-  int bag = -1;                    // the real body paying out (its mass varies); rides the cable VGC `vbody`
-  int parent = -1;                 // the real body that takes the paid-out mass; -1: the ground
-  int vbody = -1;                  // the bag's cable VGC (set by finalizeDeployments)
-  double start_length = 0.0;       // d0 [m]
-  double line_length = 0.0;        // lines and riser paid out before the canopy [m]
-  double canopy_length = 0.0;      // canopy paid out after them [m]
-  double mass_per_length = 0.0;    // m̄ [kg/m], the same over the lines and the canopy
-  double resistance = 0.0;         // F_f [N], resists pay-out while u > 0
+  int bag = -1;                  // the real body paying out (its mass varies); rides the cable VGC `vbody`
+  int parent = -1;               // the real body that takes the paid-out mass; -1: the ground
+  int vbody = -1;                // the bag's cable VGC (set by finalizeDeployments)
+  double start_length = 0.0;     // d0 [m]
+  double line_length = 0.0;      // lines and riser paid out before the canopy [m]
+  double canopy_length = 0.0;    // canopy paid out after them [m]
+  double mass_per_length = 0.0;  // m̄ [kg/m], the same over the lines and the canopy
+  double resistance = 0.0;       // F_f [N], resists pay-out while u > 0
   DeploymentThrust thrust_on = DeploymentThrust::Bag;
-  int inflate = -1;                // parachute whose inflation starts at line stretch; -1: none
+  int inflate = -1;  // parachute whose inflation starts at line stretch; -1: none
 
   double fullLength() const { return line_length + canopy_length; }  // L [m]
 };

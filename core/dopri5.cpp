@@ -23,8 +23,7 @@ constexpr double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247, A
 // The 5th-order weights b_i = a_7i (FSAL: stage 7 is at (t + h, x_new)); b_2 = b_7 = 0.
 constexpr double A71 = 35.0 / 384, A73 = 500.0 / 1113, A74 = 125.0 / 192, A75 = -2187.0 / 6784, A76 = 11.0 / 84;
 // Error weights e_i = b_i − b̂_i (5th minus embedded 4th order); e_2 = 0.
-constexpr double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920, E5 = -17253.0 / 339200, E6 = 22.0 / 525,
-                 E7 = -1.0 / 40;
+constexpr double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920, E5 = -17253.0 / 339200, E6 = 22.0 / 525, E7 = -1.0 / 40;
 // Continuous extension (Hairer's dense output of order 4, dopri5.f CONTD5); d_2 = 0.
 constexpr double D1 = -12715105075.0 / 11282082432, D3 = 87487479700.0 / 32700410799, D4 = -10690763975.0 / 1880347072,
                  D5 = 701980252875.0 / 199316789632, D6 = -1453857185.0 / 822651844, D7 = 69997945.0 / 29380423;
@@ -35,8 +34,7 @@ struct StageBuffers {
 };
 
 // Stages 2-6 from k1 = f(t, x), and the 5th-order solution into x5 (x5 must not alias x).
-void computeStages2To6(OdeFunction& f, double t, const Eigen::VectorXd& x, double h, StageBuffers s,
-                       Eigen::VectorXd& x5) {
+void computeStages2To6(OdeFunction& f, double t, const Eigen::VectorXd& x, double h, StageBuffers s, Eigen::VectorXd& x5) {
   s.tmp = x + (h * A21) * s.k1;
   f.derivative(t + C2 * h, s.tmp, s.k2);
   s.tmp = x + h * (A31 * s.k1 + A32 * s.k2);
@@ -60,9 +58,7 @@ std::string formatNumber(double v) {
   return os.str();
 }
 
-std::string describeStep(double t, double h) {
-  return "at t = " + formatNumber(t) + " s (step h = " + formatNumber(h) + " s)";
-}
+std::string describeStep(double t, double h) { return "at t = " + formatNumber(t) + " s (step h = " + formatNumber(h) + " s)"; }
 
 void require(bool ok, const char* field, const char* expected, double found) {
   if (ok) return;
@@ -94,9 +90,7 @@ Dopri5::Dopri5(int dim, const Dopri5Options& options) : opt_(options) {
 // Hairer's starting step (dopri5.f HINIT, Solving ODE I §II.4): h0 = 0.01·‖x‖/‖f‖, one explicit Euler
 // step to estimate ‖x''‖, then h = min(100·h0, (0.01 / max(‖x''‖, ‖f‖))^(1/5), h_max).
 double Dopri5::initialStep(OdeFunction& f, double t, const Eigen::VectorXd& x, double t_max) {
-  auto rms = [&](const auto& v) {
-    return std::sqrt((v.array() / (opt_.atol + opt_.rtol * x.array().abs())).square().mean());
-  };
+  auto rms = [&](const auto& v) { return std::sqrt((v.array() / (opt_.atol + opt_.rtol * x.array().abs())).square().mean()); };
   const double dnf = rms(k1_), dny = rms(x);
   double h = (dnf <= 1e-5 || dny <= 1e-5) ? 1e-6 : 0.01 * dny / dnf;
   h = std::min({h, opt_.h_max, t_max - t});
@@ -133,8 +127,7 @@ double Dopri5::step(OdeFunction& f, double& t, Eigen::VectorXd& x, double t_max)
   bool after_rejection = false, last_trial_finite = true;
   for (;;) {
     if (accepted_ + rejected_ >= opt_.max_steps)
-      throw SimulationError("Dopri5: more than max_steps = " + std::to_string(opt_.max_steps) + " steps " +
-                            describeStep(t, h_));
+      throw SimulationError("Dopri5: more than max_steps = " + std::to_string(opt_.max_steps) + " steps " + describeStep(t, h_));
     double h = std::min(h_, opt_.h_max);
     bool last = false;
     // dopri5.f: stretch the step by up to 1 % to land on t_max, but not beyond h_max (to round-off).
@@ -144,9 +137,8 @@ double Dopri5::step(OdeFunction& f, double& t, Eigen::VectorXd& x, double t_max)
     }
     // The final step to t_max may legitimately be shorter than h_min.
     if ((h < opt_.h_min && !last) || t + h == t)
-      throw SimulationError("Dopri5: step size below h_min = " + formatNumber(opt_.h_min) +
-                            " s (or the resolution of t) " + describeStep(t, h) +
-                            (last_trial_finite ? "" : "; the last trial state was not finite") +
+      throw SimulationError("Dopri5: step size below h_min = " + formatNumber(opt_.h_min) + " s (or the resolution of t) " +
+                            describeStep(t, h) + (last_trial_finite ? "" : "; the last trial state was not finite") +
                             "; the solution may blow up or the problem be too stiff");
     computeStages2To6(f, t, x, h, {k1_, k2_, k3_, k4_, k5_, k6_, tmp_}, x_trial_);
     f.derivative(t + h, x_trial_, k7_);
@@ -196,8 +188,7 @@ void Dopri5::denseOutput(double t, Eigen::VectorXd& out) const {
 
 std::optional<double> Dopri5::locateEvent(const EventFunction& g, double g_at_start, int samples) const {
   if (!has_step_) throw std::logic_error("Dopri5::locateEvent: no accepted step yet");
-  if (samples < 1)
-    throw std::invalid_argument("Dopri5::locateEvent: expected samples >= 1, found " + std::to_string(samples));
+  if (samples < 1) throw std::invalid_argument("Dopri5::locateEvent: expected samples >= 1, found " + std::to_string(samples));
   auto gAt = [&](double s) {
     denseOutput(s, event_x_);
     return g(s, event_x_);

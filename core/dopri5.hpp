@@ -22,7 +22,7 @@ struct Dopri5Options {
   double h_init = 0.0;   // [s] first step; 0 → Hairer's starting-step algorithm (one extra evaluation)
   double h_min = 1e-12;  // [s] a step size below this is a failure (SimulationError)
   double h_max = std::numeric_limits<double>::infinity();  // [s] (the step that lands on t_max: to round-off)
-  long max_steps = 10'000'000;  // accepted + rejected attempts over the integrator's life
+  long max_steps = 10'000'000;                             // accepted + rejected attempts over the integrator's life
   // Step-size controller (dopri5.f defaults): h_new = h·clamp(safety·err^(−0.2+0.75β)·err_old^β,
   // fac_min, fac_max), with fac_max = 1 on the step right after a rejection. β = 0 is the plain
   // I-controller; β = 0.04 is Hairer's PI stabilisation.

@@ -256,8 +256,8 @@ void computeMassMatrixAndBias_Reference(const Model& model, Data& data) {
       const Matrix3d Jr = J + R * data.body.added_inertia[b] * R.transpose();
       const Matrix3d Sc = skew(rc);
       const Vector3d etaP = k.eta[i] - Sc * k.sigma[i] + w.cross(w.cross(rc));
-      const Vector6d& aw = data.body.added_wrench[b];               // apparent mass: (M_v, F_v), KANE.md
-      const Vector3d fIn = -Mt * etaP + aw.tail<3>();               // Eq. (7) at q̈ = 0
+      const Vector6d& aw = data.body.added_wrench[b];                         // apparent mass: (M_v, F_v), KANE.md
+      const Vector3d fIn = -Mt * etaP + aw.tail<3>();                         // Eq. (7) at q̈ = 0
       const Vector3d mIn = -Jr * k.sigma[i] - w.cross(J * w) + aw.head<3>();  // Eq. (8) at q̈ = 0
       for (int ja : anc) {
         const Matrix3d aj = pd.alpha[i].middleCols<3>(3 * ja) - Sc * pd.beta[i].middleCols<3>(3 * ja);
@@ -277,7 +277,7 @@ void computeMassMatrixAndBias_Reference(const Model& model, Data& data) {
     const Vector6d& W = data.forces.wrench[i];
     for (int ja : anc)
       dy.mu.segment<3>(3 * ja) += pd.alpha[i].middleCols<3>(3 * ja).transpose() * W.tail<3>() +
-                                   pd.beta[i].middleCols<3>(3 * ja).transpose() * W.head<3>();
+                                  pd.beta[i].middleCols<3>(3 * ja).transpose() * W.head<3>();
   }
   for (int i = 0; i < model.numVirtualBodies(); ++i)
     for (int c = 0; c < 3; ++c)
@@ -325,8 +325,7 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     }
     Matrix3d D;  // Sᵀ Ia S
     for (int c = 0; c < 3; ++c)
-      for (int r = c; r < 3; ++r)
-        D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(U.col(c).segment<3>(half[r]));
+      for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(U.col(c).segment<3>(half[r]));
     double scale = 0.0;
     for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
     for (int c = 0; c < 3; ++c)
@@ -356,8 +355,7 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
       // Iaa = [[0, 0], [0, C − Bᵀ A⁻¹ B]] for Ia = [[A, B], [Bᵀ, C]].
       Iaa.leftCols<3>().setZero();
       Iaa.topRightCorner<3, 3>().setZero();
-      for (int j = 3; j < 6; ++j)
-        Iaa.col(j).tail<3>().noalias() = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
+      for (int j = 3; j < 6; ++j) Iaa.col(j).tail<3>().noalias() = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
     } else {
       for (int j = 0; j < 6; ++j) Iaa.col(j).noalias() = Ia.col(j) - K * U.row(j).transpose();
     }

@@ -51,8 +51,8 @@ void evaluate(const Model& model, Data& data, const State& state, Solver solver 
 Eigen::VectorXd computeInverseDynamics(const Model& model, Data& data, const Eigen::VectorXd& qdd);
 
 // Mechanical energy and momentum of the real bodies (needs kinematics; potential needs forces).
-double computeKineticEnergy(const Model& model, const Data& data);            // [J], apparent mass included
-Vector3d computeLinearMomentum(const Model& model, const Data& data);         // [kg m/s], rigid mass only
+double computeKineticEnergy(const Model& model, const Data& data);                             // [J], apparent mass included
+Vector3d computeLinearMomentum(const Model& model, const Data& data);                          // [kg m/s], rigid mass only
 Vector3d computeAngularMomentum(const Model& model, const Data& data, const Vector3d& about);  // [kg m^2/s]
 
 // Name of DOF k as "body.component", for messages.

@@ -15,8 +15,7 @@ namespace {
 
 std::string formatRangeError(const char* model, double altitude, double lo, double hi) {
   std::ostringstream s;
-  s << model << ": altitude " << altitude << " m is outside the model's range [" << lo << " m, " << hi
-    << " m]";
+  s << model << ": altitude " << altitude << " m is outside the model's range [" << lo << " m, " << hi << " m]";
   return s.str();
 }
 
@@ -31,7 +30,7 @@ struct Us1976Bases {
 constexpr double kHydrostatic = us1976::kG0 * us1976::kM0 / us1976::kRstar;
 
 double us1976LayerPressure(double p_b, double t_b, double lapse, double dh) {
-  if (lapse == 0.0) return p_b * std::exp(-kHydrostatic * dh / t_b);     // Eq. (33b)
+  if (lapse == 0.0) return p_b * std::exp(-kHydrostatic * dh / t_b);      // Eq. (33b)
   return p_b * std::pow(t_b / (t_b + lapse * dh), kHydrostatic / lapse);  // Eq. (33a)
 }
 
@@ -53,9 +52,8 @@ const Us1976Bases& us1976Bases() {
 // Table 8: M/M0 at geometric altitudes 80.0, 80.5, …, 86.0 km.
 constexpr double kMolecularWeightRatioStart = 80000.0;  // [m]
 constexpr double kMolecularWeightRatioStep = 500.0;     // [m]
-constexpr std::array<double, 13> kMolecularWeightRatio = {1.000000, 0.999996, 0.999989, 0.999971, 0.999941,
-                                                          0.999909, 0.999870, 0.999829, 0.999786, 0.999741,
-                                                          0.999694, 0.999641, 0.999579};
+constexpr std::array<double, 13> kMolecularWeightRatio = {1.000000, 0.999996, 0.999989, 0.999971, 0.999941, 0.999909, 0.999870,
+                                                          0.999829, 0.999786, 0.999741, 0.999694, 0.999641, 0.999579};
 
 double findMolecularWeightRatio(double altitude) {
   if (altitude <= kMolecularWeightRatioStart) return 1.0;
@@ -97,14 +95,12 @@ double lowerGammaRegularized(int n, double x) {
 // ---------------------------------------------------------------------------------------------------
 
 double findGeopotentialAltitude(double altitude) { return us1976::kR0 * altitude / (us1976::kR0 + altitude); }
-double findGeometricAltitude(double geopotential) {
-  return us1976::kR0 * geopotential / (us1976::kR0 - geopotential);
-}
+double findGeometricAltitude(double geopotential) { return us1976::kR0 * geopotential / (us1976::kR0 - geopotential); }
 
 AtmosphereState findUs1976(double altitude) {
   if (!(altitude >= us1976::kMinAltitude && altitude <= us1976::kMaxAltitude))
-    throw std::out_of_range(formatRangeError("US Standard Atmosphere 1976", altitude, us1976::kMinAltitude,
-                                             us1976::kMaxAltitude));
+    throw std::out_of_range(
+        formatRangeError("US Standard Atmosphere 1976", altitude, us1976::kMinAltitude, us1976::kMaxAltitude));
   const double h = findGeopotentialAltitude(altitude);
   int layer = 0;
   while (layer + 1 < us1976::kLayers && h >= us1976::kLayerBase[layer + 1]) ++layer;
@@ -114,16 +110,16 @@ AtmosphereState findUs1976(double altitude) {
   const double t_m = b.temperature[layer] + lapse * dh;  // Eq. (23)
   AtmosphereState s;
   s.pressure = us1976LayerPressure(b.pressure[layer], b.temperature[layer], lapse, dh);
-  s.density = s.pressure * us1976::kM0 / (us1976::kRstar * t_m);                     // Eq. (42)
+  s.density = s.pressure * us1976::kM0 / (us1976::kRstar * t_m);                      // Eq. (42)
   s.speed_of_sound = std::sqrt(us1976::kGamma * us1976::kRstar * t_m / us1976::kM0);  // Eq. (50)
-  s.temperature = t_m * findMolecularWeightRatio(altitude);                          // T = T_M M/M0
+  s.temperature = t_m * findMolecularWeightRatio(altitude);                           // T = T_M M/M0
   return s;
 }
 
 AtmosphereState findMarsGlenn(double altitude) {
   if (!(altitude >= mars_glenn::kMinAltitude && altitude <= mars_glenn::kMaxAltitude))
-    throw std::out_of_range(formatRangeError("Mars (NASA Glenn model)", altitude, mars_glenn::kMinAltitude,
-                                             mars_glenn::kMaxAltitude));
+    throw std::out_of_range(
+        formatRangeError("Mars (NASA Glenn model)", altitude, mars_glenn::kMinAltitude, mars_glenn::kMaxAltitude));
   const double t_c = altitude < 7000.0 ? -31.0 - 0.000998 * altitude : -23.4 - 0.00222 * altitude;
   const double p_kpa = 0.699 * std::exp(-0.00009 * altitude);
   AtmosphereState s;
@@ -218,8 +214,8 @@ WindProfile::WindProfile(std::vector<WindProfileRow> rows) : rows_(std::move(row
       throw std::invalid_argument("wind profile: row " + std::to_string(i) + " has a non-finite entry");
     if (i > 0 && !(r.height > rows_[i - 1].height)) {
       std::ostringstream s;
-      s << "wind profile: heights must increase strictly; row " << i << " has height " << r.height
-        << " m after " << rows_[i - 1].height << " m";
+      s << "wind profile: heights must increase strictly; row " << i << " has height " << r.height << " m after "
+        << rows_[i - 1].height << " m";
       throw std::invalid_argument(s.str());
     }
   }
@@ -228,8 +224,8 @@ WindProfile::WindProfile(std::vector<WindProfileRow> rows) : rows_(std::move(row
 Vector3d WindProfile::at(double height) const {
   if (height <= rows_.front().height) return Vector3d(rows_.front().vx, 0.0, rows_.front().vz);
   if (height >= rows_.back().height) return Vector3d(rows_.back().vx, 0.0, rows_.back().vz);
-  const auto hi = std::upper_bound(rows_.begin(), rows_.end(), height,
-                                   [](double h, const WindProfileRow& r) { return h < r.height; });
+  const auto hi =
+      std::upper_bound(rows_.begin(), rows_.end(), height, [](double h, const WindProfileRow& r) { return h < r.height; });
   const auto lo = hi - 1;
   const double f = (height - lo->height) / (hi->height - lo->height);
   return Vector3d((1.0 - f) * lo->vx + f * hi->vx, 0.0, (1.0 - f) * lo->vz + f * hi->vz);
@@ -237,18 +233,16 @@ Vector3d WindProfile::at(double height) const {
 
 Vector3d WindProfile::slope(double height) const {
   if (height < rows_.front().height || height >= rows_.back().height) return Vector3d::Zero();
-  const auto hi = std::upper_bound(rows_.begin(), rows_.end(), height,
-                                   [](double h, const WindProfileRow& r) { return h < r.height; });
+  const auto hi =
+      std::upper_bound(rows_.begin(), rows_.end(), height, [](double h, const WindProfileRow& r) { return h < r.height; });
   const auto lo = hi - 1;
   const double dh = hi->height - lo->height;
   return Vector3d((hi->vx - lo->vx) / dh, 0.0, (hi->vz - lo->vz) / dh);
 }
 
-PowerLawShear::PowerLawShear(const Vector3d& v_ref, double h_ref, double alpha)
-    : v_ref_(v_ref), h_ref_(h_ref), alpha_(alpha) {
+PowerLawShear::PowerLawShear(const Vector3d& v_ref, double h_ref, double alpha) : v_ref_(v_ref), h_ref_(h_ref), alpha_(alpha) {
   if (!(h_ref > 0.0) || !std::isfinite(h_ref))
-    throw std::invalid_argument("power-law shear: expected a reference height > 0 m, found " +
-                                std::to_string(h_ref));
+    throw std::invalid_argument("power-law shear: expected a reference height > 0 m, found " + std::to_string(h_ref));
   if (!(alpha >= 0.0) || !std::isfinite(alpha))
     throw std::invalid_argument("power-law shear: expected an exponent >= 0, found " + std::to_string(alpha));
   if (!v_ref.allFinite()) throw std::invalid_argument("power-law shear: the reference wind is not finite");

@@ -40,8 +40,7 @@ inline constexpr double kMinAltitude = -5000.0;  // geometric, the first layer e
 inline constexpr double kMaxAltitude = 86000.0;  // geometric; 84852 m geopotential [m]
 inline constexpr int kLayers = 7;
 // Table 4: layer bases H_b (geopotential) [m] and molecular-scale temperature gradients L_M,b [K/m].
-inline constexpr double kLayerBase[kLayers + 1] = {0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0,
-                                                   84852.0};
+inline constexpr double kLayerBase[kLayers + 1] = {0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, 84852.0};
 inline constexpr double kLapseRate[kLayers] = {-0.0065, 0.0, 0.001, 0.0028, 0.0, -0.0028, -0.002};
 }  // namespace us1976
 
@@ -200,13 +199,13 @@ struct DrydenScales {
 DrydenScales findDrydenScales(double height, double wind_speed_20ft);
 
 struct DrydenParameters {
-  double wind_speed_20ft = 0.0;   // W20 [m/s], >= 0
-  double airspeed = 0.0;          // V [m/s], > 0: turns the frozen spatial field into time (Taylor), e.g.
-                                  // the descent rate
-  double reference_height = 0.0;  // [m AGL] whose scale lengths set the filters' time constants L/V
-  double sample_interval = 0.01;  // dt [s], > 0; should be well below the smallest L/V
-  double duration = 0.0;          // t_end [s], >= 0: the series covers [0, t_end]
-  std::uint64_t seed = 0;         // the run's stream
+  double wind_speed_20ft = 0.0;            // W20 [m/s], >= 0
+  double airspeed = 0.0;                   // V [m/s], > 0: turns the frozen spatial field into time (Taylor), e.g.
+                                           // the descent rate
+  double reference_height = 0.0;           // [m AGL] whose scale lengths set the filters' time constants L/V
+  double sample_interval = 0.01;           // dt [s], > 0; should be well below the smallest L/V
+  double duration = 0.0;                   // t_end [s], >= 0: the series covers [0, t_end]
+  std::uint64_t seed = 0;                  // the run's stream
   Vector3d direction = Vector3d::UnitX();  // u axis: the horizontal mean-wind direction (Y part dropped)
 };
 

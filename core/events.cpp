@@ -73,21 +73,28 @@ void applyEvent(const Model& model, const Data& data, State& state, int e) {
   for (int p : ev.disreef) disreef(model, data, state, p);
 }
 
-bool changesDynamics(const Event& ev) {
-  return !ev.cut_lines.empty() || !ev.start_inflation.empty() || !ev.disreef.empty();
-}
+bool changesDynamics(const Event& ev) { return !ev.cut_lines.empty() || !ev.start_inflation.empty() || !ev.disreef.empty(); }
 
 const char* triggerName(TriggerKind k) {
   switch (k) {
-    case TriggerKind::Time: return "time";
-    case TriggerKind::After: return "after";
-    case TriggerKind::Altitude: return "altitude";
-    case TriggerKind::LineStretch: return "line_stretch";
-    case TriggerKind::LineForce: return "line_force";
-    case TriggerKind::Speed: return "speed";
-    case TriggerKind::GroundContact: return "ground_contact";
-    case TriggerKind::InflationComplete: return "inflation_complete";
-    case TriggerKind::LineBreak: return "line_break";
+    case TriggerKind::Time:
+      return "time";
+    case TriggerKind::After:
+      return "after";
+    case TriggerKind::Altitude:
+      return "altitude";
+    case TriggerKind::LineStretch:
+      return "line_stretch";
+    case TriggerKind::LineForce:
+      return "line_force";
+    case TriggerKind::Speed:
+      return "speed";
+    case TriggerKind::GroundContact:
+      return "ground_contact";
+    case TriggerKind::InflationComplete:
+      return "inflation_complete";
+    case TriggerKind::LineBreak:
+      return "line_break";
   }
   return "?";
 }

@@ -41,7 +41,8 @@ double findLineTension(const Line& line, double length, double rate) {
 }
 
 bool lineReachesBreaking(const Model& model, const Data& data, int line) {
-  return data.forces.line_tension[static_cast<std::size_t>(line)] >= model.lines[static_cast<std::size_t>(line)].breaking_strength;
+  return data.forces.line_tension[static_cast<std::size_t>(line)] >=
+         model.lines[static_cast<std::size_t>(line)].breaking_strength;
 }
 
 double findLineStoredEnergy(const Model& model, const Data& data, const State& state, int line) {
@@ -99,7 +100,7 @@ void applyLine(const Model& model, Data& data, const State& state, int l) {
     rate = u.dot(b.v - a.v);
     if (!cut) {
       f = findLineTension(line, len, rate);
-      addPointForce(data, line.a.vbody, a.r, f * u);   // Eqs. (28)-(31): the line pulls its ends together
+      addPointForce(data, line.a.vbody, a.r, f * u);  // Eqs. (28)-(31): the line pulls its ends together
       addPointForce(data, line.b.vbody, b.r, -f * u);
     }
   }

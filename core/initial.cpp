@@ -11,9 +11,9 @@ namespace ppsim {
 namespace {
 
 struct Target {
-  int body = -1;           // real body that gave it (-1: derived from a child)
-  Vector3d s = Vector3d::Zero();   // the targeted point, offset from the VGC's h (child frame) [m]
-  Vector3d p, v;           // its wanted global position and velocity
+  int body = -1;                  // real body that gave it (-1: derived from a child)
+  Vector3d s = Vector3d::Zero();  // the targeted point, offset from the VGC's h (child frame) [m]
+  Vector3d p, v;                  // its wanted global position and velocity
   bool has_attitude = false;
   Matrix3d attitude = Matrix3d::Identity();
   Vector3d w = Vector3d::Zero();  // wanted angular velocity, global
@@ -44,9 +44,9 @@ Vector3d solveFree(const Matrix3d& A, const Vector3d& b, const std::array<bool, 
   }
   const Vector3d res = A * x - b;
   if (!x.allFinite() || res.norm() > 1e-6 * (1.0 + b.norm()))
-    throw InitialStateError(tg.body, vb,
-                            "the initial " + what + " cannot be reached by its virtual body's free coordinates (missing " +
-                                fmt(-res) + ")");
+    throw InitialStateError(
+        tg.body, vb,
+        "the initial " + what + " cannot be reached by its virtual body's free coordinates (missing " + fmt(-res) + ")");
   return x;
 }
 
@@ -106,9 +106,7 @@ State makeInitialState(const Model& model, const InitialConditions& ic) {
           }
       }
     }
-    if (!found)
-      throw InitialStateError(-1, i,
-                              "has no initial state: give an initial position to a body on it, or `q` for it");
+    if (!found) throw InitialStateError(-1, i, "has no initial state: give an initial position to a body on it, or `q` for it");
 
     computeKinematics_BaseToTip(model, data, st);
     const int par = vb.parent;
@@ -150,8 +148,9 @@ State makeInitialState(const Model& model, const InitialConditions& ic) {
       }
       case VgcType::Cable: {
         if (tg.body >= 0 && (ic.bodies[tg.body].has_attitude || ic.bodies[tg.body].has_rate))
-          throw InitialStateError(tg.body, i,
-                                  "rides on a cable VGC: its attitude and rate follow from the line; remove attitude_deg and body_rate_deg");
+          throw InitialStateError(
+              tg.body, i,
+              "rides on a cable VGC: its attitude and rate follow from the line; remove attitude_deg and body_rate_deg");
         // Solve Rz(ϑ)Rx(γ)(s_x, d + s_y, s_z) = w for (γ, d, ϑ), w in the joint frame.
         const Vector3d w = Rm.transpose() * (tg.p - pp - ra);
         const Vector3d& s = tg.s;

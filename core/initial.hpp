@@ -13,8 +13,8 @@ namespace ppsim {
 
 struct BodyInitial {
   bool given = false;
-  Vector3d position = Vector3d::Zero();   // CoM, global [m]
-  Vector3d velocity = Vector3d::Zero();   // CoM, global [m/s]
+  Vector3d position = Vector3d::Zero();  // CoM, global [m]
+  Vector3d velocity = Vector3d::Zero();  // CoM, global [m/s]
   bool has_attitude = false;
   Matrix3d attitude = Matrix3d::Identity();  // body → global
   bool has_rate = false;
@@ -28,8 +28,8 @@ struct VirtualBodyInitial {
 };
 
 struct InitialConditions {
-  std::vector<BodyInitial> bodies;           // one per real body
-  std::vector<VirtualBodyInitial> vbodies;   // one per virtual body
+  std::vector<BodyInitial> bodies;          // one per real body
+  std::vector<VirtualBodyInitial> vbodies;  // one per virtual body
 };
 
 // Thrown when the requested state cannot be represented; names the body (real, or virtual if body < 0).

@@ -23,15 +23,28 @@ inline SinCos findSinCos(double a) {
   const double k = (a * kTwoOverPi + kRound) - kRound;
   const double r = (a - k * kPio2Hi) - k * kPio2Lo;
   const double z = r * r;
-  const double s = r + r * z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 +
-                   z * (-1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000.0)))))));
-  const double c = 1.0 - 0.5 * z + z * z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (-1.0 / 3628800 +
-                   z * (1.0 / 479001600 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0)))))));
+  const double s =
+      r + r * z *
+              (-1.0 / 6 +
+               z * (1.0 / 120 +
+                    z * (-1.0 / 5040 +
+                         z * (1.0 / 362880 + z * (-1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000.0)))))));
+  const double c =
+      1.0 - 0.5 * z +
+      z * z *
+          (1.0 / 24 +
+           z * (-1.0 / 720 +
+                z * (1.0 / 40320 +
+                     z * (-1.0 / 3628800 + z * (1.0 / 479001600 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0)))))));
   switch (static_cast<long long>(k) & 3) {  // the quadrant: sin, cos of a = k π/2 + r
-    case 0: return {s, c};
-    case 1: return {c, -s};
-    case 2: return {-s, -c};
-    default: return {-c, s};
+    case 0:
+      return {s, c};
+    case 1:
+      return {c, -s};
+    case 2:
+      return {-s, -c};
+    default:
+      return {-c, s};
   }
 }
 
@@ -40,7 +53,7 @@ inline bool isIdentity(const Matrix3d& m) { return (m.array() == Matrix3d::Ident
 
 // Table 2 for one virtual body; also the cosine that vanishes at its coordinate singularity.
 inline JointTerms computeJointTermsAndSingularCos(const VirtualBody& vb, const Vector3d& q, const Vector3d& qd,
-                                                 double& cos_singular) {
+                                                  double& cos_singular) {
   JointTerms j;
   cos_singular = 1.0;
   switch (vb.type) {
@@ -62,7 +75,7 @@ inline JointTerms computeJointTermsAndSingularCos(const VirtualBody& vb, const V
       const double gd = qd[0], td = qd[2];
       // Ry(φ)Rz(ϑ) = [[cφ cϑ, −cφ sϑ, sφ], [sϑ, cϑ, 0], [−sφ cϑ, sφ sϑ, cφ]], then · Rx(γ)
       j.RJ << cp * ct, -cp * st * cg + sp * sg, cp * st * sg + sp * cg,  //
-          st, ct * cg, -ct * sg,                                          //
+          st, ct * cg, -ct * sg,                                         //
           -sp * ct, sp * st * cg + cp * sg, -sp * st * sg + cp * cg;
       j.h.setZero();
       j.HO << 1, st, 0, 0, ct * cg, sg, 0, -ct * sg, cg;
@@ -145,9 +158,9 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     // Terms in r_a vanish for a joint at its parent's origin, and terms in h for an euler VGC (Table 2).
     const bool attached = vb.attach.x() != 0.0 || vb.attach.y() != 0.0 || vb.attach.z() != 0.0;
     const bool offset = vb.type != VgcType::Euler;
-    Vector3d ra = zero;   // R_p a_i
-    Vector3d v = vp;      // Eq. (3): v_p + ω_p × r_a + ω × r_h + R_i H^h q̇_i
-    Vector3d cJ_v = zero; // c_v at the joint point, below
+    Vector3d ra = zero;    // R_p a_i
+    Vector3d v = vp;       // Eq. (3): v_p + ω_p × r_a + ω × r_h + R_i H^h q̇_i
+    Vector3d cJ_v = zero;  // c_v at the joint point, below
     if (attached) {
       ra = Rp * vb.attach;
       v += wp.cross(ra);

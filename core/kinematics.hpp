@@ -24,9 +24,9 @@ void computePartials_BaseToTip(const Model& model, Data& data);
 // Position, velocity and velocity-product acceleration of a point fixed in virtual body i
 // (c in i's frame), or of a ground point (i = -1, c global).
 struct PointKinematics {
-  Vector3d r;    // R_i c, from the origin of i [m]
-  Vector3d p;    // global position [m]
-  Vector3d v;    // global velocity [m/s]
+  Vector3d r;  // R_i c, from the origin of i [m]
+  Vector3d p;  // global position [m]
+  Vector3d v;  // global velocity [m/s]
 };
 PointKinematics findPointKinematics(const Data& data, int vbody, const Vector3d& c);
 

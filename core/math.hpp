@@ -40,8 +40,6 @@ inline Matrix3d rotZ(double a) {
 // Attitude as (roll γ about X, pitch ϑ about Z, yaw φ about Y): R = Ry(yaw)·Rz(pitch)·Rx(roll),
 // the same sequence as the euler VGC (Table 2). Returns (roll, yaw, pitch) in VGC order (γ, φ, ϑ).
 Vector3d eulerVgcFromRotation(const Matrix3d& r);
-inline Matrix3d rotationFromEulerVgc(const Vector3d& gpt) {
-  return rotY(gpt[1]) * rotZ(gpt[2]) * rotX(gpt[0]);
-}
+inline Matrix3d rotationFromEulerVgc(const Vector3d& gpt) { return rotY(gpt[1]) * rotZ(gpt[2]) * rotX(gpt[0]); }
 
 }  // namespace ppsim

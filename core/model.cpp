@@ -9,9 +9,12 @@ namespace ppsim {
 
 const char* vgcTypeName(VgcType t) {
   switch (t) {
-    case VgcType::Cable: return "cable";
-    case VgcType::Euler: return "euler";
-    case VgcType::Cartesian: return "cartesian";
+    case VgcType::Cable:
+      return "cable";
+    case VgcType::Euler:
+      return "euler";
+    case VgcType::Cartesian:
+      return "cartesian";
   }
   return "?";
 }
@@ -21,18 +24,24 @@ const std::array<const char*, 3>& vgcComponentNames(VgcType t) {
   static const std::array<const char*, 3> euler{"gamma", "phi", "theta"};
   static const std::array<const char*, 3> cart{"x", "y", "z"};
   switch (t) {
-    case VgcType::Cable: return cable;
-    case VgcType::Euler: return euler;
-    case VgcType::Cartesian: return cart;
+    case VgcType::Cable:
+      return cable;
+    case VgcType::Euler:
+      return euler;
+    case VgcType::Cartesian:
+      return cart;
   }
   return cart;
 }
 
 bool vgcComponentIsAngle(VgcType t, int k) {
   switch (t) {
-    case VgcType::Cable: return k != 1;
-    case VgcType::Euler: return true;
-    case VgcType::Cartesian: return false;
+    case VgcType::Cable:
+      return k != 1;
+    case VgcType::Euler:
+      return true;
+    case VgcType::Cartesian:
+      return false;
   }
   return false;
 }
@@ -73,7 +82,8 @@ void Model::finalize() {
     const auto& rb = bodies[b];
     if (rb.vbody < 0 || rb.vbody >= n) throw std::invalid_argument("body '" + rb.name + "': no such virtual body");
     if (!(rb.mass >= 0.0) || !std::isfinite(rb.mass)) throw std::invalid_argument("body '" + rb.name + "': mass must be >= 0");
-    if (!symmetricPsd(rb.inertia)) throw std::invalid_argument("body '" + rb.name + "': inertia must be symmetric positive semi-definite");
+    if (!symmetricPsd(rb.inertia))
+      throw std::invalid_argument("body '" + rb.name + "': inertia must be symmetric positive semi-definite");
     if (!symmetricPsd(rb.added_mass) || !symmetricPsd(rb.added_inertia))
       throw std::invalid_argument("body '" + rb.name + "': apparent mass must be symmetric positive semi-definite");
     bodies_on[rb.vbody].push_back(b);
@@ -99,7 +109,8 @@ void Model::finalize() {
     if (!(ln.breaking_strength > 0.0)) throw std::invalid_argument("line '" + ln.name + "': breaking strength must be > 0");
     const auto& tb = ln.table;
     if (!tb.empty()) {
-      if (!ln.tension_only) throw std::invalid_argument("line '" + ln.name + "': a load-elongation table needs a tension-only line");
+      if (!ln.tension_only)
+        throw std::invalid_argument("line '" + ln.name + "': a load-elongation table needs a tension-only line");
       if (tb.elongation.size() < 2 || tb.force.size() != tb.elongation.size())
         throw std::invalid_argument("line '" + ln.name + "': a load-elongation table needs >= 2 rows of (elongation, force)");
       if (tb.elongation[0] != 0.0 || tb.force[0] != 0.0)
@@ -107,7 +118,8 @@ void Model::finalize() {
       for (std::size_t r = 1; r < tb.elongation.size(); ++r)
         if (!(tb.elongation[r] > tb.elongation[r - 1]) || !(tb.force[r] >= tb.force[r - 1]) || !std::isfinite(tb.elongation[r]) ||
             !std::isfinite(tb.force[r]))
-          throw std::invalid_argument("line '" + ln.name + "': a load-elongation table needs increasing elongations, non-decreasing forces");
+          throw std::invalid_argument("line '" + ln.name +
+                                      "': a load-elongation table needs increasing elongations, non-decreasing forces");
     }
   }
   for (const RealBody& rb : bodies)
@@ -121,7 +133,8 @@ void Model::finalize() {
       if (!(bodies[b].contact_radius > 0.0))
         throw std::invalid_argument("contact '" + c.name + "': body '" + bodies[b].name + "' has no contact sphere (radius > 0)");
       for (std::size_t a2 = 0; a2 < a; ++a2)
-        if (c.bodies[a2] == b) throw std::invalid_argument("contact '" + c.name + "': body '" + bodies[b].name + "' listed twice");
+        if (c.bodies[a2] == b)
+          throw std::invalid_argument("contact '" + c.name + "': body '" + bodies[b].name + "' listed twice");
     }
     if (!(c.stiffness > 0.0) || !(c.damping >= 0.0) || !(c.exponent >= 1.0) || !std::isfinite(c.stiffness) ||
         !std::isfinite(c.damping) || !std::isfinite(c.exponent))

@@ -29,29 +29,29 @@ bool vgcComponentIsAngle(VgcType t, int k);
 
 struct VirtualBody {
   std::string name;
-  int parent = -1;                      // L(i); -1 is the global frame 0. Always parent < own index.
-  Vector3d attach = Vector3d::Zero();   // a_i: attachment point in the parent's frame [m]
+  int parent = -1;                     // L(i); -1 is the global frame 0. Always parent < own index.
+  Vector3d attach = Vector3d::Zero();  // a_i: attachment point in the parent's frame [m]
   VgcType type = VgcType::Cartesian;
-  std::array<bool, 3> locked{};         // a locked component keeps its initial value; its column is removed
-  Matrix3d mount = Matrix3d::Identity(); // constant joint-frame rotation: R_i = R_p · mount · R_J(q_i); lets a
-                                         // cable or euler VGC be aimed away from its singular directions
+  std::array<bool, 3> locked{};           // a locked component keeps its initial value; its column is removed
+  Matrix3d mount = Matrix3d::Identity();  // constant joint-frame rotation: R_i = R_p · mount · R_J(q_i); lets a
+                                          // cable or euler VGC be aimed away from its singular directions
 };
 
 // A rigid body or point mass riding on one virtual body (the map matrices H_{b,h}).
 struct RealBody {
   std::string name;
   int vbody = -1;
-  double mass = 0.0;                                  // [kg]
-  Vector3d com = Vector3d::Zero();                    // centre of mass in the virtual body's frame [m]
-  Matrix3d inertia = Matrix3d::Zero();                // about the CoM, virtual-body axes [kg m^2]; zero: point mass
-  Matrix3d added_mass = Matrix3d::Zero();             // translational apparent mass, virtual-body axes [kg]
-  Matrix3d added_inertia = Matrix3d::Zero();          // rotational apparent mass, virtual-body axes [kg m^2]
+  double mass = 0.0;                          // [kg]
+  Vector3d com = Vector3d::Zero();            // centre of mass in the virtual body's frame [m]
+  Matrix3d inertia = Matrix3d::Zero();        // about the CoM, virtual-body axes [kg m^2]; zero: point mass
+  Matrix3d added_mass = Matrix3d::Zero();     // translational apparent mass, virtual-body axes [kg]
+  Matrix3d added_inertia = Matrix3d::Zero();  // rotational apparent mass, virtual-body axes [kg m^2]
   // Staged runs: a body new in this stage starts at the position and velocity of body `appears_at` of
   // the previous stage, plus `appear_offset` (global) [m]; empty: at its own configured state.
   std::string appears_at;
   Vector3d appear_offset = Vector3d::Zero();
-  double contact_radius = 0.0;                        // radius of its contact sphere (Eq. 24) [m]; 0: none
-  Vector3d contact_center = Vector3d::Zero();         // centre of that sphere in the virtual body's frame [m]
+  double contact_radius = 0.0;                 // radius of its contact sphere (Eq. 24) [m]; 0: none
+  Vector3d contact_center = Vector3d::Zero();  // centre of that sphere in the virtual body's frame [m]
 };
 
 // A point fixed in a virtual body (point in that body's frame), or in the ground (vbody = -1, global point).
@@ -76,14 +76,14 @@ struct LoadElongationTable {
 // f_el(e) = k·e, or the load–elongation table when one is given (then k is unused; tension-only lines only).
 struct Line {
   std::string name;
-  Endpoint a, b;                 // +f·u acts at a, −f·u at b, u from a to b
-  double stiffness = 0.0;        // k [N/m]
-  double damping = 0.0;          // c [N s/m]
-  double length = 0.0;           // ℓ0, unstretched length [m]
+  Endpoint a, b;           // +f·u acts at a, −f·u at b, u from a to b
+  double stiffness = 0.0;  // k [N/m]
+  double damping = 0.0;    // c [N s/m]
+  double length = 0.0;     // ℓ0, unstretched length [m]
   bool tension_only = true;
-  int cable_vbody = -1;          // >= 0: the line runs along this cable VGC's d (Eq. 18); a, b are then
-                                 // its parent attachment and its origin
-  LoadElongationTable table;     // non-empty: replaces k·(ℓ − ℓ0)
+  int cable_vbody = -1;       // >= 0: the line runs along this cable VGC's d (Eq. 18); a, b are then
+                              // its parent attachment and its origin
+  LoadElongationTable table;  // non-empty: replaces k·(ℓ − ℓ0)
   double breaking_strength = std::numeric_limits<double>::infinity();  // [N]; the line breaks at this tension
 };
 
@@ -111,7 +111,7 @@ struct AppliedLoad {
 // Aerodynamic drag of a body on its wind-relative velocity v_r = v_P − w(P): F = −½ ρ |v_r| v_r (C_D S),
 // applied at the centre of pressure P (a point of the virtual body). The paper's assumption 1 (§II.A).
 struct BodyDrag {
-  std::string name;                   // the body's name
+  std::string name;  // the body's name
   int vbody = 0;
   Vector3d point = Vector3d::Zero();  // centre of pressure, virtual-body frame [m]
   double drag_area = 0.0;             // C_D S [m^2]
@@ -127,47 +127,47 @@ struct BodyDrag {
 // and C_mq < 0, C_lp < 0 damp the pitch/yaw and the roll rate. At α = 0 or π the normal force and the
 // C_m moment are zero (n is undefined there).
 struct BodyAero {
-  std::string name;                   // the body's name
+  std::string name;  // the body's name
   int vbody = 0;
-  Vector3d point = Vector3d::Zero();  // moment reference point, virtual-body frame [m]
-  Vector3d axis = Vector3d::UnitX();  // a: the nose, virtual-body frame (unit)
-  double reference_area = 0.0;        // S [m^2]
-  double reference_length = 0.0;      // L [m]
+  Vector3d point = Vector3d::Zero();       // moment reference point, virtual-body frame [m]
+  Vector3d axis = Vector3d::UnitX();       // a: the nose, virtual-body frame (unit)
+  double reference_area = 0.0;             // S [m^2]
+  double reference_length = 0.0;           // L [m]
   CoefficientTable axial, normal, moment;  // C_A, C_N, C_m against α [1]; normal and moment may be empty (zero)
-  double cmq = 0.0;                   // C_mq [1/rad], on ω⊥ L/(2V)
-  double clp = 0.0;                   // C_lp [1/rad], on (ω·a) L/(2V)
+  double cmq = 0.0;                        // C_mq [1/rad], on ω⊥ L/(2V)
+  double clp = 0.0;                        // C_lp [1/rad], on (ω·a) L/(2V)
 };
 
 // A named event (§IV: the script that changes the system during the drop). It fires once, when its
 // trigger function g (core/events.hpp) rises through zero; the instant is located inside the step. Its
 // firing is a key time; its actions change the discrete state (or end the run).
 enum class TriggerKind {
-  Time,           // t reaches `value` [s]
-  After,          // `value` [s] after event `event` fired
-  Altitude,       // body `body`'s mass centre descends to `value` [m] above the ground
-  LineStretch,    // line `line` reaches its unstretched length (slack to taut)
-  LineForce,      // line `line`'s tension rises to `value` [N]
-  Speed,          // body `body`'s speed falls to (below) or rises to (!below) `value` [m/s]
-  GroundContact,  // body `body`'s mass centre reaches `value` [m] above the ground (its clearance)
+  Time,               // t reaches `value` [s]
+  After,              // `value` [s] after event `event` fired
+  Altitude,           // body `body`'s mass centre descends to `value` [m] above the ground
+  LineStretch,        // line `line` reaches its unstretched length (slack to taut)
+  LineForce,          // line `line`'s tension rises to `value` [N]
+  Speed,              // body `body`'s speed falls to (below) or rises to (!below) `value` [m/s]
+  GroundContact,      // body `body`'s mass centre reaches `value` [m] above the ground (its clearance)
   InflationComplete,  // parachute `parachute` has filled to full (known once its last filling starts)
-  LineBreak,      // line `line`'s tension reaches its breaking_strength: the implicit event "<line>.broke"
-                  // (addLineBreakEvents, core/events.hpp), which cuts the line; never written in a config
+  LineBreak,          // line `line`'s tension reaches its breaking_strength: the implicit event "<line>.broke"
+                      // (addLineBreakEvents, core/events.hpp), which cuts the line; never written in a config
 };
 struct Event {
   std::string name;
   TriggerKind trigger = TriggerKind::Time;
   double value = 0.0;
-  int event = -1;             // After: the event it follows
-  int body = -1;              // Altitude, Speed, GroundContact: a real body
-  int line = -1;              // LineStretch, LineForce, LineBreak
-  int parachute = -1;         // InflationComplete
-  bool below = true;          // Speed: fires when the speed falls below value (else rises above it)
+  int event = -1;      // After: the event it follows
+  int body = -1;       // Altitude, Speed, GroundContact: a real body
+  int line = -1;       // LineStretch, LineForce, LineBreak
+  int parachute = -1;  // InflationComplete
+  bool below = true;   // Speed: fires when the speed falls below value (else rises above it)
   // Actions.
-  std::vector<int> cut_lines;  // lines that carry no force from the firing on
+  std::vector<int> cut_lines;        // lines that carry no force from the firing on
   std::vector<int> start_inflation;  // parachutes that start to inflate
   std::vector<int> disreef;          // parachutes whose next reefing line is cut
-  bool end = false;            // ends the run (e.g. landing)
-  std::string next_stage;      // switches to this stage (core/stages.hpp); ends this stage's run
+  bool end = false;                  // ends the run (e.g. landing)
+  std::string next_stage;            // switches to this stage (core/stages.hpp); ends this stage's run
 };
 
 struct Model {
@@ -176,15 +176,15 @@ struct Model {
   std::vector<Line> lines;
   std::vector<AppliedLoad> loads;
   Vector3d gravity{0.0, -9.80665, 0.0};  // [m/s^2], global; the uniform field
-  GravityModel gravity_model;             // Uniform (uses `gravity`) or InverseSquare μ/(R + h)^2 along −Y
-  Atmosphere atmosphere;                  // air at altitude = atmosphere.ground_altitude + Y
-  WindField wind;                         // air velocity, global [m/s], at height Y above the ground
+  GravityModel gravity_model;            // Uniform (uses `gravity`) or InverseSquare μ/(R + h)^2 along −Y
+  Atmosphere atmosphere;                 // air at altitude = atmosphere.ground_altitude + Y
+  WindField wind;                        // air velocity, global [m/s], at height Y above the ground
   std::vector<BodyDrag> drags;
-  std::vector<BodyAero> body_aero;        // payloads with coefficient tables ([body.aero])
+  std::vector<BodyAero> body_aero;  // payloads with coefficient tables ([body.aero])
   std::vector<Event> events;
   std::vector<Contact> contacts;
-  std::vector<Parachute> parachutes;      // canopies: aerodynamics, inflation, apparent mass (parachute.hpp)
-  std::vector<Deployment> deployments;    // bags paying out lines and canopy (deployment.hpp)
+  std::vector<Parachute> parachutes;    // canopies: aerodynamics, inflation, apparent mass (parachute.hpp)
+  std::vector<Deployment> deployments;  // bags paying out lines and canopy (deployment.hpp)
 
   // Derived by finalize().
   std::vector<std::vector<int>> bodies_on;  // real bodies riding on each virtual body

@@ -17,10 +17,14 @@ namespace ppsim {
 
 const char* canopyPhaseName(CanopyPhase p) {
   switch (p) {
-    case CanopyPhase::Packed: return "packed";
-    case CanopyPhase::Inflating: return "inflating";
-    case CanopyPhase::Reefed: return "reefed";
-    case CanopyPhase::Inflated: return "inflated";
+    case CanopyPhase::Packed:
+      return "packed";
+    case CanopyPhase::Inflating:
+      return "inflating";
+    case CanopyPhase::Reefed:
+      return "reefed";
+    case CanopyPhase::Inflated:
+      return "inflated";
   }
   return "?";
 }
@@ -170,7 +174,7 @@ CanopyAddedMass findCanopyAddedMass(const Parachute& p, const CanopyInflation& i
   const double phi = std::max(0.0, inf.drag_area) / p.drag_area;
   const double rv_full = rho * M_PI / 12.0 * p.projected_diameter * p.projected_diameter * p.projected_diameter;
   const double sq = std::sqrt(phi);
-  const double m = rv_full * phi * sq;                          // ρ V
+  const double m = rv_full * phi * sq;                              // ρ V
   const double mdot = rv_full * 1.5 * sq * inf.rate / p.drag_area;  // ρ dV/dt
   out.axial = p.added_mass_axial * m;
   out.normal = p.added_mass_normal * m;
@@ -211,7 +215,8 @@ bool applyCanopySchedule(const Model& model, Data& data, State& state) {
     while (c.phase != CanopyPhase::Packed && c.segment < static_cast<int>(par.reef.size()) &&
            due(c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time)) {
       needKinematics();
-      if (disreefAt(model, data, state, p, c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time)) fired = true;
+      if (disreefAt(model, data, state, p, c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time))
+        fired = true;
     }
     c.phase = findCanopyInflation(par, c, state.t).phase;  // the end of a filling: no change of forces
   }
@@ -303,12 +308,13 @@ void finalizeParachutes(Model& model) {
     for (const CoefficientTable* t : {&pc.axial, &pc.normal, &pc.moment}) {
       if (t->alpha.size() != t->value.size()) fail("a coefficient table has columns of different lengths");
       for (std::size_t r = 0; r < t->alpha.size(); ++r)
-        if (!(t->alpha[r] >= 0.0 && t->alpha[r] <= pi) || (r > 0 && !(t->alpha[r] > t->alpha[r - 1])) || !std::isfinite(t->value[r]))
+        if (!(t->alpha[r] >= 0.0 && t->alpha[r] <= pi) || (r > 0 && !(t->alpha[r] > t->alpha[r - 1])) ||
+            !std::isfinite(t->value[r]))
           fail("a coefficient table needs angles increasing within [0, pi] and finite values");
     }
     if (pc.axial.empty() && (!pc.normal.empty() || !pc.moment.empty())) fail("normal and moment tables need an axial table");
-    if (!(pc.fill_exponent >= 1.0) || !(pc.overshoot >= 0.0) || !(pc.start_drag_area >= 0.0) ||
-        !(pc.added_mass_axial >= 0.0) || !(pc.added_mass_normal >= 0.0) || !std::isfinite(pc.cmq))
+    if (!(pc.fill_exponent >= 1.0) || !(pc.overshoot >= 0.0) || !(pc.start_drag_area >= 0.0) || !(pc.added_mass_axial >= 0.0) ||
+        !(pc.added_mass_normal >= 0.0) || !std::isfinite(pc.cmq))
       fail("fill_exponent >= 1, overshoot, start_drag_area and the apparent-mass coefficients >= 0, cmq finite");
     if (pc.overshoot > 0.0 && !(pc.overshoot_decay > 0.0)) fail("an overshoot needs overshoot_decay > 0");
     if (pc.initial_phase != CanopyPhase::Packed && pc.initial_phase != CanopyPhase::Inflated)

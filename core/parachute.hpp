@@ -19,8 +19,8 @@
 // C_N = C_D sin α. At α = 0 or π, n is undefined and the normal force and C_m moment are taken as zero.
 //
 // Inflation (Knacke, Parachute Recovery Systems Design Manual, NWC TP 6575, 1991, opening-force analysis:
-// drag area against time as a power of the dimensionless filling time, t_f from a filling constant). A canopy is packed (no drag, no apparent mass)
-// until inflation starts at t0 (startInflation). It then fills in segments: the first fills from
+// drag area against time as a power of the dimensionless filling time, t_f from a filling constant). A canopy is packed (no drag,
+// no apparent mass) until inflation starts at t0 (startInflation). It then fills in segments: the first fills from
 // start_drag_area to the first reef stage's drag area (or to full if there is no reefing); each disreef
 // starts the next segment, from the drag area at that instant to the next stage's (the last to full).
 // A segment from A_a to A_b that starts at t_s with filling time t_f:
@@ -89,29 +89,29 @@ const char* canopyPhaseName(CanopyPhase p);
 
 struct Parachute {
   std::string name;
-  int body = -1;                                 // the real body that is the canopy
-  int vbody = -1;                                // its virtual body (set by Model::finalize)
-  Vector3d axis = Vector3d::UnitY();             // e: riser attachment → canopy, virtual-body frame (unit)
+  int body = -1;                                   // the real body that is the canopy
+  int vbody = -1;                                  // its virtual body (set by Model::finalize)
+  Vector3d axis = Vector3d::UnitY();               // e: riser attachment → canopy, virtual-body frame (unit)
   Vector3d center_of_pressure = Vector3d::Zero();  // virtual-body frame [m]
-  double nominal_diameter = 0.0;                 // D0 [m]
-  double projected_diameter = 0.0;               // D_p of the fully inflated canopy [m]
-  double reference_area = 0.0;                   // S0 [m^2] of the coefficient tables and C_mq
-  double drag_area = 0.0;                        // A_full: full C_D S [m^2]
-  CoefficientTable axial, normal, moment;        // C_A(α), C_N(α), C_m(α) on S0 (and D0); none: pure drag
-  double cmq = 0.0;                              // C_mq [1/rad] on S0, D0 and ω D0/(2V)
+  double nominal_diameter = 0.0;                   // D0 [m]
+  double projected_diameter = 0.0;                 // D_p of the fully inflated canopy [m]
+  double reference_area = 0.0;                     // S0 [m^2] of the coefficient tables and C_mq
+  double drag_area = 0.0;                          // A_full: full C_D S [m^2]
+  CoefficientTable axial, normal, moment;          // C_A(α), C_N(α), C_m(α) on S0 (and D0); none: pure drag
+  double cmq = 0.0;                                // C_mq [1/rad] on S0, D0 and ω D0/(2V)
   // Inflation.
-  CanopyPhase initial_phase = CanopyPhase::Packed;  // Packed or Inflated
+  CanopyPhase initial_phase = CanopyPhase::Packed;                    // Packed or Inflated
   double inflation_start = std::numeric_limits<double>::quiet_NaN();  // scheduled t0 [s]; NaN: none
-  double start_drag_area = 0.0;                  // A at t0 [m^2]
-  double fill_time = 0.0;                        // > 0: t_f [s] of the segment to full (and the default)
-  double fill_constant = 0.0;                    // > 0: n, t_f = n D0 / v
-  double fill_exponent = 1.0;                    // j >= 1
-  double overshoot = 0.0;                        // ε >= 0
-  double overshoot_decay = 0.0;                  // t_d > 0 [s] when ε > 0
-  std::vector<ReefStage> reef;                   // in order; drag areas increasing, below drag_area
+  double start_drag_area = 0.0;                                       // A at t0 [m^2]
+  double fill_time = 0.0;                                             // > 0: t_f [s] of the segment to full (and the default)
+  double fill_constant = 0.0;                                         // > 0: n, t_f = n D0 / v
+  double fill_exponent = 1.0;                                         // j >= 1
+  double overshoot = 0.0;                                             // ε >= 0
+  double overshoot_decay = 0.0;                                       // t_d > 0 [s] when ε > 0
+  std::vector<ReefStage> reef;                                        // in order; drag areas increasing, below drag_area
   // Apparent mass coefficients on ρ V (see above).
-  double added_mass_axial = 0.0;                 // k_A
-  double added_mass_normal = 0.0;                // k_N
+  double added_mass_axial = 0.0;   // k_A
+  double added_mass_normal = 0.0;  // k_N
 
   int numSegments() const { return static_cast<int>(reef.size()) + 1; }
   // The drag area that segment s fills to: reef[s].drag_area, or drag_area for the last.
@@ -122,11 +122,11 @@ struct Parachute {
 struct CanopyState {
   CanopyPhase phase = CanopyPhase::Packed;  // as of the last transition (findCanopyPhase resolves the time)
   double inflation_start = std::numeric_limits<double>::quiet_NaN();  // t0 [s]
-  double start_airspeed = 0.0;  // |v_r| at the centre of pressure at t0 [m/s]
-  int segment = 0;              // the filling segment: 0 … reef.size() (= the reef stages disreefed so far)
-  double fill_start = 0.0;      // t_s of that segment [s]
-  double fill_time = 0.0;       // its t_f [s]; 0 for a canopy that starts inflated (no filling)
-  double fill_from = 0.0;       // its A_a [m^2]
+  double start_airspeed = 0.0;                                        // |v_r| at the centre of pressure at t0 [m/s]
+  int segment = 0;          // the filling segment: 0 … reef.size() (= the reef stages disreefed so far)
+  double fill_start = 0.0;  // t_s of that segment [s]
+  double fill_time = 0.0;   // its t_f [s]; 0 for a canopy that starts inflated (no filling)
+  double fill_from = 0.0;   // its A_a [m^2]
 };
 
 // The phase, drag area and its rate at time t, from the canopy's discrete state.

@@ -23,7 +23,7 @@ struct RunOutcome {
   std::vector<KeyTime> key_times;  // in the order they fired
   double end_time = 0.0;           // simulated time reached [s]
   long steps = 0, rejected = 0;
-  double wall_time = 0.0;          // [s]
+  double wall_time = 0.0;  // [s]
 };
 
 RunOutcome simulate(const LoadedModel& lm, const RunLimits& limits = {});

@@ -52,8 +52,8 @@ void appendTrajectoryRow(const Model& model, const Data& data, const State& stat
     if (qt.w() < 0) qt.coeffs() *= -1.0;
     const Vector3d e = eulerVgcFromRotation(R);  // (roll γ, yaw φ, pitch ϑ)
     const Vector3d& w = data.kin.w[b.vbody];
-    v.insert(v.end(), {pk.p.x(), pk.p.y(), pk.p.z(), pk.v.x(), pk.v.y(), pk.v.z(), qt.w(), qt.x(), qt.y(), qt.z(), e[0],
-                       e[2], e[1], w.x(), w.y(), w.z()});
+    v.insert(v.end(), {pk.p.x(), pk.p.y(), pk.p.z(), pk.v.x(), pk.v.y(), pk.v.z(), qt.w(), qt.x(), qt.y(), qt.z(), e[0], e[2],
+                       e[1], w.x(), w.y(), w.z()});
   }
   for (std::size_t l = 0; l < model.lines.size(); ++l) {
     v.push_back(data.forces.line_length[l]);
@@ -129,8 +129,8 @@ void Simulator::checkFinite(double t) const {
       break;
     }
   std::ostringstream os;
-  os << "the state stopped being finite at t = " << t << " s, first in virtual body " << describeDof(model_, bad)
-     << " (the step " << settings_.step << " s may be too large for the stiffest line)";
+  os << "the state stopped being finite at t = " << t << " s, first in virtual body " << describeDof(model_, bad) << " (the step "
+     << settings_.step << " s may be too large for the stiffest line)";
   throw SimulationError(os.str());
 }
 
@@ -289,7 +289,8 @@ void Simulator::step() {
     steps_since_clock_ = 0;
     const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
     if (used > wall_limit_)
-      throw SimulationError("wall-time limit of " + std::to_string(wall_limit_) + " s exceeded at t = " + std::to_string(state_.t) + " s");
+      throw SimulationError("wall-time limit of " + std::to_string(wall_limit_) +
+                            " s exceeded at t = " + std::to_string(state_.t) + " s");
   }
 }
 

@@ -18,14 +18,14 @@
 namespace ppsim {
 
 struct SimulationSettings {
-  double end_time = 1.0;          // [s]
-  double step = 1e-4;             // [s]
-  double output_interval = 0.01;  // [s], rounded to a whole number of steps
+  double end_time = 1.0;           // [s]
+  double step = 1e-4;              // [s]
+  double output_interval = 0.01;   // [s], rounded to a whole number of steps
   std::string integrator = "rk4";  // "rk4" (fixed step `step`) or "dopri5" (adaptive, dense output)
   Solver solver = Solver::Articulated;
-  double rtol = 1e-8;             // dopri5: relative tolerance per step
-  double atol = 1e-10;            // dopri5: absolute tolerance per step [units of q, q̇]
-  double max_step = 0.01;         // dopri5: largest step [s]
+  double rtol = 1e-8;      // dopri5: relative tolerance per step
+  double atol = 1e-10;     // dopri5: absolute tolerance per step [units of q, q̇]
+  double max_step = 0.01;  // dopri5: largest step [s]
 };
 
 // A table of sampled signals: one row per output time, named columns with units.
@@ -60,8 +60,8 @@ class Simulator final : public OdeFunction {
   // Advances by one step (rk4: h = settings.step; dopri5: one accepted adaptive step, never past
   // end_time), then handles the model's events: a time event ends a step on it; a motion event is
   // located inside the step, the state goes back to that instant, and the actions apply there.
-  // Does nothing once an event ended the run (ended()). Throws SimulationError (with body, coordinate and time) if the state stops being finite
-  // or a singularity is met.
+  // Does nothing once an event ended the run (ended()). Throws SimulationError (with body, coordinate and time) if the state
+  // stops being finite or a singularity is met.
   void step();
   // Runs to settings.end_time, recording every output_interval (and the first and last instants).
   void run(Trajectory* traj);

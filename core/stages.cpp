@@ -58,8 +58,8 @@ State mapStageState(const Model& from, const std::vector<BodyState>& from_states
   } catch (const InitialStateError& e) {
     const std::string who = e.body >= 0 ? "body '" + to.bodies[static_cast<std::size_t>(e.body)].name + "'"
                                         : "virtual body '" + to.vbodies[static_cast<std::size_t>(e.vbody)].name + "'";
-    throw SimulationError("stage switch at t = " + std::to_string(t) + " s: " + who + " cannot take its state in the new tree: " +
-                          e.what());
+    throw SimulationError("stage switch at t = " + std::to_string(t) + " s: " + who +
+                          " cannot take its state in the new tree: " + e.what());
   }
 }
 

@@ -16,10 +16,10 @@ namespace ppsim {
 
 // The global motion of one real body.
 struct BodyState {
-  Vector3d position = Vector3d::Zero();  // CoM [m]
-  Vector3d velocity = Vector3d::Zero();  // CoM [m/s]
+  Vector3d position = Vector3d::Zero();      // CoM [m]
+  Vector3d velocity = Vector3d::Zero();      // CoM [m/s]
   Matrix3d attitude = Matrix3d::Identity();  // body → global
-  Vector3d omega = Vector3d::Zero();     // angular velocity, global [rad/s]
+  Vector3d omega = Vector3d::Zero();         // angular velocity, global [rad/s]
 };
 
 // Needs the kinematics of the state in `data`.

@@ -12,8 +12,8 @@ namespace ppsim {
 // Changed only by events (core/events.hpp), never by the integrator. Empty vectors mean "nothing
 // changed yet", so a State built by hand for a test needs no discrete part.
 struct DiscreteState {
-  std::vector<char> line_cut;  // per model line: 1 once cut or broken; it carries no force afterwards
-  std::vector<double> event_time;  // per model event: the instant it fired [s], NaN before
+  std::vector<char> line_cut;         // per model line: 1 once cut or broken; it carries no force afterwards
+  std::vector<double> event_time;     // per model event: the instant it fired [s], NaN before
   std::vector<CanopyState> canopies;  // per model parachute (parachute.hpp); shorter: the rest are in
                                       // their configured initial phase (findCanopyState)
   std::vector<char> deployment_done;  // per model deployment: 1 once its line stretched (deployment.hpp); the
@@ -24,9 +24,9 @@ struct DiscreteState {
 };
 
 struct State {
-  double t = 0.0;       // [s]
-  Eigen::VectorXd q;    // dim 3n: (q_1 … q_n), each [rad] or [m] by VGC type
-  Eigen::VectorXd qd;   // dim 3n: q̇ [rad/s] or [m/s]; locked components stay 0
+  double t = 0.0;      // [s]
+  Eigen::VectorXd q;   // dim 3n: (q_1 … q_n), each [rad] or [m] by VGC type
+  Eigen::VectorXd qd;  // dim 3n: q̇ [rad/s] or [m/s]; locked components stay 0
   DiscreteState discrete;
 
   State() = default;

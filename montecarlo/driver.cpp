@@ -239,7 +239,8 @@ void BatchWriter::addLocked(RunResult&& r) {
 void BatchWriter::flushLocked(bool force) {
   const auto now = std::chrono::steady_clock::now();
   if (!error_.empty()) return;
-  if (!force && pending_.size() < opt_.flush_runs && std::chrono::duration<double>(now - last_flush_).count() < opt_.flush_seconds)
+  if (!force && pending_.size() < opt_.flush_runs &&
+      std::chrono::duration<double>(now - last_flush_).count() < opt_.flush_seconds)
     return;
   try {
     on_disk_ += pending_.size();

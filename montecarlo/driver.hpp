@@ -31,15 +31,13 @@ struct StudyOptions {
   std::size_t flush_runs = 256;                                 // … or this large
   double progress_seconds = 5.0;                                // plain progress lines when stderr is not a terminal
   bool progress = true;
-  std::size_t shard = 0, shards = 0;                            // 1 <= shard <= shards; 0: the whole study
-  StudyFinishStep finish_step;                                  // run on the file when the study is complete (statistics)
+  std::size_t shard = 0, shards = 0;  // 1 <= shard <= shards; 0: the whole study
+  StudyFinishStep finish_step;        // run on the file when the study is complete (statistics)
 };
 
 // Whether run i belongs to shard k of N (round robin: i mod N = k − 1, so every shard gets runs from the
 // whole index range: the nominal run 0 in shard 1, and cheap and costly runs alike).
-inline bool inShard(std::size_t run, std::size_t shard, std::size_t shards) {
-  return shards == 0 || run % shards == shard - 1;
-}
+inline bool inShard(std::size_t run, std::size_t shard, std::size_t shards) { return shards == 0 || run % shards == shard - 1; }
 
 struct StudyReport {
   std::size_t runs = 0, already_done = 0, ran = 0, ok = 0, failed = 0;
@@ -47,17 +45,17 @@ struct StudyReport {
   std::map<std::string, std::size_t> failures;  // reason (first line, numbers kept) → count, over the whole file
   bool interrupted = false;
   int signal = 0;
-  double wall_time = 0.0;                // [s] of this session
-  double run_seconds = 0.0;              // [s] the runs' own wall times, summed (the parallel part)
-  double writer_seconds = 0.0;           // [s] in the writer's critical section (the serial part)
-  std::vector<double> thread_cpu;        // [s] CPU time of each thread in the parallel part (a load-independent
-                                         // measure of balance: on idle cores the parallel part takes the largest)
-  double serial_cpu = 0.0;               // [s] CPU time of the session outside the parallel part (with MPI: rank 0's
-                                         // main thread: setup, dispatch, writing, statistics)
-  int rank = 0, ranks = 1;               // MPI: this process's rank and the job's ranks (1 without MPI)
-  std::vector<int> rank_threads;         // MPI: the compute threads of each rank (thread_cpu holds rank 0's first)
-  std::vector<std::size_t> rank_runs;    // MPI: the runs each rank ran this session
-  int exit_code = 0;                     // MPI, ranks > 0: the exit code the job has (rank 0 reports it)
+  double wall_time = 0.0;              // [s] of this session
+  double run_seconds = 0.0;            // [s] the runs' own wall times, summed (the parallel part)
+  double writer_seconds = 0.0;         // [s] in the writer's critical section (the serial part)
+  std::vector<double> thread_cpu;      // [s] CPU time of each thread in the parallel part (a load-independent
+                                       // measure of balance: on idle cores the parallel part takes the largest)
+  double serial_cpu = 0.0;             // [s] CPU time of the session outside the parallel part (with MPI: rank 0's
+                                       // main thread: setup, dispatch, writing, statistics)
+  int rank = 0, ranks = 1;             // MPI: this process's rank and the job's ranks (1 without MPI)
+  std::vector<int> rank_threads;       // MPI: the compute threads of each rank (thread_cpu holds rank 0's first)
+  std::vector<std::size_t> rank_runs;  // MPI: the runs each rank ran this session
+  int exit_code = 0;                   // MPI, ranks > 0: the exit code the job has (rank 0 reports it)
 };
 
 // Throws ConfigError for bad input (the study file exists without --resume/--force, or does not match).

@@ -114,8 +114,9 @@ std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
   std::vector<hsize_t> dims;
   const std::vector<double> outputs = h5::readDoubles(f, "outputs/values", &dims);
   if (dims.size() != 2 || dims[0] != N || dims[1] != M || h5::readStrings(f, "outputs/names") != def.output_names)
-    throw ConfigError(s.path + ": expected the outputs this ppsim computes for the study, found others in /outputs (made by "
-                               "another ppsim version?)");
+    throw ConfigError(s.path +
+                      ": expected the outputs this ppsim computes for the study, found others in /outputs (made by "
+                      "another ppsim version?)");
   const std::size_t E = names.size();
   std::vector<double> times, pos, vel;
   if (E > 0) {
@@ -134,7 +135,8 @@ std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
     r.end_time = end[i];
     r.steps = static_cast<long>(steps[i]);
     r.stream = runStreamId(def, i);
-    r.outputs.assign(outputs.begin() + static_cast<std::ptrdiff_t>(i * M), outputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * M));
+    r.outputs.assign(outputs.begin() + static_cast<std::ptrdiff_t>(i * M),
+                     outputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * M));
     for (std::size_t c = 0; c < E; ++c) {
       const double t = times[i * E + c];
       if (std::isnan(t)) continue;
@@ -194,16 +196,18 @@ MergeReport mergeShards(const MergeOptions& opt) {
     for (const Field& fl : kFields) {
       const std::string &a = first.meta.at(fl.attr), &b = s.meta.at(fl.attr);
       if (a == b) continue;
-      std::string msg = "cannot merge " + first.path + " and " + s.path + ": they are not shards of one study, their " + fl.what +
-                        " differs";
+      std::string msg =
+          "cannot merge " + first.path + " and " + s.path + ": they are not shards of one study, their " + fl.what + " differs";
       if (fl.show) msg += " (" + a + " in " + first.path + ", " + b + " in " + s.path + ")";
-      msg += "; merge only the shards of one study (ppsim mc with the same config, dispersions, --seed, --runs, --shard k/N "
-             "count and ppsim version)";
+      msg +=
+          "; merge only the shards of one study (ppsim mc with the same config, dispersions, --seed, --runs, --shard k/N "
+          "count and ppsim version)";
       throw ConfigError(msg);
     }
   if (first.meta.at("ppsim_version") != PPSIM_VERSION)
     throw ConfigError("cannot merge " + first.path + ": its shards were made by ppsim " + first.meta.at("ppsim_version") +
-                      " and this is ppsim " + PPSIM_VERSION + " (the merge draws the inputs again and computes the statistics: "
+                      " and this is ppsim " + PPSIM_VERSION +
+                      " (the merge draws the inputs again and computes the statistics: "
                       "merge with the ppsim that made the shards)");
   const std::size_t n = first.n;
   // Disjoint: each shard index once, each run in one file, and only in its own shard.
@@ -220,8 +224,9 @@ MergeReport mergeShards(const MergeOptions& opt) {
   std::vector<int> holder(N, -1);
   for (std::size_t j = 0; j < shards.size(); ++j) {
     const Shard& s = shards[j];
-    if (s.codes.size() != N) throw ConfigError(s.path + ": expected " + std::to_string(N) + " runs in /status/code, found " +
-                                               std::to_string(s.codes.size()));
+    if (s.codes.size() != N)
+      throw ConfigError(s.path + ": expected " + std::to_string(N) + " runs in /status/code, found " +
+                        std::to_string(s.codes.size()));
     for (std::size_t i = 0; i < N; ++i) {
       if (s.codes[i] == 0) continue;
       if (s.n > 1 && i % s.n != s.k - 1)
@@ -260,8 +265,8 @@ MergeReport mergeShards(const MergeOptions& opt) {
   rep.seed_text = first.meta.at("seed_text");
   rep.keep_trajectories = first.meta.at("keep_trajectories");
   if (!rep.complete && !opt.allow_incomplete) {
-    std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) + " of the " +
-                      std::to_string(N) + " runs";
+    std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) +
+                      " of the " + std::to_string(N) + " runs";
     if (!rep.missing_shards.empty()) {
       std::vector<std::size_t> ks = rep.missing_shards;
       msg += " (no file of shard " + describeRuns(ks) + " of " + std::to_string(n) + ")";

@@ -33,10 +33,10 @@ struct MergeOptions {
 
 struct MergeReport {
   std::size_t runs = 0, ok = 0, failed = 0;
-  std::size_t shards = 0;                    // N
-  std::vector<std::size_t> missing_shards;   // the k of no input file
-  std::vector<std::size_t> missing_runs;     // runs no input file holds done
-  bool complete = false;                     // every run is there: /statistics written
+  std::size_t shards = 0;                                                  // N
+  std::vector<std::size_t> missing_shards;                                 // the k of no input file
+  std::vector<std::size_t> missing_runs;                                   // runs no input file holds done
+  bool complete = false;                                                   // every run is there: /statistics written
   std::string config_path, dispersion_path, seed_text, keep_trajectories;  // from the shards' /meta
 };
 

@@ -19,8 +19,8 @@ std::seed_seq makeSeedSeq(std::initializer_list<std::uint64_t> words) {
 double toUnit(std::uint64_t b) { return (static_cast<double>(b >> 11) + 0.5) * 0x1.0p-53; }
 
 // Tags that keep the auxiliary streams apart from the run streams (whose second word is the run index).
-constexpr std::uint64_t kLhsTag = 0x4c48535045524d55ULL;    // "LHSPERMU"
-constexpr std::uint64_t kSobolTag = 0x534f424f4c534846ULL;  // "SOBOLSHF"
+constexpr std::uint64_t kLhsTag = 0x4c48535045524d55ULL;         // "LHSPERMU"
+constexpr std::uint64_t kSobolTag = 0x534f424f4c534846ULL;       // "SOBOLSHF"
 constexpr std::uint64_t kTurbulenceTag = 0x54555242554c454eULL;  // "TURBULEN"
 
 }  // namespace

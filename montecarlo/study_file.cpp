@@ -224,8 +224,9 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
     requireSame(meta.id(), path, "keep_trajectories",
                 settings.keep_trajectories < 0 ? "all" : std::to_string(settings.keep_trajectories), "--keep-trajectories");
     if (h5::readDoubleAttribute(meta.id(), "trajectory_interval_s") != settings.trajectory_interval)
-      throw ConfigError(path + ": expected a study made with the same --trajectory-rate to resume, found a different one "
-                               "(trajectory_interval_s differs); start a new study with --force or another --out");
+      throw ConfigError(path +
+                        ": expected a study made with the same --trajectory-rate to resume, found a different one "
+                        "(trajectory_interval_s differs); start a new study with --force or another --out");
     std::vector<hsize_t> dims;
     const std::vector<double> stored = h5::readDoubles(f, "inputs/values", &dims);
     if (stored.size() != inputs.size() || !std::equal(stored.begin(), stored.end(), inputs.begin(), [](double a, double b) {

@@ -6,8 +6,8 @@
 namespace ppsim::cfg {
 
 const std::vector<std::string>& bodyAeroKeys() {
-  static const std::vector<std::string> keys{"reference_area", "reference_length", "axis", "reference_point", "alpha_deg",
-                                             "axial",          "normal",           "moment", "cmq",            "clp"};
+  static const std::vector<std::string> keys{
+      "reference_area", "reference_length", "axis", "reference_point", "alpha_deg", "axial", "normal", "moment", "cmq", "clp"};
   return keys;
 }
 
@@ -32,9 +32,11 @@ void readBodyAero(const std::string& file, const Reader& r, const RealBody& b, M
   const std::vector<double> alpha = a.numbers("alpha_deg", true, "deg, in [0, 180], increasing");
   for (std::size_t i = 0; i < alpha.size(); ++i) {
     const std::string at = a.full("alpha_deg") + "[" + std::to_string(i) + "]";
-    if (!(alpha[i] >= 0.0 && alpha[i] <= 180.0)) a.failAt(a.elementRegion("alpha_deg", i), at, "an angle of attack in [0, 180] deg", num(alpha[i]));
+    if (!(alpha[i] >= 0.0 && alpha[i] <= 180.0))
+      a.failAt(a.elementRegion("alpha_deg", i), at, "an angle of attack in [0, 180] deg", num(alpha[i]));
     if (i > 0 && !(alpha[i] > alpha[i - 1]))
-      a.failAt(a.elementRegion("alpha_deg", i), at, "an angle above the previous one (" + num(alpha[i - 1]) + " deg)", num(alpha[i]));
+      a.failAt(a.elementRegion("alpha_deg", i), at, "an angle above the previous one (" + num(alpha[i - 1]) + " deg)",
+               num(alpha[i]));
   }
   const auto column = [&](const char* key, bool required, CoefficientTable& table) {
     const std::vector<double> v = a.numbers(key, required, "1, one per alpha_deg row");

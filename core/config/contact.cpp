@@ -16,7 +16,9 @@ const std::vector<std::string>& lineTableKeys() {
 
 namespace {
 
-std::string indexed(const Reader& r, const std::string& key, std::size_t i) { return r.full(key) + "[" + std::to_string(i) + "]"; }
+std::string indexed(const Reader& r, const std::string& key, std::size_t i) {
+  return r.full(key) + "[" + std::to_string(i) + "]";
+}
 
 }  // namespace
 
@@ -30,7 +32,8 @@ void readLineElasticity(const std::string& file, const Reader& r, Line& line) {
   }
   if (r.has("stiffness")) r.fail("stiffness", "either stiffness or table, not both", "both");
   if (!line.tension_only)
-    r.fail("table", "a load-elongation table only on a tension-only line (tension_only = true)", "a table with tension_only = false");
+    r.fail("table", "a load-elongation table only on a tension-only line (tension_only = true)",
+           "a table with tension_only = false");
   const Reader t(file, *tt, r.full("table"), lineTableKeys());
   if (t.has("elongation") && t.has("strain")) t.fail("strain", "either elongation or strain, not both", "both");
   if (!t.has("elongation") && !t.has("strain")) t.missing("elongation", "an array of elongations [m] (or strain = [..])");
@@ -41,14 +44,17 @@ void readLineElasticity(const std::string& file, const Reader& r, Line& line) {
   if (x.size() < 2) t.fail(xkey, "at least 2 rows (the first at 0)", std::to_string(x.size()));
   if (f.size() != x.size())
     t.fail("force", "as many forces as " + xkey + " values (" + std::to_string(x.size()) + ")", std::to_string(f.size()));
-  if (x[0] != 0.0) t.failAt(t.elementRegion(xkey, 0), indexed(t, xkey, 0), "0 (the table starts at the unstretched length)", num(x[0]));
-  if (f[0] != 0.0) t.failAt(t.elementRegion("force", 0), indexed(t, "force", 0), "0 (no tension at the unstretched length)", num(f[0]));
+  if (x[0] != 0.0)
+    t.failAt(t.elementRegion(xkey, 0), indexed(t, xkey, 0), "0 (the table starts at the unstretched length)", num(x[0]));
+  if (f[0] != 0.0)
+    t.failAt(t.elementRegion("force", 0), indexed(t, "force", 0), "0 (no tension at the unstretched length)", num(f[0]));
   for (std::size_t i = 1; i < x.size(); ++i) {
     if (!(x[i] > x[i - 1]))
-      t.failAt(t.elementRegion(xkey, i), indexed(t, xkey, i), "a value above the previous one (" + num(x[i - 1]) + ")", num(x[i]));
+      t.failAt(t.elementRegion(xkey, i), indexed(t, xkey, i), "a value above the previous one (" + num(x[i - 1]) + ")",
+               num(x[i]));
     if (!(f[i] >= f[i - 1]))
-      t.failAt(t.elementRegion("force", i), indexed(t, "force", i), "a force no smaller than the previous one (" + num(f[i - 1]) + " N)",
-               num(f[i]));
+      t.failAt(t.elementRegion("force", i), indexed(t, "force", i),
+               "a force no smaller than the previous one (" + num(f[i - 1]) + " N)", num(f[i]));
   }
   if (strain && !(line.length > 0.0))
     t.fail("strain", "elongation instead of strain on a line of length 0", "strain with length = 0");
@@ -69,12 +75,14 @@ void readContacts(const std::string& file, const Reader& top, const std::map<std
     Contact c;
     c.name = r.name();
     if (cindex.count(c.name))
-      r.fail("name", "a name no other contact has", inQuotes(c.name) + ", already contact[" + std::to_string(cindex[c.name]) + "]");
+      r.fail("name", "a name no other contact has",
+             inQuotes(c.name) + ", already contact[" + std::to_string(cindex[c.name]) + "]");
     if (r.has("bodies") && r.has("group")) r.fail("group", "either bodies (one pair) or group (every pair), not both", "both");
-    if (!r.has("bodies") && !r.has("group")) r.missing("bodies", "bodies = [\"a\", \"b\"] (one pair) or group = [..] (every pair)");
+    if (!r.has("bodies") && !r.has("group"))
+      r.missing("bodies", "bodies = [\"a\", \"b\"] (one pair) or group = [..] (every pair)");
     const std::string key = r.has("bodies") ? "bodies" : "group";
-    const std::string expected = key == "bodies" ? "an array of exactly 2 [[body]] names (use group for more)"
-                                                 : "an array of at least 2 [[body]] names";
+    const std::string expected =
+        key == "bodies" ? "an array of exactly 2 [[body]] names (use group for more)" : "an array of at least 2 [[body]] names";
     const toml::node* bn = r.node(key);
     const toml::array* ba = bn->as_array();
     if (!ba || ba->size() < 2 || (key == "bodies" && ba->size() != 2)) r.fail(key, expected, describe(*bn));
@@ -140,8 +148,9 @@ void readContacts(const std::string& file, const Reader& top, const std::map<std
         const bool by_radius = b.contact_radius != radius[i];
         const std::string k2 = by_radius ? "radius" : "center";
         const Vector3d c0 = b.contact_center - b.com;
-        r.fail(k2, "the sphere contact[" + std::to_string(prev->second) + "] gave body " + inQuotes(b.name) + " (radius " +
-                       num(b.contact_radius) + " m, center [" + num(c0.x()) + ", " + num(c0.y()) + ", " + num(c0.z()) + "])",
+        r.fail(k2,
+               "the sphere contact[" + std::to_string(prev->second) + "] gave body " + inQuotes(b.name) + " (radius " +
+                   num(b.contact_radius) + " m, center [" + num(c0.x()) + ", " + num(c0.y()) + ", " + num(c0.z()) + "])",
                by_radius ? "radius " + num(radius[i]) + " m"
                          : "center [" + num(center[i].x()) + ", " + num(center[i].y()) + ", " + num(center[i].z()) + "]");
       }

@@ -52,17 +52,20 @@ void readDeployments(const Reader& top, const std::string& file, LoadedModel& ou
     // The bag and its cable.
     const std::string bn = r.string("bag", std::nullopt, "the name of a [[body]]");
     dp.bag = findIndex(bodies, bn);
-    if (dp.bag < 0) r.fail("bag", "the name of a [[body]] (" + join(bodies, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, bodies));
+    if (dp.bag < 0)
+      r.fail("bag", "the name of a [[body]] (" + join(bodies, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, bodies));
     const RealBody& bag = m.bodies[static_cast<std::size_t>(dp.bag)];
     const VirtualBody& cable = m.vbodies[static_cast<std::size_t>(bag.vbody)];
     if (cable.type != VgcType::Cable)
       r.fail("bag", "a body riding a cable virtual body (its d is the pay-out coordinate)",
              inQuotes(bn) + ", on the " + vgcTypeName(cable.type) + " virtual body " + inQuotes(cable.name));
     if (cable.locked[1])
-      r.fail("bag", "a body riding a cable virtual body whose d is free", inQuotes(bn) + ", on " + inQuotes(cable.name) + " whose d is locked");
+      r.fail("bag", "a body riding a cable virtual body whose d is free",
+             inQuotes(bn) + ", on " + inQuotes(cable.name) + " whose d is locked");
     for (std::size_t j = 0; j < m.deployments.size(); ++j)
       if (m.deployments[j].bag == dp.bag)
-        r.fail("bag", "a bag no other deployment has", inQuotes(bn) + ", already the bag of deployment[" + std::to_string(j) + "]");
+        r.fail("bag", "a bag no other deployment has",
+               inQuotes(bn) + ", already the bag of deployment[" + std::to_string(j) + "]");
 
     // The parent: a body above the cable, or the ground.
     if (r.has("parent")) {
@@ -71,7 +74,8 @@ void readDeployments(const Reader& top, const std::string& file, LoadedModel& ou
       const auto& anc = m.ancestors[static_cast<std::size_t>(bag.vbody)];
       for (const RealBody& b : m.bodies)
         if (b.vbody != bag.vbody && std::find(anc.begin(), anc.end(), b.vbody) != anc.end()) above.push_back(b.name);
-      const std::string expected = "\"ground\" or a [[body]] on a virtual body above the bag's cable (" + join(above, ", ", true) + ")";
+      const std::string expected =
+          "\"ground\" or a [[body]] on a virtual body above the bag's cable (" + join(above, ", ", true) + ")";
       if (pn != "ground") {
         dp.parent = findIndex(bodies, pn);
         if (dp.parent < 0) r.fail("parent", expected, inQuotes(pn) + didYouMean(pn, bodies));
@@ -99,7 +103,8 @@ void readDeployments(const Reader& top, const std::string& file, LoadedModel& ou
       if (std::abs(line.length - full) > 1e-9 * std::max(1.0, full))
         r.fail("line_length",
                "a pay-out that ends where line[" + std::to_string(l) + "] (" + inQuotes(line.name) +
-                   ") along the same cable stretches: start_length + line_length + canopy_length = its length " + num(line.length) + " m",
+                   ") along the same cable stretches: start_length + line_length + canopy_length = its length " +
+                   num(line.length) + " m",
                num(full) + " m");
     }
 
@@ -109,14 +114,18 @@ void readDeployments(const Reader& top, const std::string& file, LoadedModel& ou
       dp.inflate = findIndex(parachutes, pn);
       const std::string expected = "the name of the [[parachute]] whose canopy is the bag " + inQuotes(bn);
       if (dp.inflate < 0)
-        r.fail("inflate", expected + (parachutes.empty() ? std::string(" (there is none)") : " (" + join(parachutes, ", ", true) + ")"),
+        r.fail("inflate",
+               expected + (parachutes.empty() ? std::string(" (there is none)") : " (" + join(parachutes, ", ", true) + ")"),
                inQuotes(pn) + didYouMean(pn, parachutes));
       const Parachute& pc = m.parachutes[static_cast<std::size_t>(dp.inflate)];
-      if (pc.body != dp.bag) r.fail("inflate", expected, inQuotes(pn) + ", the canopy of " + inQuotes(m.bodies[static_cast<std::size_t>(pc.body)].name));
+      if (pc.body != dp.bag)
+        r.fail("inflate", expected,
+               inQuotes(pn) + ", the canopy of " + inQuotes(m.bodies[static_cast<std::size_t>(pc.body)].name));
       if (pc.initial_phase != CanopyPhase::Packed || std::isfinite(pc.inflation_start))
         r.fail("inflate", "a parachute that starts packed and has no inflation_start (the deployment starts its inflation)",
-               inQuotes(pn) + (pc.initial_phase != CanopyPhase::Packed ? ", which starts inflated"
-                                                                        : ", with inflation_start = " + num(pc.inflation_start) + " s"));
+               inQuotes(pn) + (pc.initial_phase != CanopyPhase::Packed
+                                   ? ", which starts inflated"
+                                   : ", with inflation_start = " + num(pc.inflation_start) + " s"));
     }
     names.push_back(dp.name);
     m.deployments.push_back(dp);

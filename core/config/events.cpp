@@ -12,8 +12,9 @@ using namespace cfg;
 
 namespace {
 
-const std::vector<std::string> kEventKeys{"name",  "trigger", "time",  "after",     "delay",  "body", "altitude",
-                                          "line",  "force",   "speed", "direction", "height", "parachute", "cut", "start_inflation", "disreef", "end", "next_stage"};
+const std::vector<std::string> kEventKeys{
+    "name",      "trigger", "time",      "after", "delay",           "body",    "altitude", "line",      "force", "speed",
+    "direction", "height",  "parachute", "cut",   "start_inflation", "disreef", "end",      "next_stage"};
 
 struct TriggerSpec {
   const char* name;
@@ -30,7 +31,7 @@ const std::vector<TriggerSpec> kTriggers{
     {"ground_contact", TriggerKind::GroundContact, {"body", "height"}},
     {"inflation_complete", TriggerKind::InflationComplete, {"parachute"}},
 };
-const std::vector<std::string> kParameterKeys{"time", "after", "delay", "body", "altitude", "line",
+const std::vector<std::string> kParameterKeys{"time",  "after", "delay",     "body",   "altitude", "line",
                                               "force", "speed", "direction", "height", "parachute"};
 
 int findName(const Reader& r, const std::string& key, const std::string& what, const std::vector<std::string>& names) {
@@ -42,7 +43,8 @@ int findName(const Reader& r, const std::string& key, const std::string& what, c
 }
 
 // An array of names of `what` (an action's targets), as indices.
-std::vector<int> readNameList(const Reader& r, const std::string& key, const std::string& what, const std::vector<std::string>& names) {
+std::vector<int> readNameList(const Reader& r, const std::string& key, const std::string& what,
+                              const std::vector<std::string>& names) {
   std::vector<int> out;
   const toml::node* n = r.node(key);
   if (!n) return out;
@@ -55,7 +57,8 @@ std::vector<int> readNameList(const Reader& r, const std::string& key, const std
     const std::string v = *e.value<std::string>();
     const auto it = std::find(names.begin(), names.end(), v);
     if (it == names.end())
-      r.failAt(e.source(), path, "the name of a " + what + (names.empty() ? std::string(" (there is none)") : " (" + join(names, ", ", true) + ")"),
+      r.failAt(e.source(), path,
+               "the name of a " + what + (names.empty() ? std::string(" (there is none)") : " (" + join(names, ", ", true) + ")"),
                inQuotes(v) + didYouMean(v, names));
     out.push_back(static_cast<int>(it - names.begin()));
   }
@@ -78,11 +81,14 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
     readers.emplace_back(file, *tabs[k], "event[" + std::to_string(k) + "]", kEventKeys);
     const std::string n = readers.back().name();
     for (std::size_t j = 0; j < enames.size(); ++j)
-      if (enames[j] == n) readers.back().fail("name", "a name no other event has", inQuotes(n) + ", already event[" + std::to_string(j) + "]");
+      if (enames[j] == n)
+        readers.back().fail("name", "a name no other event has", inQuotes(n) + ", already event[" + std::to_string(j) + "]");
     const std::string suffix = kLineBreakSuffix;
     if (n.size() >= suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
-      readers.back().fail("name", "a name that does not end in \"" + suffix + "\" (reserved for the break events of lines with a breaking_strength)",
-                          inQuotes(n));
+      readers.back().fail(
+          "name",
+          "a name that does not end in \"" + suffix + "\" (reserved for the break events of lines with a breaking_strength)",
+          inQuotes(n));
     enames.push_back(n);
   }
   // The implicit "<line>.broke" events come after the file's, in line order (addLineBreakEvents, below):
@@ -96,7 +102,8 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
     std::vector<std::string> tnames;
     for (const auto& t : kTriggers) tnames.push_back(t.name);
     const std::string tn = r.choice("trigger", std::nullopt, tnames);
-    const TriggerSpec& spec = *std::find_if(kTriggers.begin(), kTriggers.end(), [&](const TriggerSpec& t) { return tn == t.name; });
+    const TriggerSpec& spec =
+        *std::find_if(kTriggers.begin(), kTriggers.end(), [&](const TriggerSpec& t) { return tn == t.name; });
     ev.trigger = spec.kind;
     for (const auto& key : kParameterKeys)
       if (r.has(key) && std::find(spec.keys.begin(), spec.keys.end(), key) == spec.keys.end())
@@ -108,7 +115,8 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
         break;
       case TriggerKind::After:
         ev.event = findName(r, "after", "[[event]]", enames);
-        if (ev.event == static_cast<int>(k)) r.fail("after", "the name of another [[event]]", inQuotes(enames[k]) + ", the event itself");
+        if (ev.event == static_cast<int>(k))
+          r.fail("after", "the name of another [[event]]", inQuotes(enames[k]) + ", the event itself");
         ev.value = r.nonNegative("delay", 0.0, "s");
         break;
       case TriggerKind::Altitude:

@@ -28,27 +28,28 @@ using namespace cfg;
 namespace {
 
 // The keys each table accepts; docs/config.md lists them in this order (configKeys() lets a test check).
-const std::vector<std::string> kTopKeys{"simulation", "environment", "initial", "virtual_body", "body",  "line",
-                                        "load",       "parachute",   "deployment", "contact", "event", "stage", "phase"};
-const std::vector<std::string> kSimulationKeys{"end_time", "step",   "output_interval", "integrator",
-                                               "solver",   "rtol",   "atol",            "max_step"};
-const std::vector<std::string> kEnvironmentKeys{"gravity",         "gravity_model", "gravitational_parameter", "planet_radius",
-                                                "atmosphere",      "ground_altitude", "density", "wind"};
+const std::vector<std::string> kTopKeys{"simulation", "environment", "initial", "virtual_body", "body",  "line", "load",
+                                        "parachute",  "deployment",  "contact", "event",        "stage", "phase"};
+const std::vector<std::string> kSimulationKeys{"end_time", "step", "output_interval", "integrator", "solver",
+                                               "rtol",     "atol", "max_step"};
+const std::vector<std::string> kEnvironmentKeys{
+    "gravity", "gravity_model", "gravitational_parameter", "planet_radius", "atmosphere", "ground_altitude", "density", "wind"};
 const std::vector<std::string> kWindKeys{"constant", "profile", "shear", "gust", "turbulence"};
 const std::vector<std::string> kShearKeys{"wind_at_reference", "reference_height", "exponent"};
 const std::vector<std::string> kGustKeys{"start", "duration", "amplitude"};
-const std::vector<std::string> kTurbulenceKeys{"wind_speed_20ft", "airspeed", "reference_height", "sample_interval", "direction", "seed"};
+const std::vector<std::string> kTurbulenceKeys{"wind_speed_20ft", "airspeed",  "reference_height",
+                                               "sample_interval", "direction", "seed"};
 const std::vector<std::string> kInitialKeys{"velocity"};
 const std::vector<std::string> kVirtualBodyKeys{"name", "parent", "type", "attach", "mount_deg", "lock", "q", "qdot"};
-const std::vector<std::string> kBodyKeys{"name",          "virtual_body", "mass",     "com",          "inertia",      "added_mass",
-                                         "added_inertia", "position",     "velocity", "attitude_deg", "body_rate_deg",
-                                         "drag_area",     "center_of_pressure", "aero", "appears_at", "appear_offset"};
-const std::vector<std::string> kLineKeys{"name",   "along",        "from",  "to",   "stiffness", "damping",
-                                         "length", "tension_only", "table", "breaking_strength"};
+const std::vector<std::string> kBodyKeys{
+    "name",       "virtual_body", "mass",         "com",           "inertia",   "added_mass",         "added_inertia",
+    "position",   "velocity",     "attitude_deg", "body_rate_deg", "drag_area", "center_of_pressure", "aero",
+    "appears_at", "appear_offset"};
+const std::vector<std::string> kLineKeys{"name",    "along",  "from",         "to",    "stiffness",
+                                         "damping", "length", "tension_only", "table", "breaking_strength"};
 const std::vector<std::string> kEndpointKeys{"body", "point", "ground"};
 const std::vector<std::string> kLoadKeys{"name", "body", "point", "force", "torque", "frame"};
 const std::vector<std::string> kIntegrators{"rk4", "dopri5"};
-
 
 }  // namespace
 
@@ -127,15 +128,19 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     if (s.step > s.end_time) r.fail("step", "a step no longer than simulation.end_time = " + num(s.end_time) + " s", num(s.step));
     s.output_interval = r.positive("output_interval", 0.01, "s");
     if (s.output_interval < s.step)
-      r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)", num(s.output_interval));
+      r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)",
+             num(s.output_interval));
     s.integrator = r.choice("integrator", "rk4", kIntegrators);
     if (s.integrator != "dopri5")
       for (const char* key : {"rtol", "atol", "max_step"})
-        if (r.has(key)) r.fail(key, std::string(key) + " only with integrator = \"dopri5\"", std::string(key) + " with " + inQuotes(s.integrator));
+        if (r.has(key))
+          r.fail(key, std::string(key) + " only with integrator = \"dopri5\"",
+                 std::string(key) + " with " + inQuotes(s.integrator));
     s.rtol = r.positive("rtol", s.rtol, "1, relative error per step");
     s.atol = r.positive("atol", s.atol, "units of q and q̇, absolute error per step");
     s.max_step = r.positive("max_step", s.max_step, "s");
-    s.solver = r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
+    s.solver =
+        r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
   }
   Model& m = out.model;
   if (const toml::table* t = top.table("environment", "a table [environment]")) {
@@ -147,12 +152,16 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
       if (r.has("gravity")) r.fail("gravity", "no uniform gravity vector with gravity_model = \"inverse_square\"", "both");
     } else {
       for (const char* key : {"gravitational_parameter", "planet_radius"})
-        if (r.has(key)) r.fail(key, std::string(key) + " only with gravity_model = \"inverse_square\"", std::string(key) + " with uniform gravity");
+        if (r.has(key))
+          r.fail(key, std::string(key) + " only with gravity_model = \"inverse_square\"",
+                 std::string(key) + " with uniform gravity");
     }
     m.gravity_model.mu = r.positive("gravitational_parameter", m.gravity_model.mu, "m^3/s^2");
     m.gravity_model.radius = r.positive("planet_radius", m.gravity_model.radius, "m");
     const std::string atm = r.choice("atmosphere", "us1976", {"us1976", "mars", "constant"});
-    m.atmosphere.kind = atm == "mars" ? Atmosphere::Kind::Mars : atm == "constant" ? Atmosphere::Kind::Constant : Atmosphere::Kind::Us1976;
+    m.atmosphere.kind = atm == "mars"       ? Atmosphere::Kind::Mars
+                        : atm == "constant" ? Atmosphere::Kind::Constant
+                                            : Atmosphere::Kind::Us1976;
     if (m.atmosphere.kind == Atmosphere::Kind::Constant) {
       m.atmosphere.constant.density = r.nonNegative("density", m.atmosphere.constant.density, "kg/m^3");
     } else if (r.has("density")) {
@@ -162,7 +171,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     try {
       (void)m.atmosphere.at(m.atmosphere.ground_altitude);
     } catch (const std::out_of_range& e) {
-      r.fail("ground_altitude", "an altitude inside the atmosphere model", num(m.atmosphere.ground_altitude) + " (" + e.what() + ")");
+      r.fail("ground_altitude", "an altitude inside the atmosphere model",
+             num(m.atmosphere.ground_altitude) + " (" + e.what() + ")");
     }
     if (const toml::table* wt = r.table("wind", "a table { constant = [..], profile = [[height, vx, vz], ..] }")) {
       Reader w(file, *wt, "environment.wind", kWindKeys);
@@ -183,12 +193,14 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
             v[j] = *e.value<double>();
           }
           if (!table.empty() && !(v[0] > table.back().height))
-            w.failAt(rows->get(i)->source(), at, "a height above the previous row's " + num(table.back().height) + " m", num(v[0]));
+            w.failAt(rows->get(i)->source(), at, "a height above the previous row's " + num(table.back().height) + " m",
+                     num(v[0]));
           table.push_back({v[0], v[1], v[2]});
         }
         m.wind.profile.emplace(table);
       }
-      if (const toml::table* st = w.table("shear", "a table { wind_at_reference = [..], reference_height = .., exponent = .. }")) {
+      if (const toml::table* st =
+              w.table("shear", "a table { wind_at_reference = [..], reference_height = .., exponent = .. }")) {
         Reader sr(file, *st, "environment.wind.shear", kShearKeys);
         m.wind.shear.emplace(sr.vec3("wind_at_reference", std::nullopt, "m/s, global"),
                              sr.positive("reference_height", std::nullopt, "m above the ground"),
@@ -198,7 +210,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
       for (std::size_t i = 0; i < gusts.size(); ++i) {
         Reader gr(file, *gusts[i], "environment.wind.gust[" + std::to_string(i) + "]", kGustKeys);
         m.wind.gusts.emplace_back(gr.number("start", std::nullopt, "the gust's start time [s]"),
-                                  gr.positive("duration", std::nullopt, "s"), gr.vec3("amplitude", std::nullopt, "m/s, global, the peak"));
+                                  gr.positive("duration", std::nullopt, "s"),
+                                  gr.vec3("amplitude", std::nullopt, "m/s, global, the peak"));
       }
       if (const toml::table* tt = w.table("turbulence", "a table { wind_speed_20ft = .., airspeed = .., … }")) {
         Reader tr(file, *tt, "environment.wind.turbulence", kTurbulenceKeys);
@@ -231,7 +244,7 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     VirtualBody vb;
     std::string parent;
     VirtualBodyInitial init;
-    std::string path;             // "virtual_body[k]"
+    std::string path;  // "virtual_body[k]"
     const toml::table* table;
   };
   std::vector<VbIn> vin;
@@ -246,12 +259,14 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     v.vb.name = r.name();
     if (v.vb.name == "ground") r.fail("name", "a name other than \"ground\" (the global frame)", "\"ground\"");
     if (vindex.count(v.vb.name))
-      r.fail("name", "a name no other virtual body has", inQuotes(v.vb.name) + ", already virtual_body[" + std::to_string(vindex[v.vb.name]) + "]");
+      r.fail("name", "a name no other virtual body has",
+             inQuotes(v.vb.name) + ", already virtual_body[" + std::to_string(vindex[v.vb.name]) + "]");
     v.parent = r.string("parent", "ground", "the name of a virtual body, or \"ground\"");
     const std::string type = r.choice("type", std::nullopt, {"cable", "euler", "cartesian"});
     v.vb.type = type == "cable" ? VgcType::Cable : type == "euler" ? VgcType::Euler : VgcType::Cartesian;
     v.vb.attach = r.vec3("attach", Vector3d::Zero(), "m, in the parent's frame");
-    v.vb.mount = rotationFromEulerVgc(r.vec3("mount_deg", Vector3d::Zero(), "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
+    v.vb.mount =
+        rotationFromEulerVgc(r.vec3("mount_deg", Vector3d::Zero(), "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
     const auto& comps = vgcComponentNames(v.vb.type);
     const std::vector<std::string> compv(comps.begin(), comps.end());
     const std::string article = v.vb.type == VgcType::Euler ? "an " : "a ";
@@ -294,7 +309,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     const Reader r(file, *vin[k].table, vin[k].path, kVirtualBodyKeys);
     if (visit_state[k] == 1) {
       std::string cyc;
-      for (auto it = std::find(chain.begin(), chain.end(), k); it != chain.end(); ++it) cyc += inQuotes(vin[*it].vb.name) + " -> ";
+      for (auto it = std::find(chain.begin(), chain.end(), k); it != chain.end(); ++it)
+        cyc += inQuotes(vin[*it].vb.name) + " -> ";
       r.fail("parent", "a tree (every chain of parents ends at \"ground\")", "a cycle " + cyc + inQuotes(vin[k].vb.name));
     }
     visit_state[k] = 1;
@@ -344,7 +360,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     auto it = vnew.find(vb);
     if (it == vnew.end()) {
       const auto known = namesOf(vnew);
-      r.fail("virtual_body", "the name of a [[virtual_body]] (" + join(known, ", ", true) + ")", inQuotes(vb) + didYouMean(vb, known));
+      r.fail("virtual_body", "the name of a [[virtual_body]] (" + join(known, ", ", true) + ")",
+             inQuotes(vb) + didYouMean(vb, known));
     }
     b.vbody = it->second;
     const VgcType vtype = m.vbodies[b.vbody].type;
@@ -355,7 +372,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
     b.added_inertia = readSymmetric(r, "added_inertia", "kg m^2", MatrixRule::SemiDefinite);
     if (r.has("appears_at")) b.appears_at = r.name("appears_at");
     b.appear_offset = r.vec3("appear_offset", Vector3d::Zero(), "m, global, from the body it appears at");
-    if (r.has("appear_offset") && b.appears_at.empty()) r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
+    if (r.has("appear_offset") && b.appears_at.empty())
+      r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
     readBodyAero(file, r, b, m);  // [body.aero]; it excludes drag_area and center_of_pressure
     if (r.has("drag_area") || r.has("center_of_pressure")) {
       BodyDrag d;
@@ -372,7 +390,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
       bi.velocity = r.vec3("velocity", default_velocity, "m/s, global");
     }
     for (const char* key : {"velocity", "attitude_deg", "body_rate_deg"})
-      if (r.has(key) && !bi.given) r.fail(key, std::string(key) + " only together with position", std::string(key) + " without position");
+      if (r.has(key) && !bi.given)
+        r.fail(key, std::string(key) + " only together with position", std::string(key) + " without position");
     if (vtype == VgcType::Cable)
       for (const char* key : {"attitude_deg", "body_rate_deg"})
         if (r.has(key))
@@ -383,7 +402,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
              "body_rate_deg on a body of cartesian virtual body " + inQuotes(vb));
     if (r.has("attitude_deg")) {
       bi.has_attitude = true;
-      bi.attitude = rotationFromEulerVgc(r.vec3("attitude_deg", std::nullopt, "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
+      bi.attitude =
+          rotationFromEulerVgc(r.vec3("attitude_deg", std::nullopt, "deg: roll about X, yaw about Y, pitch about Z") * kDeg);
     }
     if (r.has("body_rate_deg")) {
       bi.has_rate = true;
@@ -516,16 +536,15 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
   } catch (const InitialStateError& e) {
     if (e.body < 0) {  // only "has no initial state" is reported without a body
       const VirtualBody& vb = m.vbodies[e.vbody];
-      vbReader(e.vbody).failTable("an initial state for virtual body " + inQuotes(vb.name) +
-                                      ": q, or a position for a [[body]] riding on it",
-                                  "neither");
+      vbReader(e.vbody).failTable(
+          "an initial state for virtual body " + inQuotes(vb.name) + ": q, or a position for a [[body]] riding on it", "neither");
     }
     const Reader r(file, *btab[e.body], "body[" + std::to_string(e.body) + "]", kBodyKeys);
     const std::string what = e.what();
     // Point at the key the core's message is about.
-    const char* key = what.find("attitude") != std::string::npos ? "attitude_deg"
+    const char* key = what.find("attitude") != std::string::npos                        ? "attitude_deg"
                       : what.find("velocity") != std::string::npos && r.has("velocity") ? "velocity"
-                                                                                         : "position";
+                                                                                        : "position";
     const VirtualBody& vb = m.vbodies[e.vbody];
     r.fail(key, "an initial state that virtual body " + inQuotes(vb.name) + " (" + vgcTypeName(vb.type) + " VGC) can take", what);
   }
@@ -542,7 +561,8 @@ LoadedModel loadModelTable(const toml::table& root, const std::string& text, con
                                  " VGC's coordinate singularity (|cos " + comp + "| >= " + num(kSingularCos) +
                                  "; aim mount_deg away from it)";
     const std::string found = comp + " = " + num(out.initial_state.q[3 * i + c] / kDeg) + " deg";
-    if (r.has("q")) r.failAt(r.elementRegion("q", static_cast<std::size_t>(c)), r.full("q") + "[" + std::to_string(c) + "]", expected, found);
+    if (r.has("q"))
+      r.failAt(r.elementRegion("q", static_cast<std::size_t>(c)), r.full("q") + "[" + std::to_string(c) + "]", expected, found);
     r.fail("mount_deg", expected, found);
   }
   try {

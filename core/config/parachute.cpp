@@ -4,12 +4,30 @@
 
 namespace ppsim::cfg {
 
-const std::vector<std::string> kParachuteKeys{
-    "name",           "body",            "axis",             "center_of_pressure", "nominal_diameter",
-    "projected_diameter", "reference_area", "drag_area",     "drag_coefficient",   "axial_coefficient",
-    "normal_coefficient", "moment_coefficient", "cmq",       "added_mass_axial",   "added_mass_normal",
-    "initial_phase",  "inflation_start", "start_drag_area",  "fill_time",          "fill_constant",
-    "fill_exponent",  "overshoot",       "overshoot_decay",  "reef"};
+const std::vector<std::string> kParachuteKeys{"name",
+                                              "body",
+                                              "axis",
+                                              "center_of_pressure",
+                                              "nominal_diameter",
+                                              "projected_diameter",
+                                              "reference_area",
+                                              "drag_area",
+                                              "drag_coefficient",
+                                              "axial_coefficient",
+                                              "normal_coefficient",
+                                              "moment_coefficient",
+                                              "cmq",
+                                              "added_mass_axial",
+                                              "added_mass_normal",
+                                              "initial_phase",
+                                              "inflation_start",
+                                              "start_drag_area",
+                                              "fill_time",
+                                              "fill_constant",
+                                              "fill_exponent",
+                                              "overshoot",
+                                              "overshoot_decay",
+                                              "reef"};
 const std::vector<std::string> kReefKeys{"drag_area", "disreef_time", "fill_time", "fill_constant"};
 
 namespace {
@@ -54,7 +72,8 @@ void readParachutes(const Reader& top, const std::string& file, Model& m, const 
     Parachute p;
     p.name = r.name();
     if (pindex.count(p.name))
-      r.fail("name", "a name no other parachute has", inQuotes(p.name) + ", already parachute[" + std::to_string(pindex[p.name]) + "]");
+      r.fail("name", "a name no other parachute has",
+             inQuotes(p.name) + ", already parachute[" + std::to_string(pindex[p.name]) + "]");
     const std::string bn = r.string("body", std::nullopt, "the name of a [[body]]");
     const auto it = bindex.find(bn);
     if (it == bindex.end()) {
@@ -62,8 +81,8 @@ void readParachutes(const Reader& top, const std::string& file, Model& m, const 
       r.fail("body", "the name of a [[body]] (" + join(known, ", ", true) + ")", inQuotes(bn) + didYouMean(bn, known));
     }
     if (on_body.count(bn))
-      r.fail("body", "a body that is no other parachute's canopy", inQuotes(bn) + ", already the canopy of parachute[" +
-                                                                      std::to_string(on_body[bn]) + "]");
+      r.fail("body", "a body that is no other parachute's canopy",
+             inQuotes(bn) + ", already the canopy of parachute[" + std::to_string(on_body[bn]) + "]");
     p.body = it->second;
     const RealBody& b = m.bodies[static_cast<std::size_t>(p.body)];
     p.axis = r.vec3("axis", Vector3d::UnitY(), "body axes, from the riser attachment to the canopy");
@@ -80,7 +99,8 @@ void readParachutes(const Reader& top, const std::string& file, Model& m, const 
     for (const char* key : {"normal_coefficient", "moment_coefficient"})
       if (r.has(key) && p.axial.empty())
         r.fail(key, std::string(key) + " only together with axial_coefficient", std::string(key) + " without axial_coefficient");
-    if (r.has("drag_area") && r.has("drag_coefficient")) r.fail("drag_coefficient", "either drag_area or drag_coefficient, not both", "both");
+    if (r.has("drag_area") && r.has("drag_coefficient"))
+      r.fail("drag_coefficient", "either drag_area or drag_coefficient, not both", "both");
     if (r.has("drag_area")) {
       p.drag_area = r.positive("drag_area", std::nullopt, "m^2, C_D S of the full canopy");
     } else if (r.has("drag_coefficient")) {
@@ -109,7 +129,8 @@ void readParachutes(const Reader& top, const std::string& file, Model& m, const 
     } else {
       if (r.has("inflation_start")) p.inflation_start = r.nonNegative("inflation_start", std::nullopt, "s");
       p.start_drag_area = r.nonNegative("start_drag_area", 0.0, "m^2");
-      if (r.has("fill_time") && r.has("fill_constant")) r.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
+      if (r.has("fill_time") && r.has("fill_constant"))
+        r.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
       if (r.has("fill_time")) {
         p.fill_time = r.positive("fill_time", std::nullopt, "s");
       } else if (r.has("fill_constant")) {
@@ -133,14 +154,17 @@ void readParachutes(const Reader& top, const std::string& file, Model& m, const 
         ReefStage st;
         st.drag_area = s.positive("drag_area", std::nullopt, "m^2");
         if (!(st.drag_area > prev_area))
-          s.fail("drag_area", "a drag area above " + std::string(i ? "the previous stage's " : "start_drag_area = ") + num(prev_area) + " m^2",
+          s.fail("drag_area",
+                 "a drag area above " + std::string(i ? "the previous stage's " : "start_drag_area = ") + num(prev_area) + " m^2",
                  num(st.drag_area));
         if (!(st.drag_area < p.drag_area))
           s.fail("drag_area", "a drag area below the full canopy's " + num(p.drag_area) + " m^2", num(st.drag_area));
         st.disreef_time = s.positive("disreef_time", std::nullopt, "s after inflation start");
         if (!(st.disreef_time > prev_time))
-          s.fail("disreef_time", "a time after the previous stage's disreef_time = " + num(prev_time) + " s", num(st.disreef_time));
-        if (s.has("fill_time") && s.has("fill_constant")) s.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
+          s.fail("disreef_time", "a time after the previous stage's disreef_time = " + num(prev_time) + " s",
+                 num(st.disreef_time));
+        if (s.has("fill_time") && s.has("fill_constant"))
+          s.fail("fill_constant", "either fill_time or fill_constant, not both", "both");
         st.fill_time = s.has("fill_time") ? s.positive("fill_time", std::nullopt, "s") : 0.0;
         st.fill_constant = s.has("fill_constant") ? s.positive("fill_constant", std::nullopt, "1, t_f = n D0 / v") : 0.0;
         prev_area = st.drag_area;

@@ -20,8 +20,9 @@ std::vector<std::string> eventList(const Reader& r, const std::string& key, cons
     const std::string s = *e.value<std::string>();
     bool known = false;
     for (const auto& ev : events) known |= (ev == s);
-    if (!known) r.failAt(e.source(), path, "the name of an [[event]] of the model (" + join(events, ", ", true) + ")",
-                         inQuotes(s) + didYouMean(s, events));
+    if (!known)
+      r.failAt(e.source(), path, "the name of an [[event]] of the model (" + join(events, ", ", true) + ")",
+               inQuotes(s) + didYouMean(s, events));
     out.push_back(s);
   };
   if (const toml::array* a = n->as_array()) {
@@ -42,7 +43,8 @@ std::vector<Phase> loadPhases(const toml::table& root, const std::string& file, 
   const auto tabs = [&] {
     std::vector<const toml::table*> t;
     const toml::array* a = n->as_array();
-    if (!a) throw ConfigError(where(file, n->source()) + ": phase: expected an array of tables ([[phase]]), found " + describe(*n));
+    if (!a)
+      throw ConfigError(where(file, n->source()) + ": phase: expected an array of tables ([[phase]]), found " + describe(*n));
     for (std::size_t i = 0; i < a->size(); ++i) {
       if (!a->get(i)->is_table())
         throw ConfigError(where(file, a->get(i)->source()) + ": phase[" + std::to_string(i) + "]: expected a table, found " +

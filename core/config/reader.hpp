@@ -263,7 +263,8 @@ inline Matrix3d readSymmetric(const Reader& r, const std::string& key, const std
       for (std::size_t j = i + 1; j < 3; ++j) {
         const int ii = static_cast<int>(i), jj = static_cast<int>(j);
         if (std::abs(J(ii, jj) - J(jj, ii)) > 1e-9 * (1.0 + J.norm()))
-          r.failAt(a->get(i)->as_array()->get(j)->source(), r.full(key) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]",
+          r.failAt(a->get(i)->as_array()->get(j)->source(),
+                   r.full(key) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]",
                    "a symmetric matrix (element [" + std::to_string(j) + "][" + std::to_string(i) + "] = " + num(J(jj, ii)) + ")",
                    num(J(ii, jj)));
       }
@@ -274,13 +275,15 @@ inline Matrix3d readSymmetric(const Reader& r, const std::string& key, const std
   const std::string found = "principal values (" + num(ev[0]) + ", " + num(ev[1]) + ", " + num(ev[2]) + ") " + unit;
   switch (rule) {
     case MatrixRule::PositiveDefiniteInertia:
-      if (!(ev[0] > 0.0)) r.fail(key, "a positive definite inertia (every principal moment > 0; leave the key out for a point mass)", found);
+      if (!(ev[0] > 0.0))
+        r.fail(key, "a positive definite inertia (every principal moment > 0; leave the key out for a point mass)", found);
       // A real mass distribution: I_max <= I_mid + I_min.
       if (ev[2] > ev[0] + ev[1] + 1e-9 * ev.sum())
         r.fail(key, "principal moments that satisfy the triangle inequality (each <= the sum of the other two)", found);
       break;
     case MatrixRule::SemiDefinite:
-      if (ev[0] < -1e-12 * (1.0 + ev.cwiseAbs().maxCoeff())) r.fail(key, "a positive semi-definite matrix (every principal value >= 0)", found);
+      if (ev[0] < -1e-12 * (1.0 + ev.cwiseAbs().maxCoeff()))
+        r.fail(key, "a positive semi-definite matrix (every principal value >= 0)", found);
       break;
   }
   return J;

@@ -58,7 +58,8 @@ StagedModel loadStagedModelTable(const toml::table& root, const std::string& tex
     readers.emplace_back(name, *stages[k], "stage[" + std::to_string(k) + "]", stage_keys);
     const std::string n = readers.back().name();
     for (std::size_t j = 0; j < sm.names.size(); ++j)
-      if (sm.names[j] == n) readers.back().fail("name", "a name no other stage has", inQuotes(n) + ", already stage[" + std::to_string(j) + "]");
+      if (sm.names[j] == n)
+        readers.back().fail("name", "a name no other stage has", inQuotes(n) + ", already stage[" + std::to_string(j) + "]");
     sm.names.push_back(n);
   }
   for (std::size_t k = 0; k < stages.size(); ++k) {

@@ -81,8 +81,9 @@ void writeStringAttribute(hid_t obj, const std::string& name, const std::string&
 void writeDoubleAttribute(hid_t obj, const std::string& name, double value) {
   dropAttribute(obj, name);
   Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
-  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
-              H5Aclose);
+  Handle attr(
+      check(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
+      H5Aclose);
   if (H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, &value) < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
 }
 
@@ -116,8 +117,9 @@ void writeStrings(hid_t parent, const std::string& name, const std::vector<std::
 void writeU64Attribute(hid_t obj, const std::string& name, std::uint64_t value) {
   dropAttribute(obj, name);
   Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
-  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_STD_U64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
-              H5Aclose);
+  Handle attr(
+      check(H5Acreate2(obj, name.c_str(), H5T_STD_U64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
+      H5Aclose);
   if (H5Awrite(attr.id(), H5T_NATIVE_UINT64, &value) < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
 }
 
@@ -169,21 +171,31 @@ std::vector<T> readAll(hid_t loc, const std::string& path, hid_t mem, std::vecto
 }
 hid_t memType(Type t) {
   switch (t) {
-    case Type::F64: return H5T_NATIVE_DOUBLE;
-    case Type::U8: return H5T_NATIVE_UINT8;
-    case Type::I64: return H5T_NATIVE_INT64;
-    case Type::U64: return H5T_NATIVE_UINT64;
-    case Type::String: break;
+    case Type::F64:
+      return H5T_NATIVE_DOUBLE;
+    case Type::U8:
+      return H5T_NATIVE_UINT8;
+    case Type::I64:
+      return H5T_NATIVE_INT64;
+    case Type::U64:
+      return H5T_NATIVE_UINT64;
+    case Type::String:
+      break;
   }
   throw std::logic_error("memType: strings have no fixed memory type");
 }
 hid_t fileType(Type t) {
   switch (t) {
-    case Type::F64: return H5T_IEEE_F64LE;
-    case Type::U8: return H5T_STD_U8LE;
-    case Type::I64: return H5T_STD_I64LE;
-    case Type::U64: return H5T_STD_U64LE;
-    case Type::String: break;
+    case Type::F64:
+      return H5T_IEEE_F64LE;
+    case Type::U8:
+      return H5T_STD_U8LE;
+    case Type::I64:
+      return H5T_STD_I64LE;
+    case Type::U64:
+      return H5T_STD_U64LE;
+    case Type::String:
+      break;
   }
   throw std::logic_error("fileType: strings have no fixed file type");
 }
@@ -195,9 +207,13 @@ std::vector<double> readDoubles(hid_t loc, const std::string& path, std::vector<
   return readAll<double>(loc, path, H5T_NATIVE_DOUBLE, dims);
 }
 
-std::vector<std::uint8_t> readU8(hid_t loc, const std::string& path) { return readAll<std::uint8_t>(loc, path, H5T_NATIVE_UINT8, nullptr); }
+std::vector<std::uint8_t> readU8(hid_t loc, const std::string& path) {
+  return readAll<std::uint8_t>(loc, path, H5T_NATIVE_UINT8, nullptr);
+}
 
-std::vector<std::int64_t> readI64(hid_t loc, const std::string& path) { return readAll<std::int64_t>(loc, path, H5T_NATIVE_INT64, nullptr); }
+std::vector<std::int64_t> readI64(hid_t loc, const std::string& path) {
+  return readAll<std::int64_t>(loc, path, H5T_NATIVE_INT64, nullptr);
+}
 
 std::vector<std::string> readStrings(hid_t loc, const std::string& path) {
   Handle d = openDataset(loc, path);
@@ -306,8 +322,9 @@ void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows,
   }
   H5Pset_alloc_time(dcpl.id(), H5D_ALLOC_TIME_EARLY);
   H5Pset_fill_time(dcpl.id(), H5D_FILL_TIME_ALLOC);
-  Handle dset(check(H5Dcreate2(parent, name.c_str(), ftype, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
-              H5Dclose);
+  Handle dset(
+      check(H5Dcreate2(parent, name.c_str(), ftype, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
+      H5Dclose);
   writeStringAttribute(dset.id(), "units", units);
 }
 
@@ -327,7 +344,8 @@ void createGrowingStrings(hid_t parent, const std::string& name) {
   H5Pset_obj_track_times(dcpl.id(), false);
   H5Pset_chunk(dcpl.id(), 1, &chunk);
   Handle type = stringType();
-  Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name),
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
+                    "create dataset " + name),
               H5Dclose);
   writeStringAttribute(dset.id(), "units", "1");
 }

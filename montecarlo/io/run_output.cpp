@@ -23,8 +23,8 @@ std::string isoNow() {
 }
 
 // Gathers columns "<prefix><c>" for c in comps into an (N × comps) row-major array.
-bool gather(const Trajectory& tr, const std::string& prefix, std::initializer_list<const char*> comps,
-            std::vector<double>& out, std::string& units) {
+bool gather(const Trajectory& tr, const std::string& prefix, std::initializer_list<const char*> comps, std::vector<double>& out,
+            std::string& units) {
   std::vector<int> cols;
   for (const char* c : comps) {
     const int k = tr.column(prefix + c);
@@ -54,9 +54,9 @@ void forEachSignal(const Model& model, const Trajectory& traj, Fn&& fn) {
       const char* name;
       std::initializer_list<const char*> comps;
     };
-    for (const Sig& s : {Sig{"position", {"x", "y", "z"}}, Sig{"velocity", {"vx", "vy", "vz"}},
-                         Sig{"quaternion", {"qw", "qx", "qy", "qz"}}, Sig{"attitude", {"roll", "pitch", "yaw"}},
-                         Sig{"angular_velocity", {"wx", "wy", "wz"}}})
+    for (const Sig& s :
+         {Sig{"position", {"x", "y", "z"}}, Sig{"velocity", {"vx", "vy", "vz"}}, Sig{"quaternion", {"qw", "qx", "qy", "qz"}},
+          Sig{"attitude", {"roll", "pitch", "yaw"}}, Sig{"angular_velocity", {"wx", "wy", "wz"}}})
       if (gather(traj, p, s.comps, buf, units))
         fn("bodies/" + b.name + "/" + s.name, std::vector<hsize_t>{n, static_cast<hsize_t>(s.comps.size())}, buf, units);
   }
@@ -73,22 +73,24 @@ void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& tra
     writePackedGroup(group, packTrajectory(model, traj));
     return;
   }
-  forEachSignal(model, traj, [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
-                                 const std::string& units) {
-    const std::size_t slash = path.rfind('/');
-    if (slash == std::string::npos) {
-      h5::writeDoubles(group, path, dims, data.data(), units);
-    } else {
-      h5::Handle g = h5::makeGroup(group, path.substr(0, slash));
-      h5::writeDoubles(g.id(), path.substr(slash + 1), dims, data.data(), units);
-    }
-  });
+  forEachSignal(
+      model, traj,
+      [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data, const std::string& units) {
+        const std::size_t slash = path.rfind('/');
+        if (slash == std::string::npos) {
+          h5::writeDoubles(group, path, dims, data.data(), units);
+        } else {
+          h5::Handle g = h5::makeGroup(group, path.substr(0, slash));
+          h5::writeDoubles(g.id(), path.substr(slash + 1), dims, data.data(), units);
+        }
+      });
 }
 
 std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj) {
   std::vector<h5::PackedDataset> out;
-  forEachSignal(model, traj, [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
-                                 const std::string& units) { out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units)); });
+  forEachSignal(model, traj,
+                [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
+                    const std::string& units) { out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units)); });
   return out;
 }
 

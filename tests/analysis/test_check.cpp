@@ -126,8 +126,8 @@ TEST(CheckStats, TwoStudiesOfOnePopulationFlagAtMostTheDesignedRate) {
   }
   for (const Gate& g : gates) {
     const double pm = std::erfc(g.tol.mean_z / std::sqrt(2.0)), ps = 1.0 - g.tol.sigma_confidence;
-    std::printf("  [ rates ] %-34s mean flagged %5d (%.2e, designed %.2e), sigma %5d (%.2e, designed %.2e), MOVED %5d (%.2e)\n", g.name,
-                g.mean, g.mean / double(reps), pm, g.sigma, g.sigma / double(reps), ps, g.moved, g.moved / double(reps));
+    std::printf("  [ rates ] %-34s mean flagged %5d (%.2e, designed %.2e), sigma %5d (%.2e, designed %.2e), MOVED %5d (%.2e)\n",
+                g.name, g.mean, g.mean / double(reps), pm, g.sigma, g.sigma / double(reps), ps, g.moved, g.moved / double(reps));
   }
   // Statistics only, shipped limits: at most the designed rate (the 1e-6 upper end of its binomial band).
   EXPECT_LE(gates[0].mean, binomialUpper(reps, std::erfc(4.0 / std::sqrt(2.0))));
@@ -150,7 +150,7 @@ TEST(CheckStats, AShiftOfSixStandardErrorsBeyondTheToleranceIsAlwaysFlagged) {
   const int reps = 2000;
   const std::size_t n = 200;
   const double sigma = 0.05, se = sigma * std::sqrt(2.0 / n);  // SE of the shift: 5 ms
-  const Tolerance tol;                                          // 4 SE, 0.999, 10 ms, 5 ms
+  const Tolerance tol;                                         // 4 SE, 0.999, 10 ms, 5 ms
   Normal normal(77);
   int up = 0, down = 0, wider = 0, small_moved = 0, small_significant = 0;
   for (int r = 0; r < reps; ++r) {
@@ -166,8 +166,8 @@ TEST(CheckStats, AShiftOfSixStandardErrorsBeyondTheToleranceIsAlwaysFlagged) {
     small_significant += c.mean_significant;
     small_moved += c.moved();
   }
-  std::printf("  [ power ] flagged: +46 ms %d/%d, -46 ms %d/%d, 2 sigma %d/%d; 5 ms at 25 SE: significant %d, MOVED %d\n", up, reps, down,
-              reps, wider, reps, small_significant, small_moved);
+  std::printf("  [ power ] flagged: +46 ms %d/%d, -46 ms %d/%d, 2 sigma %d/%d; 5 ms at 25 SE: significant %d, MOVED %d\n", up,
+              reps, down, reps, wider, reps, small_significant, small_moved);
   EXPECT_EQ(up, reps);
   EXPECT_EQ(down, reps);
   EXPECT_EQ(wider, reps);
@@ -268,9 +268,10 @@ TEST(Baseline, ARewrittenBaselineKeepsThePreviousTolerancesAndOutputs) {
   EXPECT_EQ(b.entries[0].overrides, (std::vector<std::string>{"abs_std"}));
   EXPECT_EQ(b.entries[2].tolerance.abs_mean, 500.0);
   EXPECT_EQ(b.entries[2].summary.n, 49u);
-  EXPECT_THAT([&] { (void)formatBaseline(sv, {"riser.peak_tensoin"}, nullptr, "x"); },
-              ThrowsMessage<ConfigError>(HasSubstr("--output: expected an output of the study with at least 2 ok values (did you mean "
-                                                   "'riser.peak_tension'?), found \"riser.peak_tensoin\"")));
+  EXPECT_THAT(
+      [&] { (void)formatBaseline(sv, {"riser.peak_tensoin"}, nullptr, "x"); },
+      ThrowsMessage<ConfigError>(HasSubstr("--output: expected an output of the study with at least 2 ok values (did you mean "
+                                           "'riser.peak_tension'?), found \"riser.peak_tensoin\"")));
 }
 
 TEST(Baseline, MissingNewAndTheUnitOfAnOutput) {
@@ -291,9 +292,11 @@ TEST(Baseline, MissingNewAndTheUnitOfAnOutput) {
   EXPECT_EQ(rep.missing, 2u);
   EXPECT_EQ(rep.added, 2u);
   EXPECT_TRUE(rep.regressed());
-  b = parseBaseline("[outputs.\"riser.peak_tension\"]\nunit = \"kN\"\nn = 10\nmean = 150\nstd = 4\nabs_mean = 1\nabs_std = 1\n", "u.toml");
+  b = parseBaseline("[outputs.\"riser.peak_tension\"]\nunit = \"kN\"\nn = 10\nmean = 150\nstd = 4\nabs_mean = 1\nabs_std = 1\n",
+                    "u.toml");
   EXPECT_THAT([&] { (void)checkStudy(sv, b); },
-              ThrowsMessage<ConfigError>(HasSubstr("u.toml:1: outputs.riser.peak_tension.unit: expected the study's unit \"N\", found \"kN\"")));
+              ThrowsMessage<ConfigError>(
+                  HasSubstr("u.toml:1: outputs.riser.peak_tension.unit: expected the study's unit \"N\", found \"kN\"")));
 }
 
 struct BadBaseline {
@@ -317,11 +320,12 @@ const std::vector<BadBaseline>& badBaselines() {
       {"confidence_above_one", "1.5", "tolerance.sigma_confidence", "a confidence between 0 and 1 (exclusive)", "1.5"},
       {"mean_z_zero", "0", "tolerance.mean_z", "a positive number [standard errors]", "0"},
       {"negative_override", "-0.01", "keytimes.pilot_stretch.abs_mean", "a number >= 0 [s]", "-0.01"},
-      {"output_without_tolerance", "[", "outputs.\"riser.peak_tension\".abs_mean", "the engineering tolerance of the output's mean [N]",
-       "no value (the key is missing)"},
+      {"output_without_tolerance", "[", "outputs.\"riser.peak_tension\".abs_mean",
+       "the engineering tolerance of the output's mean [N]", "no value (the key is missing)"},
       {"unknown_table", "tolerances", "tolerances", "one of the keys tolerance, keytimes, phases, outputs",
        "an unknown key 'tolerances' (did you mean 'tolerance'?)"},
-      {"quantity_not_a_table", "0.29", "keytimes.pilot_stretch", "a table [keytimes.pilot_stretch] with n, mean, std", "the number 0.29"},
+      {"quantity_not_a_table", "0.29", "keytimes.pilot_stretch", "a table [keytimes.pilot_stretch] with n, mean, std",
+       "the number 0.29"},
   };
   return cases;
 }
@@ -348,8 +352,10 @@ TEST_P(BadBaselineFile, ThrowsAMessageNamingFileLineColumnAndKey) {
     EXPECT_THAT([&] { (void)readBaseline(path); }, ThrowsMessage<ConfigError>(HasSubstr(c.expected)));
     return;
   }
-  const std::string head = path + ":" + std::to_string(defect) + ":" + std::to_string(column) + ": " + c.key + ": expected " + c.expected;
-  EXPECT_THAT([&] { (void)readBaseline(path); }, ThrowsMessage<ConfigError>(AllOf(HasSubstr(head), HasSubstr(", found " + c.found))));
+  const std::string head =
+      path + ":" + std::to_string(defect) + ":" + std::to_string(column) + ": " + c.key + ": expected " + c.expected;
+  EXPECT_THAT([&] { (void)readBaseline(path); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr(head), HasSubstr(", found " + c.found))));
 }
 
 INSTANTIATE_TEST_SUITE_P(Files, BadBaselineFile, ::testing::ValuesIn(badBaselines()),

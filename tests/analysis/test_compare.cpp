@@ -87,11 +87,11 @@ TEST(CompareStats, ZScoreAndPercentileRankEqualHandComputedValues) {
   EXPECT_DOUBLE_EQ(zScore(e, 3.0), 0.0);
   EXPECT_DOUBLE_EQ(zScore(e, 0.0), -3.0 / std::sqrt(2.5));
   // 100·(#below + ½·#equal)/n.
-  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 3.0), 50.0);   // (2 + 0.5)/5
-  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 4.5), 80.0);   // 4/5
-  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 5.0), 90.0);   // (4 + 0.5)/5
-  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 0.5), 0.0);    // below every run
-  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 6.0), 100.0);  // above every run
+  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 3.0), 50.0);                  // (2 + 0.5)/5
+  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 4.5), 80.0);                  // 4/5
+  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 5.0), 90.0);                  // (4 + 0.5)/5
+  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 0.5), 0.0);                   // below every run
+  EXPECT_DOUBLE_EQ(percentileRank(e.sorted, 6.0), 100.0);                 // above every run
   const ScalarEnvelope ties = computeScalarEnvelope({2, 1, 3, 2, kNaN});  // NaN (not reached) left out
   EXPECT_EQ(ties.n, 4u);
   EXPECT_DOUBLE_EQ(percentileRank(ties.sorted, 2.0), 50.0);  // (1 + 0.5·2)/4
@@ -135,8 +135,9 @@ TEST(CompareStats, AValueOnAnEnvelopeEdgeIsInsideAndTheNextDoubleOutside) {
     bool in3, inq, inm;
   };
   // The ramp's 3σ band [−74.5, 274.5] holds the whole ramp, so beyond max is still inside 3σ.
-  const std::vector<Want> want{{true, true, true},  {true, false, true},  {true, true, true},  {true, false, true}, {true, false, false},
-                               {true, false, false}, {false, false, false}, {true, false, true}, {true, false, true}, {true, false, false}};
+  const std::vector<Want> want{{true, true, true},   {true, false, true},  {true, true, true},    {true, false, true},
+                               {true, false, false}, {true, false, false}, {false, false, false}, {true, false, true},
+                               {true, false, true},  {true, false, false}};
   for (std::size_t i = 0; i < want.size(); ++i) {
     SCOPED_TRACE(c.rows[i].drop_id);
     EXPECT_EQ(c.rows[i].inside_3sigma, want[i].in3);
@@ -234,8 +235,8 @@ TEST(ComparePhases, AStudysPhasesAreComparedWithEachDropsDurations) {
   s.addEvent("open", {1.0, 1.1, 0.9, 1.0});
   s.addEvent("m1", {3.0, 3.2, 3.1, 3.0});
   s.addEvent("m2", {3.1, 3.0, 3.3, 3.2});
-  s.phases.push_back({"deploy", "open", "first", "m1,m2", "first"});     // 2.0, 1.9, 2.2, 2.0
-  s.phases.push_back({"lead_lag", "m1,m2", "first", "m1,m2", "last"});   // 0.1, 0.2, 0.2, 0.2
+  s.phases.push_back({"deploy", "open", "first", "m1,m2", "first"});    // 2.0, 1.9, 2.2, 2.0
+  s.phases.push_back({"lead_lag", "m1,m2", "first", "m1,m2", "last"});  // 0.1, 0.2, 0.2, 0.2
   const std::string path = tempPath("s.h5");
   test::writeSyntheticStudy(path, s);
   const StudyView sv = readStudyView(path);
@@ -297,7 +298,8 @@ void PrintTo(const BadCsv& c, std::ostream* os) { *os << c.file; }
 
 const std::vector<BadCsv>& badCsvs() {
   static const std::vector<BadCsv> cases{
-      {"unknown_column", 15, "header", "the columns drop_id, event, time_s (in any order)", "an unknown column \"time_ms\" (did you mean 'time_s'?)"},
+      {"unknown_column", 15, "header", "the columns drop_id, event, time_s (in any order)",
+       "an unknown column \"time_ms\" (did you mean 'time_s'?)"},
       {"missing_column", 1, "header", "the columns drop_id, event, time_s", "no column event"},
       {"duplicate_column", 22, "header", "each column once", "a second column \"event\""},
       {"not_a_number", 18, "time_s", "a number >= 0 [s]", "\"0.27s\""},
@@ -321,15 +323,20 @@ TEST_P(BadTestCsv, ThrowsAMessageNamingFileLineAndWhatWasExpected) {
   bool marked = false;
   for (std::string l; std::getline(in, l);) {
     ++line;
-    if (l.rfind("# defect", 0) == 0) marked = true;
-    else if (marked && defect == 0 && !l.empty() && l[0] != '#') defect = line;
+    if (l.rfind("# defect", 0) == 0)
+      marked = true;
+    else if (marked && defect == 0 && !l.empty() && l[0] != '#')
+      defect = line;
   }
   ASSERT_GT(defect, 0) << "no # defect line in " << path;
-  const std::string head = path + ":" + std::to_string(defect) + ":" + std::to_string(c.column) + ": " + c.what + ": expected " + c.expected;
-  EXPECT_THAT([&] { (void)readTestCsv(path); }, ThrowsMessage<ConfigError>(AllOf(HasSubstr(head), HasSubstr(", found " + c.found))));
+  const std::string head =
+      path + ":" + std::to_string(defect) + ":" + std::to_string(c.column) + ": " + c.what + ": expected " + c.expected;
+  EXPECT_THAT([&] { (void)readTestCsv(path); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr(head), HasSubstr(", found " + c.found))));
 }
 
-INSTANTIATE_TEST_SUITE_P(Files, BadTestCsv, ::testing::ValuesIn(badCsvs()), [](const ::testing::TestParamInfo<BadCsv>& p) { return p.param.file; });
+INSTANTIATE_TEST_SUITE_P(Files, BadTestCsv, ::testing::ValuesIn(badCsvs()),
+                         [](const ::testing::TestParamInfo<BadCsv>& p) { return p.param.file; });
 
 TEST(BadTestCsvs, EveryFileHasACase) {
   std::set<std::string> files, cases;
@@ -342,7 +349,8 @@ TEST(BadTestCsvs, EveryFileHasACase) {
 TEST(CompareCsv, AnEmptyOrMissingFileIsBadInput) {
   EXPECT_THAT([] { (void)parseTestCsv("# only a comment\n", "e.csv"); },
               ThrowsMessage<ConfigError>(HasSubstr("e.csv:1:1: header: expected a header line drop_id,event,time_s")));
-  EXPECT_THAT([] { (void)readTestCsv("/nonexistent/t.csv"); }, ThrowsMessage<ConfigError>(HasSubstr("/nonexistent/t.csv: expected a readable")));
+  EXPECT_THAT([] { (void)readTestCsv("/nonexistent/t.csv"); },
+              ThrowsMessage<ConfigError>(HasSubstr("/nonexistent/t.csv: expected a readable")));
 }
 
 // --- The command ---
@@ -369,7 +377,8 @@ std::string rampStudy(const std::string& name, std::size_t filler = 0) {
 
 // Equal element by element, NaN equal to NaN.
 bool sameDoubles(const std::vector<double>& a, const std::vector<double>& b) {
-  return std::equal(a.begin(), a.end(), b.begin(), b.end(), [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); });
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(),
+                    [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); });
 }
 
 std::string csv(const std::string& name, const std::string& rows, const std::string& comment = "# test values\n") {
@@ -386,7 +395,10 @@ TEST(CompareCli, PrintsTheTableAndStoresTheComparisonInTheStudy) {
   const CliResult r = runPpsim("compare " + study + " " + t);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("a [s]: n = 201 (of 201 ok runs), mean 100.0000, σ 58.1679"));
-  EXPECT_THAT(r.out, HasSubstr("    D2               199.9000     +1.72       99.5 %   in    OUT       in       <== OUTSIDE the quantile envelope\n"));
+  EXPECT_THAT(
+      r.out,
+      HasSubstr(
+          "    D2               199.9000     +1.72       99.5 %   in    OUT       in       <== OUTSIDE the quantile envelope\n"));
   EXPECT_THAT(r.out, HasSubstr("verdict: 2 outside (2 of 4 test values outside the quantile envelope"));
   OpenFile f(study);
   ASSERT_GE(f.id(), 0);
@@ -394,9 +406,9 @@ TEST(CompareCli, PrintsTheTableAndStoresTheComparisonInTheStudy) {
   EXPECT_EQ(h5::readStrings(f.id(), "comparison/drop_id"), (std::vector<std::string>{"D1", "D2", "D1", "D2"}));
   EXPECT_EQ(h5::readDoubles(f.id(), "comparison/test_value"), (std::vector<double>{50, 199.9, 10.5, 12.5}));
   const std::vector<double> pct = h5::readDoubles(f.id(), "comparison/percentile");
-  EXPECT_DOUBLE_EQ(pct[0], 100.0 * (50 + 0.5) / 201);   // 50 below, 1 equal
-  EXPECT_DOUBLE_EQ(pct[1], 100.0 * 200 / 201);          // 200 below
-  EXPECT_DOUBLE_EQ(pct[3], 100.0);                      // above every run
+  EXPECT_DOUBLE_EQ(pct[0], 100.0 * (50 + 0.5) / 201);  // 50 below, 1 equal
+  EXPECT_DOUBLE_EQ(pct[1], 100.0 * 200 / 201);         // 200 below
+  EXPECT_DOUBLE_EQ(pct[3], 100.0);                     // above every run
   const std::vector<double> z = h5::readDoubles(f.id(), "comparison/z");
   EXPECT_DOUBLE_EQ(z[0], -50.0 / std::sqrt(3383.5));
   EXPECT_NEAR(h5::readDoubles(f.id(), "comparison/q_lo")[0], 0.27, 1e-12);
@@ -515,7 +527,8 @@ TEST(CompareCli, AKilledCompareLeavesTheOldStudyOrTheNewOneNeverAMixture) {
   const std::vector<std::vector<std::string>> drops_of{{"D1"}, {"D1", "D2"}};
   const auto start = std::chrono::steady_clock::now();
   ASSERT_EQ(runPpsim("compare " + study + " -q " + t[0]).code, 0);
-  const double whole = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();  // only to spread the kills
+  const double whole =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();  // only to spread the kills
   std::vector<double> keytimes;
   {
     OpenFile f(study);
@@ -555,7 +568,8 @@ TEST(CompareCli, AKilledCompareLeavesTheOldStudyOrTheNewOneNeverAMixture) {
       ++unchanged;
     }
   }
-  std::printf("  [ kills ] %d kills over %.0f ms: %d left the old /comparison, %d the new one\n", attempts, 1e3 * whole, unchanged, replaced);
+  std::printf("  [ kills ] %d kills over %.0f ms: %d left the old /comparison, %d the new one\n", attempts, 1e3 * whole,
+              unchanged, replaced);
   std::filesystem::remove(study);  // 40 MB
   std::filesystem::remove(study + ".partial");
 }
@@ -564,19 +578,21 @@ TEST(CompareCli, ARealStudyThroughMcCompareAndCheck) {
   // A real `ppsim mc` study of the bungee model: compare's envelopes equal its /statistics, and a
   // baseline written from it passes.
   const std::string study = tempPath("mc.h5"), baseline = tempPath("b.toml");
-  CliResult r = runPpsim("mc " + kSrc + "/tests/configs/mc/bungee_events.toml --dispersions " + kSrc +
-                         "/tests/configs/mc/bungee.disp.toml --runs 24 --seed 9 --threads 1 --keep-trajectories 2 -q --out " + study);
+  CliResult r =
+      runPpsim("mc " + kSrc + "/tests/configs/mc/bungee_events.toml --dispersions " + kSrc +
+               "/tests/configs/mc/bungee.disp.toml --runs 24 --seed 9 --threads 1 --keep-trajectories 2 -q --out " + study);
   ASSERT_EQ(r.code, 0) << r.err;
   r = runPpsim("compare " + study + " " +
-                csv("t.csv", "D1,cord_taut,1.0\nD2,cord_taut,1.01\nD1,heavy_load,1.15\nD1,three_metres_down,0.78\n"));
+               csv("t.csv", "D1,cord_taut,1.0\nD2,cord_taut,1.01\nD1,heavy_load,1.15\nD1,three_metres_down,0.78\n"));
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   OpenFile f(study);
   const std::vector<std::string> q = h5::readStrings(f.id(), "comparison/quantity");
   // Three key times (D1 and D2 for cord_taut) and the model's two phases for D1.
-  EXPECT_EQ(q, (std::vector<std::string>{"cord_taut", "cord_taut", "three_metres_down", "heavy_load", "phase:taut_after_three_metres",
-                                         "phase:to_heavy_load"}));
-  const std::vector<double> tv = h5::readDoubles(f.id(), "comparison/test_value"), mean = h5::readDoubles(f.id(), "comparison/mean"),
-                            sd = h5::readDoubles(f.id(), "comparison/std"), qhi = h5::readDoubles(f.id(), "comparison/q_hi");
+  EXPECT_EQ(q, (std::vector<std::string>{"cord_taut", "cord_taut", "three_metres_down", "heavy_load",
+                                         "phase:taut_after_three_metres", "phase:to_heavy_load"}));
+  const std::vector<double> tv = h5::readDoubles(f.id(), "comparison/test_value"),
+                            mean = h5::readDoubles(f.id(), "comparison/mean"), sd = h5::readDoubles(f.id(), "comparison/std"),
+                            qhi = h5::readDoubles(f.id(), "comparison/q_hi");
   EXPECT_NEAR(tv[4], 1.0 - 0.78, 1e-15);
   EXPECT_NEAR(tv[5], 1.15 - 0.78, 1e-15);  // from the first of cord_taut and three_metres_down
   for (std::size_t i = 0; i < q.size(); ++i) {

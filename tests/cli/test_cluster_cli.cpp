@@ -62,8 +62,8 @@ Result shell(const std::string& cmd) {
 Result run(const std::string& args) { return shell(kPpsim + " " + args); }
 
 std::string study(const std::string& out, int runs, const std::string& extra = "") {
-  return "mc " + kFast + " --dispersions " + kDisp + " --runs " + std::to_string(runs) + " --seed 77 --keep-trajectories 5 --out " +
-         out + " " + extra;
+  return "mc " + kFast + " --dispersions " + kDisp + " --runs " + std::to_string(runs) +
+         " --seed 77 --keep-trajectories 5 --out " + out + " " + extra;
 }
 
 }  // namespace
@@ -91,8 +91,10 @@ TEST(MergeCli, ShardsFromTheCommandLineMergeToTheSingleStudy) {
 TEST(MergeCli, RefusalsExitTwoNamingTheFilesAndTheField) {
   const std::string a = tmp("a.h5"), b = tmp("b.h5"), c = tmp("c.h5"), out = tmp("out.h5");
   ASSERT_EQ(run(study(a, 10, "-q --shard 1/2")).code, 0);
-  ASSERT_EQ(run("mc " + kFast + " --dispersions " + kDisp + " --runs 10 --seed 78 --keep-trajectories 5 -q --shard 2/2 --out " + b).code,
-            0);
+  ASSERT_EQ(
+      run("mc " + kFast + " --dispersions " + kDisp + " --runs 10 --seed 78 --keep-trajectories 5 -q --shard 2/2 --out " + b)
+          .code,
+      0);
   Result r = run("merge " + a + " " + b + " -o " + out);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("cannot merge " + a + " and " + b + ": they are not shards of one study, their seed differs (77 in " + a +
@@ -105,7 +107,8 @@ TEST(MergeCli, RefusalsExitTwoNamingTheFilesAndTheField) {
   // A missing shard: refused, or merged incomplete with a warning; --resume completes it.
   r = run("merge " + a + " -o " + out);
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("the shards lack 5 of the 10 runs (no file of shard 2 of 2): runs 1, 3, 5, 7, 9"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the shards lack 5 of the 10 runs (no file of shard 2 of 2): runs 1, 3, 5, 7, 9"), std::string::npos)
+      << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   r = run("merge " + a + " -o " + out + " --allow-incomplete");
   EXPECT_EQ(r.code, 0) << r.err;
@@ -193,8 +196,9 @@ TEST(MpiCli, TwoRanksWriteTheFileOfOneProcess) {
   struct Case {
     std::string name, args;
   };
-  const std::string sling = kSrc + "/configs/examples/sling_swing.toml --dispersions " + kSrc +
-                            "/configs/examples/sling_swing.disp.toml --runs 4 --seed 3 --keep-trajectories 2 --trajectory-rate 20";
+  const std::string sling =
+      kSrc + "/configs/examples/sling_swing.toml --dispersions " + kSrc +
+      "/configs/examples/sling_swing.disp.toml --runs 4 --seed 3 --keep-trajectories 2 --trajectory-rate 20";
   for (const Case& c : {Case{"fast1", study("%", 200, "--threads 1")}, Case{"fast2", study("%", 200, "--threads 2")},
                         Case{"sling", "mc " + sling + " --out % --threads 1"}}) {
     const std::string one = tmp(c.name + "_one.h5"), two = tmp(c.name + "_two.h5");

@@ -97,7 +97,8 @@ long waitForFlushedRuns(pid_t pid, const std::string& err) {
 // Starts a study into `out`, waits for its first flushed batch and sends `sig`. A study that finished
 // before the signal arrived (a fast machine, or this process descheduled) is started again, up to five
 // times. Returns the wait status of the signalled process, and the runs it had reported on disk.
-std::pair<int, long> signalPartWay(const std::vector<std::string>& args, const std::string& out, const std::string& err, int sig) {
+std::pair<int, long> signalPartWay(const std::vector<std::string>& args, const std::string& out, const std::string& err,
+                                   int sig) {
   int status = 0;
   long flushed = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {

@@ -73,12 +73,15 @@ const std::vector<BadCase>& badCases() {
       // Phases.
       {"phase_unknown_event", "\"stpo\"", "phase[0].end", "the name of an [[event]] of the model (\"release\", \"stop\")",
        "\"stpo\" (did you mean 'stop'?)", "end = \"stop\""},
-      {"phase_bad_pick", "\"earliest\"", "phase[0].start_pick", "one of \"first\" | \"last\"", "\"earliest\"", "start_pick = \"last\""},
-      {"phase_duplicate_name", "\"fall\"", "phase[1].name", "a name no other [[phase]] has", "\"fall\", used twice", "name = \"rise\""},
-      {"phase_empty_end", "[]", "phase[0].end", "an event name, or an array of event names", "an empty array", "end = [\"stop\"]"},
+      {"phase_bad_pick", "\"earliest\"", "phase[0].start_pick", "one of \"first\" | \"last\"", "\"earliest\"",
+       "start_pick = \"last\""},
+      {"phase_duplicate_name", "\"fall\"", "phase[1].name", "a name no other [[phase]] has", "\"fall\", used twice",
+       "name = \"rise\""},
+      {"phase_empty_end", "[]", "phase[0].end", "an event name, or an array of event names", "an empty array",
+       "end = [\"stop\"]"},
       // Events.
-      {"event_cut_unknown_line", "\"risr\"", "event[0].cut[0]", "the name of a [[line]] (\"riser\")", "\"risr\" (did you mean 'riser'?)",
-       "cut = [\"riser\"]"},
+      {"event_cut_unknown_line", "\"risr\"", "event[0].cut[0]", "the name of a [[line]] (\"riser\")",
+       "\"risr\" (did you mean 'riser'?)", "cut = [\"riser\"]"},
       {"event_foreign_key", "\"riser\"", "event[0].line", "only the keys of trigger \"time\" (time)",
        "the key 'line', which it does not use", ""},
       {"event_after_itself", "\"release\"", "event[0].after", "the name of another [[event]]", "\"release\", the event itself",
@@ -115,34 +118,31 @@ const std::vector<BadCase>& badCases() {
       {"body_missing_virtual_body", "\"drogue\"", "body[1].virtual_body",
        "the name of a [[virtual_body]] (\"payload\", \"riser\")", "\"drogue\"", "virtual_body = \"riser\""},
       // The tree of virtual bodies.
-      {"cycle", "\"canopy_joint\"", "virtual_body[1].parent", "a tree",
-       "a cycle \"riser\" -> \"canopy_joint\" -> \"riser\"", "parent = \"payload\""},
+      {"cycle", "\"canopy_joint\"", "virtual_body[1].parent", "a tree", "a cycle \"riser\" -> \"canopy_joint\" -> \"riser\"",
+       "parent = \"payload\""},
       {"missing_parent", "\"paylod\"", "virtual_body[1].parent",
        "\"ground\" or the name of a [[virtual_body]] (\"ground\", \"payload\", \"riser\")",
        "\"paylod\" (did you mean 'payload'?)", "parent = \"payload\""},
-      {"unknown_vgc_type", "\"revolute\"", "virtual_body[0].type", "one of \"cable\" | \"euler\" | \"cartesian\"",
-       "\"revolute\"", "type = \"cartesian\""},
+      {"unknown_vgc_type", "\"revolute\"", "virtual_body[0].type", "one of \"cable\" | \"euler\" | \"cartesian\"", "\"revolute\"",
+       "type = \"cartesian\""},
       {"unknown_lock", "\"d\"", "virtual_body[1].lock[1]",
-       "one of the component names of an euler VGC (\"gamma\", \"phi\", \"theta\")", "the string \"d\"",
-       "lock = [\"gamma\"]"},
+       "one of the component names of an euler VGC (\"gamma\", \"phi\", \"theta\")", "the string \"d\"", "lock = [\"gamma\"]"},
       {"duplicate_virtual_body", "\"payload\"", "virtual_body[1].name", "a name no other virtual body has",
        "\"payload\", already virtual_body[0]", "name = \"riser\""},
       {"ground_as_name", "\"ground\"", "virtual_body[0].name", "a name other than \"ground\"", "\"ground\"",
        "name = \"payload\""},
       {"massless_virtual_body", "[[virtual_body]]", "virtual_body[1]", "a virtual body that carries mass",
-       "none on \"spare\" or beneath it",
-       "[[body]]\nname = \"spare\"\nvirtual_body = \"spare\"\nmass = 1.0\n\n[[virtual_body]]"},
+       "none on \"spare\" or beneath it", "[[body]]\nname = \"spare\"\nvirtual_body = \"spare\"\nmass = 1.0\n\n[[virtual_body]]"},
       {"cable_negative_d", "-5.0", "virtual_body[1].q[1]", "a cable length d > 0 [m]", "-5", "q = [0.0, 5.0, 0.0]"},
       {"qdot_without_q", "[0.0, 0.0, 0.0]", "virtual_body[1].qdot", "qdot only together with q", "qdot without q",
        "q = [0.0, 5.0, 0.0]\nqdot = [0.0, 0.0, 0.0]"},
       // Simulation settings.
       {"zero_step", "0.0", "simulation.step", "a positive number [s]", "0", "step = 1e-3"},
-      {"step_longer_than_end", "2.0", "simulation.step", "a step no longer than simulation.end_time = 1 s", "2",
-       "step = 1e-3"},
+      {"step_longer_than_end", "2.0", "simulation.step", "a step no longer than simulation.end_time = 1 s", "2", "step = 1e-3"},
       {"output_shorter_than_step", "1e-4", "simulation.output_interval",
        "an interval of at least one step (simulation.step = 0.001 s)", "0.0001", "output_interval = 1e-3"},
-      {"missing_end_time", "[simulation]", "simulation.end_time", "a positive number [s]",
-       "no value (the key is missing)", "[simulation]\nend_time = 1.0"},
+      {"missing_end_time", "[simulation]", "simulation.end_time", "a positive number [s]", "no value (the key is missing)",
+       "[simulation]\nend_time = 1.0"},
       {"unknown_integrator", "\"rk45\"", "simulation.integrator", "one of \"rk4\"", "\"rk45\" (did you mean 'rk4'?)",
        "integrator = \"rk4\""},
       // Lines.
@@ -166,14 +166,15 @@ const std::vector<BadCase>& badCases() {
        "table = { elongation = [0.0, 0.1], force = [0.0, 100.0] }"},
       {"line_table_not_increasing", "0.15", "line[0].table.elongation[2]", "a value above the previous one (0.2)", "0.15",
        "table = { elongation = [0.0, 0.15, 0.2], force = [0.0, 100.0, 200.0] }"},
-      {"line_table_force_decreasing", "400.0", "line[0].table.force[2]", "a force no smaller than the previous one (500 N)", "400",
-       "table = { elongation = [0.0, 0.1, 0.2], force = [0.0, 400.0, 500.0] }"},
+      {"line_table_force_decreasing", "400.0", "line[0].table.force[2]", "a force no smaller than the previous one (500 N)",
+       "400", "table = { elongation = [0.0, 0.1, 0.2], force = [0.0, 400.0, 500.0] }"},
       {"line_table_row_count", "[0.0, 1e3]", "line[0].table.force", "as many forces as elongation values (3)", "2",
        "table = { elongation = [0.0, 0.1, 0.2], force = [0.0, 1e3, 2e3] }"},
       {"line_table_strain_and_elongation", "[0.0, 0.05]", "line[0].table.strain", "either elongation or strain, not both", "both",
        "table = { strain = [0.0, 0.05], force = [0.0, 100.0] }"},
-      {"line_table_strain_zero_length", "[0.0, 0.05]", "line[0].table.strain", "elongation instead of strain on a line of length 0",
-       "strain with length = 0", "table = { elongation = [0.0, 0.05], force = [0.0, 100.0] }"},
+      {"line_table_strain_zero_length", "[0.0, 0.05]", "line[0].table.strain",
+       "elongation instead of strain on a line of length 0", "strain with length = 0",
+       "table = { elongation = [0.0, 0.05], force = [0.0, 100.0] }"},
       {"line_negative_breaking_strength", "-5.0", "line[0].breaking_strength", "a positive number [N]", "-5",
        "breaking_strength = 5000.0"},
       // Line breaking: the implicit event names are reserved.
@@ -187,17 +188,20 @@ const std::vector<BadCase>& badCases() {
        "alpha_deg = [0.0, 20.0, 90.0]"},
       {"body_aero_alpha_range", "190.0", "body[0].aero.alpha_deg[2]", "an angle of attack in [0, 180] deg", "190",
        "alpha_deg = [0.0, 20.0, 90.0]"},
-      {"body_aero_zero_axis", "[0.0, 0.0, 0.0]", "body[0].aero.axis", "a non-zero vector", "the zero vector", "axis = [1.0, 0.0, 0.0]"},
-      {"body_aero_negative_area", "-1.2", "body[0].aero.reference_area", "a positive number [m^2, S]", "-1.2", "reference_area = 1.2"},
-      {"body_aero_with_drag_area", "0.5", "body[0].drag_area", "either drag_area (with center_of_pressure) or an aero table, not both",
-       "drag_area together with body[0].aero", ""},
+      {"body_aero_zero_axis", "[0.0, 0.0, 0.0]", "body[0].aero.axis", "a non-zero vector", "the zero vector",
+       "axis = [1.0, 0.0, 0.0]"},
+      {"body_aero_negative_area", "-1.2", "body[0].aero.reference_area", "a positive number [m^2, S]", "-1.2",
+       "reference_area = 1.2"},
+      {"body_aero_with_drag_area", "0.5", "body[0].drag_area",
+       "either drag_area (with center_of_pressure) or an aero table, not both", "drag_area together with body[0].aero", ""},
       {"body_aero_no_axial", "[body.aero]", "body[0].aero.axial", "an array of numbers [1, one per alpha_deg row]",
        "no value (the key is missing)", "[body.aero]\naxial = [0.9, 0.95, 0.6]"},
       // Contact.
       {"contact_unknown_body", "\"canopy_4\"", "contact[0].bodies[1]",
        "the name of a [[body]] (\"canopy_1\", \"canopy_2\", \"canopy_3\")", "\"canopy_4\" (did you mean 'canopy_1'?)",
        "bodies = [\"canopy_1\", \"canopy_2\"]"},
-      {"contact_bodies_and_group", "[", "contact[0].group", "either bodies (one pair) or group (every pair), not both", "both", ""},
+      {"contact_bodies_and_group", "[", "contact[0].group", "either bodies (one pair) or group (every pair), not both", "both",
+       ""},
       {"contact_no_bodies", "[[contact]]", "contact[0].bodies", "bodies = [\"a\", \"b\"] (one pair) or group = [..] (every pair)",
        "no value (the key is missing)", "[[contact]]\nbodies = [\"canopy_1\", \"canopy_2\"]"},
       {"contact_three_bodies", "[", "contact[0].bodies", "an array of exactly 2 [[body]] names (use group for more)",
@@ -214,8 +218,8 @@ const std::vector<BadCase>& badCases() {
        "an array of 2 element(s)", "center = [0.0, 1.0, 0.0]"},
       {"contact_sphere_conflict", "[", "contact[1].radius",
        "the sphere contact[0] gave body \"canopy_1\" (radius 3 m, center [0, 0, 0])", "radius 2.5 m", "radius = [3.0, 2.5]"},
-      {"contact_duplicate_name", "\"cluster\"", "contact[1].name", "a name no other contact has", "\"cluster\", already contact[0]",
-       "name = \"second\""},
+      {"contact_duplicate_name", "\"cluster\"", "contact[1].name", "a name no other contact has",
+       "\"cluster\", already contact[0]", "name = \"second\""},
       // Initial state.
       {"no_initial_state", "[[virtual_body]]", "virtual_body[1]",
        "an initial state for virtual body \"riser\": q, or a position for a [[body]] riding on it", "neither",
@@ -226,12 +230,11 @@ const std::vector<BadCase>& badCases() {
        "position = [0.0, 9.0, 0.0]"},
       {"shared_body_conflict", "[0.0, 98.0, 0.0]", "body[1].position",
        "an initial state that virtual body \"payload\" (cartesian VGC) can take",
-       "its initial position/velocity conflict with the virtual-body tree: it is at (0, 99, 0)",
-       "position = [0.0, 99.0, 0.0]"},
-      {"cable_with_attitude", "[0.0, 0.0, 10.0]", "body[1].attitude_deg",
-       "no attitude_deg on a body riding a cable VGC", "attitude_deg on a body of cable virtual body \"riser\"", ""},
-      {"cartesian_with_rate", "[0.0, 10.0, 0.0]", "body[0].body_rate_deg",
-       "no body_rate_deg on a body riding a cartesian VGC", "body_rate_deg on a body of cartesian virtual body \"payload\"", ""},
+       "its initial position/velocity conflict with the virtual-body tree: it is at (0, 99, 0)", "position = [0.0, 99.0, 0.0]"},
+      {"cable_with_attitude", "[0.0, 0.0, 10.0]", "body[1].attitude_deg", "no attitude_deg on a body riding a cable VGC",
+       "attitude_deg on a body of cable virtual body \"riser\"", ""},
+      {"cartesian_with_rate", "[0.0, 10.0, 0.0]", "body[0].body_rate_deg", "no body_rate_deg on a body riding a cartesian VGC",
+       "body_rate_deg on a body of cartesian virtual body \"payload\"", ""},
       {"velocity_without_position", "[0.0, 1.0, 0.0]", "body[1].velocity", "velocity only together with position",
        "velocity without position", ""},
       {"singular_attitude", "[[virtual_body]]", "virtual_body[1].mount_deg",
@@ -251,10 +254,10 @@ const std::vector<BadCase>& badCases() {
        "[[parachute]]\ndrag_area = 50.0"},
       {"parachute_drag_area_and_coefficient", "0.8", "parachute[0].drag_coefficient",
        "either drag_area or drag_coefficient, not both", "both", ""},
-      {"parachute_table_not_increasing", "[10.0", "parachute[0].axial_coefficient[2]",
-       "an angle above the previous row's 20 deg", "10", "axial_coefficient = [[0.0, 0.8], [10.0, 0.7], [20.0, 0.6]]"},
-      {"parachute_table_angle_range", "[200.0", "parachute[0].axial_coefficient[1]", "an angle of attack in [0, 180] deg",
-       "200", "axial_coefficient = [[0.0, 0.8], [180.0, 0.1]]"},
+      {"parachute_table_not_increasing", "[10.0", "parachute[0].axial_coefficient[2]", "an angle above the previous row's 20 deg",
+       "10", "axial_coefficient = [[0.0, 0.8], [10.0, 0.7], [20.0, 0.6]]"},
+      {"parachute_table_angle_range", "[200.0", "parachute[0].axial_coefficient[1]", "an angle of attack in [0, 180] deg", "200",
+       "axial_coefficient = [[0.0, 0.8], [180.0, 0.1]]"},
       {"parachute_table_row_shape", "[0.0, 0.8, 1.0]", "parachute[0].axial_coefficient[0]", "a row [alpha_deg, value]",
        "an array of 3 element(s)", "axial_coefficient = [[0.0, 0.8]]"},
       {"parachute_normal_without_axial", "[[0.0", "parachute[0].normal_coefficient",
@@ -275,8 +278,8 @@ const std::vector<BadCase>& badCases() {
        "initial_phase = \"inflated\""},
       {"parachute_inflated_with_fill", "1.0", "parachute[0].fill_time", "fill_time only with initial_phase = \"packed\"",
        "fill_time with initial_phase = \"inflated\"", ""},
-      {"parachute_start_area_above_full", "60.0", "parachute[0].start_drag_area",
-       "a drag area below the full canopy's 50 m^2", "60", "start_drag_area = 5.0"},
+      {"parachute_start_area_above_full", "60.0", "parachute[0].start_drag_area", "a drag area below the full canopy's 50 m^2",
+       "60", "start_drag_area = 5.0"},
       {"parachute_negative_added_mass", "-0.5", "parachute[0].added_mass_axial", "a number >= 0 [1, times rho V]", "-0.5",
        "added_mass_axial = 0.5"},
       {"parachute_unknown_key", "fill_tme", "parachute[0].fill_tme", "one of the keys name, body, axis",
@@ -293,32 +296,35 @@ const std::vector<BadCase>& badCases() {
       {"deployment_unknown_bag", "\"bga\"", "deployment[0].bag", "the name of a [[body]] (\"lander\", \"bag\")",
        "\"bga\" (did you mean 'bag'?)", "bag = \"bag\""},
       {"deployment_bag_not_on_cable", "\"lander\"", "deployment[0].bag",
-       "a body riding a cable virtual body (its d is the pay-out coordinate)", "\"lander\", on the cartesian virtual body \"lander\"",
-       "bag = \"bag\""},
+       "a body riding a cable virtual body (its d is the pay-out coordinate)",
+       "\"lander\", on the cartesian virtual body \"lander\"", "bag = \"bag\""},
       {"deployment_bag_d_locked", "\"weight\"", "deployment[0].bag", "a body riding a cable virtual body whose d is free",
        "\"weight\", on \"tether\" whose d is locked", "bag = \"bag\""},
-      {"deployment_shared_bag", "\"bag\"", "deployment[1].bag", "a bag no other deployment has", "\"bag\", already the bag of deployment[0]",
-       "bag = \"drogue_bag\""},
+      {"deployment_shared_bag", "\"bag\"", "deployment[1].bag", "a bag no other deployment has",
+       "\"bag\", already the bag of deployment[0]", "bag = \"drogue_bag\""},
       {"deployment_duplicate_name", "\"main_bag\"", "deployment[1].name", "a name no other deployment has",
        "\"main_bag\", already deployment[0]", "name = \"drogue_out\""},
       {"deployment_parent_not_above", "\"bag\"", "deployment[0].parent",
-       "\"ground\" or a [[body]] on a virtual body above the bag's cable (\"ground\", \"lander\")", "\"bag\", which is not above \"riser\"",
-       "parent = \"lander\""},
+       "\"ground\" or a [[body]] on a virtual body above the bag's cable (\"ground\", \"lander\")",
+       "\"bag\", which is not above \"riser\"", "parent = \"lander\""},
       {"deployment_unknown_parent", "\"lnader\"", "deployment[0].parent", "\"ground\" or a [[body]] on a virtual body above",
        "\"lnader\" (did you mean 'lander'?)", "parent = \"ground\""},
       {"deployment_pays_out_more_than_bag", "4.0", "deployment[0].mass_per_length",
-       "a mass per length whose m̄ (line_length + canopy_length) stays below the bag's mass of 60 kg", "4 kg/m, which pays out 80 kg",
-       "mass_per_length = 0.5"},
+       "a mass per length whose m̄ (line_length + canopy_length) stays below the bag's mass of 60 kg",
+       "4 kg/m, which pays out 80 kg", "mass_per_length = 0.5"},
       {"deployment_zero_mass_per_length", "0.0", "deployment[0].mass_per_length", "a positive number [kg/m]", "0",
        "mass_per_length = 0.5"},
       {"deployment_line_length_mismatch", "19.0", "deployment[0].line_length",
-       "a pay-out that ends where line[0] (\"riser\") along the same cable stretches: start_length + line_length + canopy_length = "
+       "a pay-out that ends where line[0] (\"riser\") along the same cable stretches: start_length + line_length + canopy_length "
+       "= "
        "its length 20.5 m",
        "19.5 m", "line_length = 20.0"},
       {"deployment_inflate_unknown", "\"mian\"", "deployment[0].inflate",
-       "the name of the [[parachute]] whose canopy is the bag \"bag\" (\"main\")", "\"mian\" (did you mean 'main'?)", "inflate = \"main\""},
-      {"deployment_inflate_other_canopy", "\"drogue\"", "deployment[0].inflate", "the name of the [[parachute]] whose canopy is the bag \"bag\"",
-       "\"drogue\", the canopy of \"drogue_bag\"", "inflate = \"main\""},
+       "the name of the [[parachute]] whose canopy is the bag \"bag\" (\"main\")", "\"mian\" (did you mean 'main'?)",
+       "inflate = \"main\""},
+      {"deployment_inflate_other_canopy", "\"drogue\"", "deployment[0].inflate",
+       "the name of the [[parachute]] whose canopy is the bag \"bag\"", "\"drogue\", the canopy of \"drogue_bag\"",
+       "inflate = \"main\""},
       {"deployment_inflate_scheduled", "\"main\"", "deployment[0].inflate",
        "a parachute that starts packed and has no inflation_start (the deployment starts its inflation)",
        "\"main\", with inflation_start = 1 s", ""},
@@ -474,8 +480,8 @@ TEST(Config, UnitsRoundTrip) {
   EXPECT_TRUE(matricesNear(pk.p, Vector3d(1.0, 2.0, 3.0), kInitialTol));
   EXPECT_TRUE(matricesNear(pk.v, Vector3d(4.0, 5.0, 6.0), kInitialTol));
   // The cable's frame: R_arm = R_tilt · mount · Rz(theta) Rx(gamma) (KANE.md, Table 2).
-  const Matrix3d RJ = (Eigen::AngleAxisd(-30.0 * kDeg, Vector3d::UnitZ()) * Eigen::AngleAxisd(15.0 * kDeg, Vector3d::UnitX()))
-                          .toRotationMatrix();
+  const Matrix3d RJ =
+      (Eigen::AngleAxisd(-30.0 * kDeg, Vector3d::UnitZ()) * Eigen::AngleAxisd(15.0 * kDeg, Vector3d::UnitX())).toRotationMatrix();
   EXPECT_TRUE(matricesNear(d.kin.R[arm], Matrix3d(R * mount * RJ), kInitialTol));
   // Inertia as three rows; a line point measured from the body's CoM.
   Matrix3d J;
@@ -590,7 +596,7 @@ TEST(ConfigDocs, ListEveryKey) {
   const std::string docs = readFile(kSourceDir + "/docs/config.md");
   ASSERT_FALSE(docs.empty());
   EXPECT_GE(configKeys().size(), 40u);  // sanity: the list is the loader's, not empty
-  std::set<std::string> documented;  // the `key`s in the first cell of a table row
+  std::set<std::string> documented;     // the `key`s in the first cell of a table row
   for (const auto& l : splitLines(docs)) {
     if (l.rfind("| `", 0) != 0) continue;
     const std::string cell = l.substr(0, l.find(" |", 2));
@@ -605,14 +611,16 @@ TEST(Config, MessagesOnlySuggestCloseNames) {
   const std::size_t at = text.find("length = 5.0");
   text.replace(at, 12, "zzz = 5.0");
   const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
-  EXPECT_THAT([&] { (void)loadModelString(text, "m"); },
-              ThrowsMessage<ConfigError>(AllOf(HasSubstr("m:" + std::to_string(line) + ":1: line[0].zzz: expected one of the keys"),
-                                               ::testing::Not(HasSubstr("did you mean")))));
+  EXPECT_THAT(
+      [&] { (void)loadModelString(text, "m"); },
+      ThrowsMessage<ConfigError>(AllOf(HasSubstr("m:" + std::to_string(line) + ":1: line[0].zzz: expected one of the keys"),
+                                       ::testing::Not(HasSubstr("did you mean")))));
 }
 
 TEST(Config, MissingFileIsAConfigError) {
   const std::string path = kBadDir + "does_not_exist.toml";
-  EXPECT_THAT([&] { (void)loadModelFile(path); }, ThrowsMessage<ConfigError>(HasSubstr(path + ": expected a readable TOML file")));
+  EXPECT_THAT([&] { (void)loadModelFile(path); },
+              ThrowsMessage<ConfigError>(HasSubstr(path + ": expected a readable TOML file")));
 }
 
 }  // namespace

@@ -15,10 +15,12 @@ namespace {
 // A point mass with drag area CdS in a constant atmosphere of density rho, dropped from rest.
 std::string dropConfig(double rho, double cds, const std::string& wind) {
   return "[simulation]\nend_time = 20.0\nstep = 1e-3\noutput_interval = 0.5\n"
-         "[environment]\natmosphere = \"constant\"\ndensity = " + std::to_string(rho) + "\n" + wind +
+         "[environment]\natmosphere = \"constant\"\ndensity = " +
+         std::to_string(rho) + "\n" + wind +
          "[[virtual_body]]\nname = \"p\"\ntype = \"cartesian\"\n"
          "[[body]]\nname = \"ball\"\nvirtual_body = \"p\"\nmass = 80.0\nposition = [0.0, 3000.0, 0.0]\n"
-         "drag_area = " + std::to_string(cds) + "\n";
+         "drag_area = " +
+         std::to_string(cds) + "\n";
 }
 
 }  // namespace
@@ -114,14 +116,17 @@ TEST(EnvironmentConfig, BadEnvironmentKeysAreLocated) {
   struct Bad {
     std::string env, needle;
   };
-  for (const Bad& b : {Bad{"density = 1.0\n", "m:4:11: environment.density: expected density only with atmosphere = \"constant\""},
-                       Bad{"atmosphere = \"venus\"\n", "m:4:14: environment.atmosphere: expected one of \"us1976\" | \"mars\" | \"constant\""},
-                       Bad{"gravity_model = \"inverse_square\"\ngravity = [0.0, -9.0, 0.0]\n", "environment.gravity: expected no uniform gravity"},
-                       Bad{"planet_radius = 6e6\n", "environment.planet_radius: expected planet_radius only with gravity_model"},
-                       Bad{"ground_altitude = 90000.0\n", "environment.ground_altitude: expected an altitude inside the atmosphere model"},
-                       Bad{"[environment.wind]\nprofile = [[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]]\n", "environment.wind.profile[1]: expected a height above"},
-                       Bad{"[environment.wind]\nconstant = [1.0, 2.0]\n", "environment.wind.constant: expected an array of 3 numbers"},
-                       Bad{"[environment.wind]\ngusts = 1\n", "environment.wind.gusts: expected one of the keys"}}) {
+  for (const Bad& b :
+       {Bad{"density = 1.0\n", "m:4:11: environment.density: expected density only with atmosphere = \"constant\""},
+        Bad{"atmosphere = \"venus\"\n", "m:4:14: environment.atmosphere: expected one of \"us1976\" | \"mars\" | \"constant\""},
+        Bad{"gravity_model = \"inverse_square\"\ngravity = [0.0, -9.0, 0.0]\n",
+            "environment.gravity: expected no uniform gravity"},
+        Bad{"planet_radius = 6e6\n", "environment.planet_radius: expected planet_radius only with gravity_model"},
+        Bad{"ground_altitude = 90000.0\n", "environment.ground_altitude: expected an altitude inside the atmosphere model"},
+        Bad{"[environment.wind]\nprofile = [[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]]\n",
+            "environment.wind.profile[1]: expected a height above"},
+        Bad{"[environment.wind]\nconstant = [1.0, 2.0]\n", "environment.wind.constant: expected an array of 3 numbers"},
+        Bad{"[environment.wind]\ngusts = 1\n", "environment.wind.gusts: expected one of the keys"}}) {
     try {
       (void)loadModelString(base + b.env + body, "m");
       ADD_FAILURE() << "no error for: " << b.env;

@@ -92,9 +92,10 @@ TEST(ApparentMassKirchhoff, TumblingBodyKeepsEnergyImpulseAndAngularImpulse) {
     dv = std::max(dv, (findPointKinematics(d, 1, Vector3d::Zero()).v - v0).norm() / v0.norm());
     min_cos = std::min(min_cos, std::abs(std::cos(s.state().q[5])));
   });
-  std::printf("[measured] tumbling body 20 s: |dE|/E = %.3e, |dP|/|P| = %.3e, |dH|/|H| = %.3e; "
-              "velocity changed by %.3f of |v0|; min |cos theta| %.3f\n",
-              errE, errP, errH, dv, min_cos);
+  std::printf(
+      "[measured] tumbling body 20 s: |dE|/E = %.3e, |dP|/|P| = %.3e, |dH|/|H| = %.3e; "
+      "velocity changed by %.3f of |v0|; min |cos theta| %.3f\n",
+      errE, errP, errH, dv, min_cos);
   EXPECT_LT(errE, 1e-9);
   EXPECT_LT(errP, 1e-9);
   EXPECT_LT(errH, 1e-9);
@@ -125,9 +126,10 @@ turbulence = { wind_speed_20ft = 10.0, airspeed = 20.0, reference_height = 300.0
     evaluate(m, dr, s.state(), Solver::Reference);
     worst_solver = std::max(worst_solver, (dr.dyn.qdd - d.dyn.qdd).cwiseAbs().maxCoeff() / d.dyn.qdd.cwiseAbs().maxCoeff());
   });
-  std::printf("[measured] tumbling body in wind 3 s: max |E - W_nc - E0| = %.3e J (E0 %.4f J, max |W_nc| %.4f J); "
-              "reference vs articulated %.3e\n",
-              worst, E0, W, worst_solver);
+  std::printf(
+      "[measured] tumbling body in wind 3 s: max |E - W_nc - E0| = %.3e J (E0 %.4f J, max |W_nc| %.4f J); "
+      "reference vs articulated %.3e\n",
+      worst, E0, W, worst_solver);
   EXPECT_LT(worst, 1e-9 * E0);
   EXPECT_GT(W, 1.0);  // the air did work
   EXPECT_LT(worst_solver, kRoundoff);
@@ -256,9 +258,10 @@ TEST(ApparentMassPendulum, SmallOscillationPeriodInAVerticalWind) {
   }
   ASSERT_GE(up.size(), 10u);
   const double measured = (up.back() - up.front()) / static_cast<double>(up.size() - 1);
-  std::printf("[measured] canopy pendulum in a vertical wind: period %.9f s, closed form %.9f s, relative error %.3e; "
-              "amplitude first %.6e, last %.6e\n",
-              measured, T, measured / T - 1.0, peak_first, peak_last);
+  std::printf(
+      "[measured] canopy pendulum in a vertical wind: period %.9f s, closed form %.9f s, relative error %.3e; "
+      "amplitude first %.6e, last %.6e\n",
+      measured, T, measured / T - 1.0, peak_first, peak_last);
   EXPECT_NEAR(measured / T, 1.0, 1e-9);
   EXPECT_NEAR(peak_last / peak_first, 1.0, 1e-4);
   // the apparent mass matters: without it (m g ℓ alone) the pendulum would not even be stable

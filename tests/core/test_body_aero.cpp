@@ -33,7 +33,7 @@ constexpr double kDeg = kPi / 180.0;
 struct AeroSpec {
   double S = 0.8, L = 1.5;
   Vector3d axis_b = Vector3d(1.0, 0.2, -0.1).normalized();  // the nose, body axes
-  Vector3d point_b = Vector3d(-0.3, 0.1, 0.05);              // reference point, from the CoM
+  Vector3d point_b = Vector3d(-0.3, 0.1, 0.05);             // reference point, from the CoM
   std::vector<double> alpha_deg{0.0, 10.0, 30.0, 90.0, 150.0, 180.0};
   std::vector<double> ca{0.9, 0.95, 1.1, 0.4, -0.6, -0.8};
   std::vector<double> cn{0.0, 0.3, 0.9, 1.4, 0.8, 0.0};
@@ -318,7 +318,7 @@ TEST(BodyAero, FreeFlightAgreesWithANewtonEulerIntegration) {
   std::printf("[ body aero ] free flight 2 s (turned %.1f deg): |dp| = %.2e m, |dv| = %.2e m/s, |dR| = %.2e, |dw| = %.2e rad/s\n",
               turned / kDeg, dp, dv, dR, dw);
   EXPECT_GT(turned, 10.0 * kDeg);  // the aerodynamics did turn it
-  EXPECT_LT(dp, 1e-9);  // two RK4 integrations at 1 ms of different coordinates: O(h⁴) apart
+  EXPECT_LT(dp, 1e-9);             // two RK4 integrations at 1 ms of different coordinates: O(h⁴) apart
   EXPECT_LT(dv, 1e-10);
   EXPECT_LT(dR, 1e-10);
   EXPECT_LT(dw, 1e-10);
@@ -422,8 +422,9 @@ TEST(BodyAero, PivotInAStreamOscillatesAtTheClosedFormFrequencyAndDamping) {
   const Oscillation o = measure(pv, 0.3, 1e-4, 6.0);
   ASSERT_GE(o.crossings, 8);
   const double delta_sim = o.sigma * 2.0 * kPi / o.omega_d;
-  std::printf("[ body aero ] pivot, C_m(α): omega_d %.9f vs %.9f rad/s (rel %.1e), zeta %.6f, log decrement %.9f vs %.9f (rel %.1e)\n",
-              o.omega_d, wd, std::abs(o.omega_d / wd - 1.0), zeta, delta_sim, delta, std::abs(delta_sim / delta - 1.0));
+  std::printf(
+      "[ body aero ] pivot, C_m(α): omega_d %.9f vs %.9f rad/s (rel %.1e), zeta %.6f, log decrement %.9f vs %.9f (rel %.1e)\n",
+      o.omega_d, wd, std::abs(o.omega_d / wd - 1.0), zeta, delta_sim, delta, std::abs(delta_sim / delta - 1.0));
   EXPECT_NEAR(o.omega_d / wd, 1.0, 1e-9);
   EXPECT_NEAR(delta_sim / delta, 1.0, 1e-9);
 }
@@ -452,9 +453,10 @@ TEST(BodyAero, WeathercockOnAPivotMatchesTheLinearizedClosedFormToTheSmallAngleE
   ASSERT_GE(big.crossings, 6);
   const double ew_big = std::abs(big.omega_d / wd - 1.0), es_big = std::abs(big.sigma / sigma - 1.0);
   const double ew_small = std::abs(small.omega_d / wd - 1.0), es_small = std::abs(small.sigma / sigma - 1.0);
-  std::printf("[ body aero ] weathercock: omega_d %.7f vs %.7f rad/s, sigma %.7f vs %.7f 1/s; rel. errors at theta0 = 0.02: "
-              "%.1e, %.1e; at 0.01: %.1e, %.1e\n",
-              big.omega_d, wd, big.sigma, sigma, ew_big, es_big, ew_small, es_small);
+  std::printf(
+      "[ body aero ] weathercock: omega_d %.7f vs %.7f rad/s, sigma %.7f vs %.7f 1/s; rel. errors at theta0 = 0.02: "
+      "%.1e, %.1e; at 0.01: %.1e, %.1e\n",
+      big.omega_d, wd, big.sigma, sigma, ew_big, es_big, ew_small, es_small);
   const double theta0_sq = 0.02 * 0.02;
   EXPECT_LT(ew_big, theta0_sq);
   EXPECT_LT(es_big, theta0_sq);
@@ -543,7 +545,7 @@ clp = -0.4
   EXPECT_TRUE(lm.model.drags.empty());
   const BodyAero& a = lm.model.body_aero[0];
   const AeroSpec spec;
-  EXPECT_LT((a.axis - spec.axis_b).norm(), 1e-15);  // normalized
+  EXPECT_LT((a.axis - spec.axis_b).norm(), 1e-15);                                  // normalized
   EXPECT_LT((a.point - (Vector3d(0.2, -0.05, 0.1) + spec.point_b)).norm(), 1e-15);  // from the CoM
   EXPECT_EQ(a.reference_area, 0.8);
   EXPECT_EQ(a.reference_length, 1.5);

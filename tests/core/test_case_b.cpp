@@ -86,9 +86,10 @@ TEST(CaseB, SlackRiserFirstSnatchPeakMatchesTheClosedForm) {
     if (taut && f == 0.0) break;
     peak = std::max(peak, f);
   }
-  std::printf("slack closes at %.6f s at v = %.5f m/s; m_eff = %.3f kg, T_s = %.3f N, v sqrt(k m_eff) = %.3f N; "
-              "peak %.3f N, closed form %.3f N (%.2f %%)\n",
-              sim.keyTimes()[0].time, v, m_eff, t_s, v * std::sqrt(k * m_eff), peak, closed, 100.0 * (peak / closed - 1.0));
+  std::printf(
+      "slack closes at %.6f s at v = %.5f m/s; m_eff = %.3f kg, T_s = %.3f N, v sqrt(k m_eff) = %.3f N; "
+      "peak %.3f N, closed form %.3f N (%.2f %%)\n",
+      sim.keyTimes()[0].time, v, m_eff, t_s, v * std::sqrt(k * m_eff), peak, closed, 100.0 * (peak / closed - 1.0));
   EXPECT_GT(v, 0.01);
   EXPECT_GT(v * std::sqrt(k * m_eff), 5.0 * t_s);  // a snatch, not a slow take-up
   // The static part grows with the drag during the pulse (about 0.1 s): 1 % covers it.
@@ -121,9 +122,10 @@ TEST(CaseB, SlackRiserForceSettlesOnTheQuasiStaticTension) {
     }
   }
   ASSERT_GE(peaks.size(), 3u);
-  std::printf("tension peaks %.3f, %.3f, %.3f N ...; last second: max |T - m_eff da_free| = %.4f N at T up to %.3f N; "
-              "max |E - W_nc - E0| = %.3g J of |W_nc| up to %.4g J\n",
-              peaks[0], peaks[1], peaks[2], late_dev, late_t, worst_energy, w_max);
+  std::printf(
+      "tension peaks %.3f, %.3f, %.3f N ...; last second: max |T - m_eff da_free| = %.4f N at T up to %.3f N; "
+      "max |E - W_nc - E0| = %.3g J of |W_nc| up to %.4g J\n",
+      peaks[0], peaks[1], peaks[2], late_dev, late_t, worst_energy, w_max);
   EXPECT_GT(peaks[0], peaks[1]);
   EXPECT_GT(peaks[1], peaks[2]);
   EXPECT_LT(late_dev, 0.01 * peaks[0]);  // the oscillation has died out
@@ -221,11 +223,12 @@ TEST(CaseB, OpeningPaysOutThenInflatesAlongTheKnackeCurve) {
     ++samples;
   }
   ASSERT_FALSE(std::isnan(t_s));
-  std::printf("line stretch at %.6f s; %ld samples after it: max |A - A_Knacke| = %.3g m^2, max relative force error %.3g; "
-              "peak parachute force %.1f N at %.3f s (%.3f s after line stretch); mass bookkeeping %.3g kg\n",
-              t_s, samples, worst_area, worst_force, peak_force, t_peak, t_peak - t_s, worst_mass);
+  std::printf(
+      "line stretch at %.6f s; %ld samples after it: max |A - A_Knacke| = %.3g m^2, max relative force error %.3g; "
+      "peak parachute force %.1f N at %.3f s (%.3f s after line stretch); mass bookkeeping %.3g kg\n",
+      t_s, samples, worst_area, worst_force, peak_force, t_peak, t_peak - t_s, worst_mass);
   EXPECT_GT(t_s, 0.3);
-  EXPECT_LT(t_s, 2.0);   // the canopy has time to open within the 3 s
+  EXPECT_LT(t_s, 2.0);  // the canopy has time to open within the 3 s
   EXPECT_LT(worst_area, 1e-10 * full);
   EXPECT_LT(worst_force, 1e-10);
   EXPECT_LT(worst_mass, 1e-9);

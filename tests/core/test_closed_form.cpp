@@ -67,8 +67,10 @@ double hermiteRoot(double y0, double yd0, double y1, double yd1, double h) {
   double lo = 0.0, hi = 1.0;
   for (int it = 0; it < 60; ++it) {
     const double mid = 0.5 * (lo + hi);
-    if ((p(mid) > 0.0) == (p(lo) > 0.0)) lo = mid;
-    else hi = mid;
+    if ((p(mid) > 0.0) == (p(lo) > 0.0))
+      lo = mid;
+    else
+      hi = mid;
   }
   double s = 0.5 * (lo + hi);
   for (int it = 0; it < 3; ++it) s -= p(s) / dp(s);
@@ -105,8 +107,7 @@ TEST(ClosedFormFreeFall, CartesianRootFollowsTheParabolaToRoundoff) {
     err_v = std::max(err_v, (pk.v - ve).norm());
     scale = std::max(scale, std::max(pe.norm(), ve.norm()));
   });
-  std::printf("[measured] cartesian free fall: max |dp| = %.3e m, max |dv| = %.3e m/s (scale %.1f)\n", err_p, err_v,
-              scale);
+  std::printf("[measured] cartesian free fall: max |dp| = %.3e m, max |dv| = %.3e m/s (scale %.1f)\n", err_p, err_v, scale);
   EXPECT_LT(err_p, kFreeFallRoundoff * scale);
   EXPECT_LT(err_v, kFreeFallRoundoff * scale);
   EXPECT_NEAR(sim.state().t, 2.0, 1e-15);  // the run really covered the interval
@@ -123,9 +124,9 @@ TEST(ClosedFormFreeFall, SixDofBodyWithComOffsetAndSpinFollowsTheParabola) {
   addBody(m, "payload", 1, 20.0, Vector3d(0.3, -0.1, 0.2), J);
   m.finalize();
   const Vector3d p0(0.0, 500.0, 0.0), v0(60.0, 5.0, 2.0);
-  const double spin = 6.0;                        // [rad/s], about the axis of least inertia (stable)
-  const Vector3d w_body = spin * Q.col(0);        // body axes
-  const Matrix3d R0 = rotX(0.4) * rotZ(-0.05);    // initial attitude, body → global
+  const double spin = 6.0;                      // [rad/s], about the axis of least inertia (stable)
+  const Vector3d w_body = spin * Q.col(0);      // body axes
+  const Matrix3d R0 = rotX(0.4) * rotZ(-0.05);  // initial attitude, body → global
   InitialConditions ic = makeEmptyInitialConditions(m);
   auto& bi = ic.bodies[0];
   bi.given = true;
@@ -161,7 +162,7 @@ TEST(ClosedFormFreeFall, SixDofBodyWithComOffsetAndSpinFollowsTheParabola) {
   EXPECT_LT(err_v, kFreeFall6DofTol * scale);
   EXPECT_LT(err_w, kFreeFall6DofTol * spin);
   EXPECT_LT(err_R, kFreeFall6DofTol);
-  EXPECT_LT(max_pitch, 1.0);  // well clear of the euler singularity at |ϑ| = π/2
+  EXPECT_LT(max_pitch, 1.0);          // well clear of the euler singularity at |ϑ| = π/2
   EXPECT_GT(spin * 2.0, 2.0 * M_PI);  // the body made more than a full turn
 }
 
@@ -205,8 +206,7 @@ PeriodResult measurePeriod(double L, double theta0, double h, double t_end, Solv
     const State& s = sim.state();
     const double th = s.q[2], thd = s.qd[2];
     r.max_gamma = std::max(r.max_gamma, std::abs(s.q[0]));
-    if ((th > 0.0) != (th_prev > 0.0))
-      crossings.push_back(t_prev + h * hermiteRoot(th_prev, thd_prev, th, thd, h));
+    if ((th > 0.0) != (th_prev > 0.0)) crossings.push_back(t_prev + h * hermiteRoot(th_prev, thd_prev, th, thd, h));
     th_prev = th;
     thd_prev = thd;
     t_prev = s.t;
@@ -235,9 +235,9 @@ TEST_P(ClosedFormPendulum, PeriodMatchesTheEllipticIntegral) {
   const PeriodResult r = measurePeriod(L, c.theta0, 1e-3, 5.2 * T_exact, c.solver);
   const double rel = std::abs(r.period - T_exact) / T_exact;
   const double rel_quarter = std::abs(4.0 * r.first_crossing - T_exact) / T_exact;
-  std::printf("[measured] pendulum theta0 = %.2f rad (%s): T = %.12f s, exact %.12f s, rel err %.3e; 4 t_1 rel err %.3e; %d crossings\n",
-              c.theta0, c.solver == Solver::Articulated ? "articulated" : "reference", r.period, T_exact, rel,
-              rel_quarter, r.crossings);
+  std::printf(
+      "[measured] pendulum theta0 = %.2f rad (%s): T = %.12f s, exact %.12f s, rel err %.3e; 4 t_1 rel err %.3e; %d crossings\n",
+      c.theta0, c.solver == Solver::Articulated ? "articulated" : "reference", r.period, T_exact, rel, rel_quarter, r.crossings);
   ASSERT_GE(r.crossings, 9);  // ~5 periods: 10 zero crossings
   EXPECT_LT(rel, kPeriodTol);
   EXPECT_LT(rel_quarter, kPeriodTol);  // released at rest, the first crossing is at T/4
@@ -284,7 +284,7 @@ struct Oscillator {
 }  // namespace
 
 TEST(ClosedFormElasticLine, TwoSidedLineOnCartesianRootOscillatesAndDecaysAnalytically) {
-  const Oscillator osc{10.0, 1e4, 63.2};  // ζ ≈ 0.1
+  const Oscillator osc{10.0, 1e4, 63.2};                // ζ ≈ 0.1
   const double l0 = 2.0, le = l0 + osc.m * kG / osc.k;  // equilibrium length
   Model m;
   addVirtualBody(m, "pos", -1, VgcType::Cartesian);
@@ -310,7 +310,7 @@ TEST(ClosedFormElasticLine, TwoSidedLineOnCartesianRootOscillatesAndDecaysAnalyt
   std::printf("[measured] two-sided line: max |x - x_exact| = %.3e m (amplitude %.3e m, rel %.3e); lateral %.1e\n", err, amp,
               err / amp, err_lat);
   EXPECT_LT(err, kOscillatorTol * amp);
-  EXPECT_LT(err_lat, kPlanarTol);  // the line is exactly vertical: no lateral force
+  EXPECT_LT(err_lat, kPlanarTol);         // the line is exactly vertical: no lateral force
   EXPECT_LT(std::abs(x_end), 0.2 * amp);  // the run covered enough decay to test ζ
 }
 
@@ -339,8 +339,8 @@ TEST(ClosedFormElasticLine, TautLineAlongCableVgcOscillatesAndDecaysAnalytically
     x_end = osc.x(t, x0, v0);
   });
   const double amp = std::hypot(x0, v0 / std::sqrt(osc.k / osc.m));
-  std::printf("[measured] cable-VGC line: max |x - x_exact| = %.3e m (amplitude %.3e m, rel %.3e); min tension %.2f N\n",
-              err, amp, err / amp, min_tension);
+  std::printf("[measured] cable-VGC line: max |x - x_exact| = %.3e m (amplitude %.3e m, rel %.3e); min tension %.2f N\n", err,
+              amp, err / amp, min_tension);
   EXPECT_LT(err, kOscillatorTol * amp);
   EXPECT_GT(min_tension, 0.0);  // never slack and never clamped: the linear solution applies
   EXPECT_LT(std::abs(x_end), 0.2 * amp);
@@ -403,7 +403,7 @@ namespace {
 struct TorqueFreeResult {
   double err_w_body = 0.0, err_R = 0.0, err_H = 0.0, err_w3 = 0.0, max_pitch = 0.0, w_scale = 0.0, H_scale = 0.0;
   double err_fall = 0.0, fell = 0.0;  // joint vs p0 + v0 t + ½ g t² [m], and how far it fell [m]
-  double turned = 0.0;  // Ω t_end: how far the transverse rates precessed [rad]
+  double turned = 0.0;                // Ω t_end: how far the transverse rates precessed [rad]
 };
 
 TorqueFreeResult runTorqueFree(bool gravity_on_root) {
@@ -411,8 +411,10 @@ TorqueFreeResult runTorqueFree(bool gravity_on_root) {
   Model m;
   addVirtualBody(m, "pos", -1, VgcType::Cartesian);
   addVirtualBody(m, "rot", 0, VgcType::Euler);
-  if (gravity_on_root) addBody(m, "carrier", 0, 30.0, Vector3d::Zero(), Matrix3d::Zero());
-  else m.gravity.setZero();
+  if (gravity_on_root)
+    addBody(m, "carrier", 0, 30.0, Vector3d::Zero(), Matrix3d::Zero());
+  else
+    m.gravity.setZero();
   // CoM at the joint: gravity, if any, exerts no torque about it.
   addBody(m, "spinner", 1, 4.0, Vector3d::Zero(), Vector3d(I3, I1, I1).asDiagonal());
   m.finalize();
@@ -488,16 +490,16 @@ TEST_P(ClosedFormTorqueFree, BodyRatesPrecessAtTheAnalyticRate) {
   const bool gravity = GetParam();
   const TorqueFreeResult r = runTorqueFree(gravity);
   const double p0_scale = 100.0;  // [m], the height the run starts from
-  std::printf("[measured] torque-free (%s): |w_B - exact| = %.3e rad/s, |w3 - w3(0)| = %.3e, |R - exact| = %.3e, "
-              "|H - H0| = %.3e kg m^2/s, max |pitch| = %.3f rad, Omega t = %.2f rad, |p - parabola| = %.3e m\n",
-              gravity ? "gravity on root" : "no gravity", r.err_w_body, r.err_w3, r.err_R, r.err_H, r.max_pitch, r.turned,
-              r.err_fall);
+  std::printf(
+      "[measured] torque-free (%s): |w_B - exact| = %.3e rad/s, |w3 - w3(0)| = %.3e, |R - exact| = %.3e, "
+      "|H - H0| = %.3e kg m^2/s, max |pitch| = %.3f rad, Omega t = %.2f rad, |p - parabola| = %.3e m\n",
+      gravity ? "gravity on root" : "no gravity", r.err_w_body, r.err_w3, r.err_R, r.err_H, r.max_pitch, r.turned, r.err_fall);
   EXPECT_LT(r.err_w_body, kTorqueFreeTol * r.w_scale);
   EXPECT_LT(r.err_w3, kTorqueFreeTol * r.w_scale);
   EXPECT_LT(r.err_R, kTorqueFreeTol);
   EXPECT_LT(r.err_H, kTorqueFreeTol * r.H_scale);
-  EXPECT_LT(r.max_pitch, 0.5);     // cos ϑ > 0.87: clear of the euler singularity
-  EXPECT_GT(r.turned, 2.0 * M_PI);  // the transverse rates made more than one full precession
+  EXPECT_LT(r.max_pitch, 0.5);                       // cos ϑ > 0.87: clear of the euler singularity
+  EXPECT_GT(r.turned, 2.0 * M_PI);                   // the transverse rates made more than one full precession
   EXPECT_LT(r.err_fall, kTorqueFreeTol * p0_scale);  // the joint moves on the free-fall parabola (or a line)
   if (gravity) {
     EXPECT_GT(r.fell, 40.0);  // ½ g t² = 44 m at t = 3 s: gravity really acted

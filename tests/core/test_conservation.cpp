@@ -28,14 +28,14 @@ constexpr double kMomentumTol = 1e-10;
 // truncation error (≈ (ωh)^4 per unit time at ωh ≤ 3e-3) like the undamped energy.
 constexpr double kWorkEnergyTol = 1e-9;
 
-constexpr double kStep = 1e-4;       // [s], the paper's step
+constexpr double kStep = 1e-4;        // [s], the paper's step
 constexpr long kTenSeconds = 100000;  // steps of kStep
 constexpr long kSampleEvery = 100;    // steps between energy samples
 
 // ---- Elastic pendulum: a point mass on a cable VGC (d free) with a line along it (Eq. 18).
 // Pivot at the origin; mount Rz(π) hangs the line down, so ϑ swings in the global XY plane.
 struct ElasticPendulum {
-  double m = 2.0, k = 400.0, l0 = 1.5;  // ω_line = sqrt(k/m) ≈ 14 rad/s
+  double m = 2.0, k = 400.0, l0 = 1.5;           // ω_line = sqrt(k/m) ≈ 14 rad/s
   double le() const { return l0 + m * kG / k; }  // static equilibrium length
   // Energy of the static equilibrium (datum at the pivot): −m g ℓe + ½ k (ℓe − ℓ0)².
   double equilibriumEnergy() const { return -m * kG * le() + 0.5 * k * std::pow(le() - l0, 2); }
@@ -149,13 +149,14 @@ TEST(ConservationEnergy, UndampedElasticPendulumOverTenSeconds) {
   });
   // E0 − E_eq is the energy the motion carries, independent of the datum: the stricter scale here.
   const double E_motion = E0 - ep.equilibriumEnergy();
-  std::printf("[measured] elastic pendulum 10 s: max |E - E0| = %.3e J, / |E0| (%.3f J) = %.3e, / (E0 - E_eq) (%.3f J) = %.3e; "
-              "min tension %.2f N, max KE %.3f J\n",
-              drift, E0, drift / std::abs(E0), E_motion, drift / E_motion, min_tension, ke_max);
+  std::printf(
+      "[measured] elastic pendulum 10 s: max |E - E0| = %.3e J, / |E0| (%.3f J) = %.3e, / (E0 - E_eq) (%.3f J) = %.3e; "
+      "min tension %.2f N, max KE %.3f J\n",
+      drift, E0, drift / std::abs(E0), E_motion, drift / E_motion, min_tension, ke_max);
   EXPECT_NEAR(sim.state().t, 10.0, 1e-12);
   EXPECT_LT(drift, kEnergyDriftTol * std::abs(E0));
   EXPECT_LT(drift, kEnergyDriftTol * E_motion);
-  EXPECT_GT(min_tension, 0.0);     // always taut: the smooth branch of the tension-only line
+  EXPECT_GT(min_tension, 0.0);        // always taut: the smooth branch of the tension-only line
   EXPECT_GT(ke_max, 0.2 * E_motion);  // energy is really exchanged, not sitting still
 }
 
@@ -180,15 +181,16 @@ TEST(ConservationEnergy, UndampedThreeBodyChainOverTenSeconds) {
     ke_max = std::max(ke_max, ke);
   });
   ke_spread = ke_max - ke_min;
-  std::printf("[measured] 3-body chain 10 s: max |E - E0| = %.3e J, / |E0| (%.4g J) = %.3e; internal energy %.4f J, "
-              "max drift %.3e J (rel %.3e); KE varied by %.4g J; min |cos| of singular angles %.3f\n",
-              drift, E0, drift / std::abs(E0), Ei0, drift_int, drift_int / Ei0, ke_spread, min_cos);
+  std::printf(
+      "[measured] 3-body chain 10 s: max |E - E0| = %.3e J, / |E0| (%.4g J) = %.3e; internal energy %.4f J, "
+      "max drift %.3e J (rel %.3e); KE varied by %.4g J; min |cos| of singular angles %.3f\n",
+      drift, E0, drift / std::abs(E0), Ei0, drift_int, drift_int / Ei0, ke_spread, min_cos);
   EXPECT_LT(drift, kEnergyDriftTol * std::abs(E0));
   EXPECT_LT(drift_int, kEnergyDriftTol * Ei0);
   // Gravity did work: the CoM falls |v_y0| T + ½ g T² in T = 10 s, turning M g times that into E_kin.
   const double T = 10.0, vy0 = 5.0;
   EXPECT_GT(ke_spread, 0.99 * totalMass(m) * kG * (vy0 * T + 0.5 * kG * T * T));
-  EXPECT_GT(min_cos, 0.5);                    // clear of the euler and cable singularities throughout
+  EXPECT_GT(min_cos, 0.5);  // clear of the euler and cable singularities throughout
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -208,9 +210,10 @@ TEST(ConservationWorkEnergy, DampedElasticPendulumBalancesDissipatedWork) {
     imbalance = std::max(imbalance, std::abs(E_end - W_end - E0));
   });
   const double E_motion = E0 - ep.equilibriumEnergy();
-  std::printf("[measured] damped elastic pendulum 2 s: max |E - W_nc - E0| = %.3e J (rel to |E0| %.3e, to E0 - E_eq %.3e); "
-              "E changed by %.4f J, W_nc = %.4f J\n",
-              imbalance, imbalance / std::abs(E0), imbalance / E_motion, E_end - E0, W_end);
+  std::printf(
+      "[measured] damped elastic pendulum 2 s: max |E - W_nc - E0| = %.3e J (rel to |E0| %.3e, to E0 - E_eq %.3e); "
+      "E changed by %.4f J, W_nc = %.4f J\n",
+      imbalance, imbalance / std::abs(E0), imbalance / E_motion, E_end - E0, W_end);
   EXPECT_LT(imbalance, kWorkEnergyTol * std::abs(E0));
   EXPECT_LT(imbalance, kWorkEnergyTol * E_motion);
   EXPECT_LT(E_end - E0, -0.01 * E_motion);  // the damper really took energy out (1e7 × the tolerance)
@@ -231,9 +234,10 @@ TEST(ConservationWorkEnergy, DampedChainWithAppliedLoadBalancesWork) {
     W_max = std::max(W_max, std::abs(W_end));
     imbalance = std::max(imbalance, std::abs(E_end - W_end - E0));
   });
-  std::printf("[measured] damped chain + load 2 s: max |E - W_nc - E0| = %.3e J (rel to |E0| %.3e, to max|W_nc| %.3e); "
-              "E changed by %.4g J, W_nc = %.4g J\n",
-              imbalance, imbalance / std::abs(E0), imbalance / W_max, E_end - E0, W_end);
+  std::printf(
+      "[measured] damped chain + load 2 s: max |E - W_nc - E0| = %.3e J (rel to |E0| %.3e, to max|W_nc| %.3e); "
+      "E changed by %.4g J, W_nc = %.4g J\n",
+      imbalance, imbalance / std::abs(E0), imbalance / W_max, E_end - E0, W_end);
   EXPECT_LT(imbalance, kWorkEnergyTol * std::abs(E0));
   EXPECT_LT(imbalance, kWorkEnergyTol * W_max);
   EXPECT_GT(std::abs(E_end - E0), 100.0);  // the load's work really changed E (≈ 60 N · 2 s · 50 m/s scale)
@@ -319,9 +323,10 @@ TEST(ConservationMomentum, FreeFloatingSpinningSystemKeepsLinearAndAngularMoment
     min_cos = std::min({min_cos, std::abs(std::cos(st.q[5])), std::abs(std::cos(st.q[6])), std::abs(std::cos(st.q[14]))});
     turned = st.q[3];  // payload roll γ
   });
-  std::printf("[measured] free floater 2 s: |L - L0| = %.3e (rel %.3e of %.3f kg m/s), |H - H0| = %.3e (rel %.3e of %.3f kg m^2/s); "
-              "max |line force| %.1f N, payload rolled %.2f rad, min |cos| %.3f\n",
-              errL, errL / L0.norm(), L0.norm(), errH, errH / H0.norm(), H0.norm(), max_tension, turned, min_cos);
+  std::printf(
+      "[measured] free floater 2 s: |L - L0| = %.3e (rel %.3e of %.3f kg m/s), |H - H0| = %.3e (rel %.3e of %.3f kg m^2/s); "
+      "max |line force| %.1f N, payload rolled %.2f rad, min |cos| %.3f\n",
+      errL, errL / L0.norm(), L0.norm(), errH, errH / H0.norm(), H0.norm(), max_tension, turned, min_cos);
   EXPECT_LT(errL, kMomentumTol * L0.norm());
   EXPECT_LT(errH, kMomentumTol * H0.norm());
   EXPECT_GT(max_tension, 10.0);  // the lines really pulled the bodies about

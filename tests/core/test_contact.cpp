@@ -115,7 +115,8 @@ TEST(ContactLaw, SeparatingSpheresFeelNoPull) {
 TEST(ContactLaw, AGroupChecksEveryPair) {
   Model m;
   std::vector<int> g;
-  for (int i = 0; i < 4; ++i) g.push_back(addFreeSphere(m, "c" + std::to_string(i), 1.0, Matrix3d::Identity(), 1.0, Vector3d::Zero()));
+  for (int i = 0; i < 4; ++i)
+    g.push_back(addFreeSphere(m, "c" + std::to_string(i), 1.0, Matrix3d::Identity(), 1.0, Vector3d::Zero()));
   m.contacts.push_back(makeContact("cluster", g, 1.0e3, 0.0, 1.0));
   m.contacts.push_back(makeContact("pair", {g[0], g[3]}, 1.0e3, 0.0, 1.0));
   m.finalize();
@@ -153,7 +154,8 @@ void expectGradientMatches(const Model& m, const State& s, Data& d) {
   }
   EXPECT_GT(Q.cwiseAbs().maxCoeff(), 1.0);
   EXPECT_TRUE(matricesNear(Q, Eigen::VectorXd(-grad), kFdTol));
-  std::printf("contact FD: max |Q + dV/dq| = %.3g of max |Q| = %.4g\n", (Q + grad).cwiseAbs().maxCoeff(), Q.cwiseAbs().maxCoeff());
+  std::printf("contact FD: max |Q + dV/dq| = %.3g of max |Q| = %.4g\n", (Q + grad).cwiseAbs().maxCoeff(),
+              Q.cwiseAbs().maxCoeff());
 }
 
 TEST(ContactFd, GeneralizedForceOfTwoFreeBodiesIsMinusTheGradient) {
@@ -237,9 +239,9 @@ struct FreeCollision {
 };
 
 struct CollisionRecord {
-  Vector3d p0, p1, h0, h1;              // linear and angular momentum (about the origin) at the start, end
-  double e0 = 0.0, e1 = 0.0;            // kinetic energy at the start, end
-  double balance_drift = 0.0;           // max |E_kin + E_pot − W_nc − E(0)|
+  Vector3d p0, p1, h0, h1;     // linear and angular momentum (about the origin) at the start, end
+  double e0 = 0.0, e1 = 0.0;   // kinetic energy at the start, end
+  double balance_drift = 0.0;  // max |E_kin + E_pot − W_nc − E(0)|
   double max_force = 0.0, max_depth = 0.0;
   double work_nc = 0.0;
   bool apart_at_end = false;
@@ -282,14 +284,14 @@ constexpr double kCollisionStep = 1e-5;
 constexpr double kCollisionTime = 0.6;  // [s]: approach, contact (~0.05 s) and separation
 // Equal and opposite forces on one line of action: the momenta change by round-off only (linear)
 // and by RK4's truncation error in the non-linear map from state to angular momentum.
-constexpr double kLinearMomentumTol = 1e-12;   // relative to |p| ≈ 10 kg m/s
-constexpr double kAngularMomentumTol = 1e-9;   // relative to |h|
+constexpr double kLinearMomentumTol = 1e-12;  // relative to |p| ≈ 10 kg m/s
+constexpr double kAngularMomentumTol = 1e-9;  // relative to |h|
 // E_kin + E_pot − W_nc: RK4 keeps it to its truncation error where the force is smooth. The steps that
 // cross the touch are not: with D = 0, K·δ^1.5 is only C¹ there (its second derivative is singular), and
 // measured drift is 6e-10 J of 5 J; with D > 0 the damping force jumps from 0 to D·δ̇ inside a step,
 // leaving ~ h²F²/m ≈ 5e-8 J.
-constexpr double kBalanceTolElastic = 2e-9;    // [J], D = 0
-constexpr double kBalanceTolDamped = 2e-7;     // [J], D > 0
+constexpr double kBalanceTolElastic = 2e-9;  // [J], D = 0
+constexpr double kBalanceTolDamped = 2e-7;   // [J], D > 0
 
 class ContactCollision : public ::testing::TestWithParam<double> {};
 
@@ -394,12 +396,14 @@ TEST_P(ContactHeadOn, MatchesTheDampedOscillatorUntilTheForceVanishes) {
     EXPECT_TRUE(clamped_while_overlapping) << "with D > 0 the spheres still overlap when the force vanishes";
     EXPECT_GT(t_apart, t_s);
   }
-  std::printf("D = %g: t_s %.9f (analytic %.9f), e %.9f (analytic %.9f), max |delta error| %.3g of %.3g m\n", h.D, t_sep,
-              t_s, v_rel / h.v0, e, max_err, peak);
+  std::printf("D = %g: t_s %.9f (analytic %.9f), e %.9f (analytic %.9f), max |delta error| %.3g of %.3g m\n", h.D, t_sep, t_s,
+              v_rel / h.v0, e, max_err, peak);
 }
 
 INSTANTIATE_TEST_SUITE_P(Damping, ContactHeadOn, ::testing::Values(0.0, 20.0, 80.0),
-                         [](const ::testing::TestParamInfo<double>& p) { return "D" + std::to_string(static_cast<int>(p.param)); });
+                         [](const ::testing::TestParamInfo<double>& p) {
+                           return "D" + std::to_string(static_cast<int>(p.param));
+                         });
 
 // ---- The example config: two canopies on risers from one payload, pushed together.
 
@@ -538,8 +542,8 @@ TEST_P(ContactInflatingRun, MomentumAndTheEnergyBalanceHoldWhileTheSpherePushes)
   // The damping force jumps from 0 to D·δ̇ inside the step that crosses the touch: ~h² there.
   EXPECT_LT(drift, (g.D > 0.0 ? 1e-5 : 1e-9) * ek);
   EXPECT_GT(sim.nonconservativeWork(), 0.0);
-  std::printf("D = %g: max contact force %.4g N, E_kin at the end %.6g J, W_nc %.6g J, balance drift %.3g J, max |p| %.3g\n",
-              g.D, max_force, ek, sim.nonconservativeWork(), drift, max_p);
+  std::printf("D = %g: max contact force %.4g N, E_kin at the end %.6g J, W_nc %.6g J, balance drift %.3g J, max |p| %.3g\n", g.D,
+              max_force, ek, sim.nonconservativeWork(), drift, max_p);
 }
 
 INSTANTIATE_TEST_SUITE_P(Damping, ContactInflatingRun, ::testing::Values(0.0, 50.0),

@@ -42,9 +42,9 @@ struct Case {
   double parent_cds = 0.0;     // m^2
   double resistance = 0.0;     // N
   DeploymentThrust mode = DeploymentThrust::Bag;
-  bool ground = false;         // the cable hangs from the ground instead of the parent (no parent body)
-  bool line = false;           // a tension-only line along the cable, length d0 + L
-  double k = 2.0e5, c = 0.0;   // its stiffness [N/m] and damping [N s/m]
+  bool ground = false;        // the cable hangs from the ground instead of the parent (no parent body)
+  bool line = false;          // a tension-only line along the cable, length d0 + L
+  double k = 2.0e5, c = 0.0;  // its stiffness [N/m] and damping [N s/m]
   Matrix3d mount = Matrix3d::Identity();
 };
 
@@ -157,8 +157,8 @@ TEST(Deployment, ParentModePullsTheParentTowardTheBag) {
   evaluate(m, data, s);
   const double lp = d - cs.d0, mp = cs.parent_mass + cs.mbar * lp;
   EXPECT_NEAR(data.body.mass[0], mp, 1e-12);
-  EXPECT_NEAR(data.dyn.qdd[1], cs.mbar * u * u / mp, 1e-12);           // the parent's ÿ: up, toward the bag
-  EXPECT_NEAR(data.dyn.qdd[1] + data.dyn.qdd[4], 0.0, 1e-12);          // the bag's ÿ = ÿ_p + d̈ = 0
+  EXPECT_NEAR(data.dyn.qdd[1], cs.mbar * u * u / mp, 1e-12);   // the parent's ÿ: up, toward the bag
+  EXPECT_NEAR(data.dyn.qdd[1] + data.dyn.qdd[4], 0.0, 1e-12);  // the bag's ÿ = ÿ_p + d̈ = 0
 }
 
 // Paid-out mass conservation: bag + m̄ ℓ = m_0 and the parent carries m̄ ℓ, over a whole deployment past
@@ -233,10 +233,10 @@ TEST(Deployment, OneDimensionalFormulationAgreesWithKane) {
     const Eigen::Vector4d kane(s.q[1], s.qd[1], cableD(m, s) - cs.d0, cableRate(m, s));
     std::printf("%s: Kane (%.10g, %.10g, %.10g, %.10g), 1-D ODE diff %.3g\n", deploymentThrustName(mode), kane[0], kane[1],
                 kane[2], kane[3], (kane - z).cwiseAbs().maxCoeff());
-    EXPECT_GT(z[2], 5.0);               // well into the pay-out
-    EXPECT_LT(z[2], cs.length);         // not yet at line stretch
+    EXPECT_GT(z[2], 5.0);        // well into the pay-out
+    EXPECT_LT(z[2], cs.length);  // not yet at line stretch
     EXPECT_TRUE(matricesNear(kane, z, 1e-8, false));
-    EXPECT_NEAR(s.q[0], 0.0, 1e-12);    // nothing across the line
+    EXPECT_NEAR(s.q[0], 0.0, 1e-12);  // nothing across the line
     EXPECT_NEAR(s.q[3], 0.0, 1e-12);
   }
 }
@@ -334,8 +334,8 @@ TEST(Deployment, LineStretchTimeAndKineticEnergyMatchTheClosedForms) {
       EXPECT_NEAR(ts, ts_exact, 1e-9);
       EXPECT_GT(l_before, 0.99 * L);
       EXPECT_NEAR(e_before, e_exact, 1e-9 * e_exact);
-      EXPECT_GT(std::abs(e_full - e0), 0.02 * e0);                   // the energy really changes
-      EXPECT_EQ(bag, e_full > e0);                                   // up with "bag", down with "parent"
+      EXPECT_GT(std::abs(e_full - e0), 0.02 * e0);  // the energy really changes
+      EXPECT_EQ(bag, e_full > e0);                  // up with "bag", down with "parent"
     }
   }
 }
@@ -515,7 +515,8 @@ TEST(DeploymentConfig, LoadsWithTheDocumentedDefaults) {
 
 TEST(DeploymentConfig, GroundParentAndModeKeys) {
   std::string text = kConfig;
-  text.replace(text.find("inflate = \"main\""), 16, "parent = \"ground\"\nthrust_on = \"parent\"\nresistance = 50.0\nstart_length = 0.25");
+  text.replace(text.find("inflate = \"main\""), 16,
+               "parent = \"ground\"\nthrust_on = \"parent\"\nresistance = 50.0\nstart_length = 0.25");
   text.replace(text.find("length = 20.5"), 13, "length = 20.25");
   const LoadedModel lm = loadModelString(text, "deploy");
   const Deployment& dp = lm.model.deployments[0];

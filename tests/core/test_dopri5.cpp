@@ -94,8 +94,7 @@ double oscillatorErrorFixed(double h) {
 }
 
 // First event of g from (t, x), integrating at most to t_end.
-std::optional<double> firstEvent(Dopri5& dp, OdeFunction& f, double t, Eigen::VectorXd x, double t_end,
-                                 const EventFunction& g) {
+std::optional<double> firstEvent(Dopri5& dp, OdeFunction& f, double t, Eigen::VectorXd x, double t_end, const EventFunction& g) {
   double g_prev = g(t, x);
   while (t < t_end) {
     dp.step(f, t, x, t_end);
@@ -111,8 +110,7 @@ TEST(Dopri5, FixedStepObservedOrderIsFive) {
   const double e1 = oscillatorErrorFixed(0.2), e2 = oscillatorErrorFixed(0.1), e3 = oscillatorErrorFixed(0.05);
   std::printf("fixed-step errors at t = 2: h=0.2 %.3e, h=0.1 %.3e, h=0.05 %.3e; orders %.3f %.3f\n", e1, e2, e3,
               std::log2(e1 / e2), std::log2(e2 / e3));
-  EXPECT_GT(e3, 1e3 * std::numeric_limits<double>::epsilon())
-      << "errors at round-off level say nothing about the order";
+  EXPECT_GT(e3, 1e3 * std::numeric_limits<double>::epsilon()) << "errors at round-off level say nothing about the order";
   EXPECT_NEAR(std::log2(e1 / e2), 5.0, kOrderTol);
   EXPECT_NEAR(std::log2(e2 / e3), 5.0, kOrderTol);
 }
@@ -206,8 +204,8 @@ TEST(Dopri5, DenseOutputLocalErrorIsOrderFive) {
   const auto [d1, s1] = localErrors(0.4);
   const auto [d2, s2] = localErrors(0.2);
   const auto [d3, s3] = localErrors(0.1);
-  std::printf("dense local errors: %.3e %.3e %.3e (orders %.3f %.3f); step-end %.3e %.3e %.3e (orders %.3f %.3f)\n", d1,
-              d2, d3, std::log2(d1 / d2), std::log2(d2 / d3), s1, s2, s3, std::log2(s1 / s2), std::log2(s2 / s3));
+  std::printf("dense local errors: %.3e %.3e %.3e (orders %.3f %.3f); step-end %.3e %.3e %.3e (orders %.3f %.3f)\n", d1, d2, d3,
+              std::log2(d1 / d2), std::log2(d2 / d3), s1, s2, s3, std::log2(s1 / s2), std::log2(s2 / s3));
   EXPECT_NEAR(std::log2(d1 / d2), 5.0, kOrderTol);
   EXPECT_NEAR(std::log2(d2 / d3), 5.0, kOrderTol);
   EXPECT_NEAR(std::log2(s1 / s2), 6.0, kOrderTol);
@@ -232,8 +230,8 @@ TEST(Dopri5, AdaptiveKeplerErrorScalesWithTolerance) {
   };
   long n1 = 0, n2 = 0, n3 = 0;
   const double e1 = run(1e-6, n1), e2 = run(1e-8, n2), e3 = run(1e-10, n3);
-  std::printf("Kepler one period: tol 1e-6 err %.3e (%ld steps), 1e-8 err %.3e (%ld), 1e-10 err %.3e (%ld)\n", e1, n1,
-              e2, n2, e3, n3);
+  std::printf("Kepler one period: tol 1e-6 err %.3e (%ld steps), 1e-8 err %.3e (%ld), 1e-10 err %.3e (%ld)\n", e1, n1, e2, n2, e3,
+              n3);
   // Tolerance proportionality: local error ∝ tol per step, h ∝ tol^(1/5), global error ∝ h^5 ∝ tol, so
   // each factor 100 in tol is a factor ≈ 100 in error (allowed: 10^(2 ± 0.5)) and ≈ 100^(1/5) in steps.
   constexpr double kProportionalityTol = 0.5;  // in decades
@@ -262,8 +260,7 @@ TEST(Dopri5, EveryAcceptedStepMeetsTheTolerance) {
     while (t < 10.0) {
       const Eigen::Vector2d x0 = x;
       const double h = dp.step(f, t, x, 10.0);
-      const Eigen::Vector2d exact(x0[0] * std::cos(h) + x0[1] * std::sin(h),
-                                  -x0[0] * std::sin(h) + x0[1] * std::cos(h));
+      const Eigen::Vector2d exact(x0[0] * std::cos(h) + x0[1] * std::sin(h), -x0[0] * std::sin(h) + x0[1] * std::cos(h));
       const Eigen::Array2d scale = tol + tol * x0.array().abs().max(x.array().abs());
       worst = std::max(worst, std::sqrt(((x - exact).array() / scale).square().mean()));
     }
@@ -290,8 +287,8 @@ TEST(Dopri5, AdaptiveDenseOutputFollowsTheOscillator) {
       worst_interior = std::max(worst_interior, (out - oscillatorExact(s)).norm());
     }
   }
-  std::printf("oscillator tol %.0e: worst step-end error %.3e, worst interior dense error %.3e, %ld steps\n", tol,
-              worst_end, worst_interior, dp.acceptedSteps());
+  std::printf("oscillator tol %.0e: worst step-end error %.3e, worst interior dense error %.3e, %ld steps\n", tol, worst_end,
+              worst_interior, dp.acceptedSteps());
   constexpr double kGlobalFactor = 100.0;  // as for Kepler: accumulated per-step errors
   EXPECT_LT(worst_end, kGlobalFactor * tol);
   EXPECT_LT(worst_interior, kGlobalFactor * tol);
@@ -301,8 +298,7 @@ TEST(Dopri5, EventAtTheZeroOfCosine) {
   // x = cos t first crosses zero at t = π/2.
   Oscillator f;
   Dopri5 dp(2, tolerance(1e-12));
-  const auto te =
-      firstEvent(dp, f, 0.0, oscillatorExact(0.0), 10.0, [](double, const Eigen::VectorXd& x) { return x[0]; });
+  const auto te = firstEvent(dp, f, 0.0, oscillatorExact(0.0), 10.0, [](double, const Eigen::VectorXd& x) { return x[0]; });
   ASSERT_TRUE(te.has_value());
   std::printf("cos zero: t_e − π/2 = %.3e\n", *te - kPi / 2);
   constexpr double kEventTol = 1e-10;  // the brief's accuracy: solution error (~tol) + bracket (1e-12)
@@ -321,12 +317,10 @@ TEST(Dopri5, EventFallingBodyReachesTheGround) {
     }
   } f;
   Dopri5 dp(2);
-  const auto te =
-      firstEvent(dp, f, 0.0, Eigen::Vector2d(y0, v0), 100.0, [](double, const Eigen::VectorXd& s) { return s[0]; });
+  const auto te = firstEvent(dp, f, 0.0, Eigen::Vector2d(y0, v0), 100.0, [](double, const Eigen::VectorXd& s) { return s[0]; });
   ASSERT_TRUE(te.has_value());
   const double exact = (v0 + std::sqrt(v0 * v0 + 2.0 * kG * y0)) / kG;
-  std::printf("falling body: t_e = %.15f, exact %.15f, diff %.3e (%ld steps)\n", *te, exact, *te - exact,
-              dp.acceptedSteps());
+  std::printf("falling body: t_e = %.15f, exact %.15f, diff %.3e (%ld steps)\n", *te, exact, *te - exact, dp.acceptedSteps());
   constexpr double kEventTol = 1e-10;
   EXPECT_NEAR(*te, exact, kEventTol);
   Eigen::VectorXd s(2);
@@ -415,8 +409,8 @@ TEST(Dopri5, RejectionsOnAStiffTransientAreCounted) {
     const long calls = integrate(dp, f, t, y, t_end);
     const double l2 = kLambda * kLambda;
     const double exact = (l2 * std::cos(t) + kLambda * std::sin(t) - l2 * std::exp(-kLambda * t)) / (1.0 + l2);
-    std::printf("stiff transient, beta %.2f: %ld accepted, %ld rejected, %ld evaluations, error %.3e\n", beta,
-                dp.acceptedSteps(), dp.rejectedSteps(), dp.evaluations(), std::abs(y[0] - exact));
+    std::printf("stiff transient, beta %.2f: %ld accepted, %ld rejected, %ld evaluations, error %.3e\n", beta, dp.acceptedSteps(),
+                dp.rejectedSteps(), dp.evaluations(), std::abs(y[0] - exact));
     EXPECT_EQ(dp.acceptedSteps(), calls);
     // Bookkeeping: f(t0) + Hairer's starting step + 6 per attempt (FSAL reuses the 7th stage).
     EXPECT_EQ(dp.evaluations(), f.calls);
@@ -445,9 +439,8 @@ TEST(Dopri5, BlowUpEndsWithTheMinimumStepError) {
   const double h_min = dp.options().h_min;
   Eigen::VectorXd y = Eigen::VectorXd::Ones(1);
   double t = 0.0;
-  EXPECT_THAT([&] { integrate(dp, f, t, y, 2.0); },
-              ::testing::ThrowsMessage<SimulationError>(
-                  ::testing::AllOf(HasSubstr("below h_min"), HasSubstr("at t = "), HasSubstr("step h = "))));
+  EXPECT_THAT([&] { integrate(dp, f, t, y, 2.0); }, ::testing::ThrowsMessage<SimulationError>(::testing::AllOf(
+                                                        HasSubstr("below h_min"), HasSubstr("at t = "), HasSubstr("step h = "))));
   std::printf("blow-up: stopped at t = %.15f (t − 1 = %.3e), y = %.3e, %ld accepted, %ld rejected\n", t, t - 1.0, y[0],
               dp.acceptedSteps(), dp.rejectedSteps());
   EXPECT_TRUE(std::isfinite(y[0]));
@@ -472,8 +465,8 @@ TEST(Dopri5, NonFiniteDerivativeEndsWithAnErrorNotANaN) {
   Dopri5 dp(1);
   Eigen::VectorXd y = Eigen::VectorXd::Zero(1);
   double t = 0.0;
-  EXPECT_THAT([&] { integrate(dp, f, t, y, 2.0); }, ::testing::ThrowsMessage<SimulationError>(::testing::AllOf(
-                                                        HasSubstr("below h_min"), HasSubstr("not finite"))));
+  EXPECT_THAT([&] { integrate(dp, f, t, y, 2.0); },
+              ::testing::ThrowsMessage<SimulationError>(::testing::AllOf(HasSubstr("below h_min"), HasSubstr("not finite"))));
   EXPECT_GT(dp.rejectedSteps(), 0);
   EXPECT_LT(t, 1.0);
   EXPECT_GT(t, 1.0 - 1e3 * dp.options().h_min) << "it got as close to the breakdown as h_min allows";
@@ -570,8 +563,7 @@ TEST(Dopri5, MaxStepsStopsALongRun) {
   Dopri5 dp(2, o);
   Eigen::VectorXd x = oscillatorExact(0.0);
   double t = 0.0;
-  EXPECT_THAT([&] { integrate(dp, f, t, x, 100.0); },
-              ::testing::ThrowsMessage<SimulationError>(HasSubstr("max_steps = 5")));
+  EXPECT_THAT([&] { integrate(dp, f, t, x, 100.0); }, ::testing::ThrowsMessage<SimulationError>(HasSubstr("max_steps = 5")));
   EXPECT_EQ(dp.acceptedSteps() + dp.rejectedSteps(), 5);
 }
 

@@ -50,11 +50,11 @@ double relErr(double a, double b) { return std::abs(a - b) / std::abs(b); }
 // ---------------------------------------------------------------------------------------------------
 
 struct TableRow {
-  double z;      // geometric altitude [m]
-  double t;      // kinetic temperature [K] (NaN: not checked)
-  double p;      // [Pa]
-  double rho;    // [kg/m^3]
-  double a;      // [m/s] (NaN: not checked)
+  double z;    // geometric altitude [m]
+  double t;    // kinetic temperature [K] (NaN: not checked)
+  double p;    // [Pa]
+  double rho;  // [kg/m^3]
+  double a;    // [m/s] (NaN: not checked)
 };
 constexpr double kNo = std::numeric_limits<double>::quiet_NaN();
 
@@ -63,24 +63,15 @@ constexpr double kNo = std::numeric_limits<double>::quiet_NaN();
 // the tropopause (H = 11 km geopotential, Table 4: T = 216.65 K, P = 22632 Pa) with ρ = 0.36391 kg/m³.
 // The 85 km row checks p and ρ only: the reproduction prints T_M there, not the kinetic T.
 const std::vector<TableRow> kTableI = {
-    {-1000.0, 294.651, 1.1393e5, 1.3470, 344.11},
-    {0.0, 288.150, 1.01325e5, 1.2250, 340.29},
-    {1000.0, 281.651, 8.9876e4, 1.1117, 336.43},
-    {5000.0, 255.676, 5.4048e4, 7.3643e-1, 320.55},
-    {10000.0, 223.252, 2.6500e4, 4.1351e-1, 299.53},
-    {11000.0, 216.774, 2.2700e4, 3.6480e-1, 295.15},
-    {11019.1, 216.650, 2.2632e4, 3.6391e-1, kNo},
-    {15000.0, 216.650, 1.2112e4, 1.9476e-1, kNo},
-    {20000.0, 216.650, 5.5293e3, 8.8910e-2, 295.07},
-    {25000.0, 221.552, 2.5492e3, 4.0084e-2, kNo},
-    {30000.0, 226.509, 1.1970e3, 1.8410e-2, 301.71},
-    {40000.0, 250.350, 2.8714e2, 3.9957e-3, 317.19},
-    {50000.0, 270.650, 7.9779e1, 1.0269e-3, 329.80},
-    {60000.0, 247.021, 2.1958e1, 3.0968e-4, 315.07},
-    {70000.0, 219.585, 5.2209e0, 8.2829e-5, 297.06},
-    {80000.0, 198.639, 1.0525e0, 1.8458e-5, 282.54},
-    {85000.0, kNo, 4.4568e-1, 8.2195e-6, kNo},
-    {86000.0, 186.87, 3.7338e-1, 6.958e-6, 274.10},
+    {-1000.0, 294.651, 1.1393e5, 1.3470, 344.11},    {0.0, 288.150, 1.01325e5, 1.2250, 340.29},
+    {1000.0, 281.651, 8.9876e4, 1.1117, 336.43},     {5000.0, 255.676, 5.4048e4, 7.3643e-1, 320.55},
+    {10000.0, 223.252, 2.6500e4, 4.1351e-1, 299.53}, {11000.0, 216.774, 2.2700e4, 3.6480e-1, 295.15},
+    {11019.1, 216.650, 2.2632e4, 3.6391e-1, kNo},    {15000.0, 216.650, 1.2112e4, 1.9476e-1, kNo},
+    {20000.0, 216.650, 5.5293e3, 8.8910e-2, 295.07}, {25000.0, 221.552, 2.5492e3, 4.0084e-2, kNo},
+    {30000.0, 226.509, 1.1970e3, 1.8410e-2, 301.71}, {40000.0, 250.350, 2.8714e2, 3.9957e-3, 317.19},
+    {50000.0, 270.650, 7.9779e1, 1.0269e-3, 329.80}, {60000.0, 247.021, 2.1958e1, 3.0968e-4, 315.07},
+    {70000.0, 219.585, 5.2209e0, 8.2829e-5, 297.06}, {80000.0, 198.639, 1.0525e0, 1.8458e-5, 282.54},
+    {85000.0, kNo, 4.4568e-1, 8.2195e-6, kNo},       {86000.0, 186.87, 3.7338e-1, 6.958e-6, 274.10},
 };
 
 TEST(Us1976, MatchesTableI) {
@@ -184,8 +175,7 @@ TEST(Us1976, ThrowsOutsideItsRange) {
 // NESC check case 4 (NASA/TM-2015-218675), t = 0 at 30000 ft: the US76 columns of the tools that solve
 // the defining equations (sims 4, 5, 6; they differ among themselves by up to 2e-5).
 struct NescRow {
-  double altitude_ft = 0, gravity_ft_s2 = 0, sound_ft_s = 0, density_slug_ft3 = 0, pressure_psf = 0,
-         temperature_R = 0;
+  double altitude_ft = 0, gravity_ft_s2 = 0, sound_ft_s = 0, density_slug_ft3 = 0, pressure_psf = 0, temperature_R = 0;
 };
 // The file is one of tests/data/validation/nesc (provenance: its README.md). A file that cannot be read, or lacks a
 // column, is a fatal failure naming it: call under ASSERT_NO_FATAL_FAILURE.
@@ -227,10 +217,9 @@ TEST(Us1976, MatchesNescCase4InitialAtmosphere) {
     EXPECT_LE(relErr(s.density, r.density_slug_ft3 * kSlug / (kFt * kFt * kFt)), kTableTol);
     EXPECT_LE(relErr(s.speed_of_sound, r.sound_ft_s * kFt), kTableTol);
     std::printf("[ measured ] NESC case 4 sim %s, 30 kft: rel. err T %.1e p %.1e rho %.1e a %.1e (tol %.0e)\n", sim,
-                relErr(s.temperature, r.temperature_R * kRankine),
-                relErr(s.pressure, r.pressure_psf * kLbf / (kFt * kFt)),
-                relErr(s.density, r.density_slug_ft3 * kSlug / (kFt * kFt * kFt)),
-                relErr(s.speed_of_sound, r.sound_ft_s * kFt), kTableTol);
+                relErr(s.temperature, r.temperature_R * kRankine), relErr(s.pressure, r.pressure_psf * kLbf / (kFt * kFt)),
+                relErr(s.density, r.density_slug_ft3 * kSlug / (kFt * kFt * kFt)), relErr(s.speed_of_sound, r.sound_ft_s * kFt),
+                kTableTol);
   }
 }
 
@@ -241,7 +230,7 @@ TEST(Us1976, MatchesNescCase4InitialAtmosphere) {
 // The NASA Glenn page's formulas, transcribed here independently of the model.
 AtmosphereState glennMars(double h) {
   const double t_c = h < 7000.0 ? -31.0 - 0.000998 * h : -23.4 - 0.00222 * h;  // [°C]
-  const double p = 0.699 * std::exp(-0.00009 * h);                              // [kPa]
+  const double p = 0.699 * std::exp(-0.00009 * h);                             // [kPa]
   const double rho = p / (0.1921 * (t_c + 273.1));
   const double t = t_c + 273.15;
   return {t, 1000.0 * p, rho, std::sqrt(1.29 * 192.1 * t)};
@@ -326,8 +315,7 @@ TEST(Gravity, NescCase4InitialGravity) {
     ASSERT_DOUBLE_EQ(r.altitude_ft, 30000.0);
     const double e = relErr(-g.at(Vector3d(0, h, 0), h).y(), r.gravity_ft_s2 * kFt);
     EXPECT_LE(e, kNescGravityTol) << "sim " << sim;
-    std::printf("[ measured ] NESC case 4 sim %s initial gravity: rel. err %.1e (tol %.0e)\n", sim, e,
-                kNescGravityTol);
+    std::printf("[ measured ] NESC case 4 sim %s initial gravity: rel. err %.1e (tol %.0e)\n", sim, e, kNescGravityTol);
   }
 }
 
@@ -339,16 +327,19 @@ TEST(Wind, ProfileInterpolatesLinearlyAndHoldsItsEnds) {
   const WindProfile p({{10.0, 2.0, -1.0}, {100.0, 8.0, 0.0}, {500.0, 12.0, 4.0}});
   EXPECT_EQ(p.at(10.0), Vector3d(2.0, 0.0, -1.0));
   EXPECT_EQ(p.at(100.0), Vector3d(8.0, 0.0, 0.0));
-  EXPECT_TRUE(test::matricesNear(p.at(55.0), Vector3d(5.0, 0.0, -0.5), kSameFormulaTol));  // halfway
-  EXPECT_TRUE(test::matricesNear(p.at(400.0), Vector3d(11.0, 0.0, 3.0), kSameFormulaTol)); // 3/4 of the way
-  EXPECT_EQ(p.at(0.0), Vector3d(2.0, 0.0, -1.0));    // held below the first row
+  EXPECT_TRUE(test::matricesNear(p.at(55.0), Vector3d(5.0, 0.0, -0.5), kSameFormulaTol));   // halfway
+  EXPECT_TRUE(test::matricesNear(p.at(400.0), Vector3d(11.0, 0.0, 3.0), kSameFormulaTol));  // 3/4 of the way
+  EXPECT_EQ(p.at(0.0), Vector3d(2.0, 0.0, -1.0));                                           // held below the first row
   EXPECT_EQ(p.at(-50.0), Vector3d(2.0, 0.0, -1.0));
   EXPECT_EQ(p.at(2000.0), Vector3d(12.0, 0.0, 4.0));  // and above the last
   const WindProfile one({{50.0, 3.0, 1.0}});
   EXPECT_EQ(one.at(0.0), Vector3d(3.0, 0.0, 1.0));
   EXPECT_EQ(one.at(1e4), Vector3d(3.0, 0.0, 1.0));
-  EXPECT_THAT([] { WindProfile bad({{10.0, 0, 0}, {10.0, 1, 0}}); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr("heights must increase strictly; row 1")));
+  EXPECT_THAT(
+      [] {
+        WindProfile bad({{10.0, 0, 0}, {10.0, 1, 0}});
+      },
+      ThrowsMessage<std::invalid_argument>(HasSubstr("heights must increase strictly; row 1")));
   EXPECT_THROW(WindProfile({}), std::invalid_argument);
 }
 
@@ -419,11 +410,11 @@ TEST(Dryden, ScalesFollowMilF8785cLowAltitude) {
   for (double h_ft : {10.0, 100.0, 500.0}) {
     const DrydenScales s = findDrydenScales(h_ft * kFt, w20);
     const double c = 0.177 + 0.000823 * h_ft;
-    EXPECT_NEAR(s.length[2], h_ft * kFt, 1e-12);                          // L_w = h
-    EXPECT_NEAR(s.length[0], h_ft / std::pow(c, 1.2) * kFt, 1e-9);        // L_u
-    EXPECT_EQ(s.length[1], s.length[0]);                                  // L_v = L_u
-    EXPECT_NEAR(s.sigma[2], 0.1 * w20, 1e-12);                            // σ_w = 0.1 W20
-    EXPECT_NEAR(s.sigma[0], 0.1 * w20 / std::pow(c, 0.4), 1e-12);         // σ_u
+    EXPECT_NEAR(s.length[2], h_ft * kFt, 1e-12);                    // L_w = h
+    EXPECT_NEAR(s.length[0], h_ft / std::pow(c, 1.2) * kFt, 1e-9);  // L_u
+    EXPECT_EQ(s.length[1], s.length[0]);                            // L_v = L_u
+    EXPECT_NEAR(s.sigma[2], 0.1 * w20, 1e-12);                      // σ_w = 0.1 W20
+    EXPECT_NEAR(s.sigma[0], 0.1 * w20 / std::pow(c, 0.4), 1e-12);   // σ_u
     EXPECT_EQ(s.sigma[1], s.sigma[0]);
   }
   // At 1000 ft the low-altitude formulas meet the isotropic model (0.177 + 0.823 = 1): L = 1000 ft, σ = σ_w.
@@ -444,7 +435,7 @@ DrydenParameters longSeriesParams() {
   p.reference_height = 500.0 * kFt;  // L_u = 1.89 L_w: the components' time constants differ
   p.seed = 0x5eed;
   const Vector3d t = findDrydenScales(p.reference_height, 1.0).length / p.airspeed;
-  p.sample_interval = t[0] / 10.0;  // lag T_u is exactly 10 samples
+  p.sample_interval = t[0] / 10.0;         // lag T_u is exactly 10 samples
   p.duration = 5.0e5 * p.sample_interval;  // 5e4 T_u
   return p;
 }
@@ -466,8 +457,8 @@ std::pair<double, double> bartlett(Rho rho, std::size_t n, int m, int j_max) {
   double s_var = 0.0, s_r = 0.0;
   for (int j = -j_max; j <= j_max; ++j) {
     s_var += rho(j) * rho(j);
-    s_r += rho(j) * rho(j) + rho(j + m) * rho(j - m) - 4.0 * rho(m) * rho(j) * rho(j - m) +
-           2.0 * rho(j) * rho(j) * rho(m) * rho(m);
+    s_r +=
+        rho(j) * rho(j) + rho(j + m) * rho(j - m) - 4.0 * rho(m) * rho(j) * rho(j - m) + 2.0 * rho(j) * rho(j) * rho(m) * rho(m);
   }
   const double nd = static_cast<double>(n);
   return {std::sqrt(2.0 * s_var / nd), std::sqrt(s_r / nd)};
@@ -498,8 +489,8 @@ TEST(Dryden, VarianceAndAutocorrelationMatchTheSpectra) {
     const double r = autocorrelation(x, c, static_cast<std::size_t>(m));
     EXPECT_NEAR(s2, 1.0, kSigmas * sd_var);
     EXPECT_NEAR(r, rho(m), kSigmas * sd_r);
-    std::printf("[ measured ] Dryden %c: variance %.4f (1 ± %.4f), r(lag %d = %.3f T) = %.4f vs %.4f (± %.4f)\n",
-                "uvw"[c], s2, kSigmas * sd_var, m, m * dt / tc, r, rho(m), kSigmas * sd_r);
+    std::printf("[ measured ] Dryden %c: variance %.4f (1 ± %.4f), r(lag %d = %.3f T) = %.4f vs %.4f (± %.4f)\n", "uvw"[c], s2,
+                kSigmas * sd_var, m, m * dt / tc, r, rho(m), kSigmas * sd_r);
   }
   // The u check above is at lag 10 samples = L_u/V exactly, where ρ = e^(−1).
   EXPECT_EQ(std::lround(t_const[0] / dt), 10);
@@ -559,8 +550,8 @@ TEST(Dryden, StartsInTheStationaryDistribution) {
     EXPECT_NEAR(var1[c], 1.0, kSigmas * std::sqrt(2.0 / kRuns)) << "component " << c;
     EXPECT_NEAR(cov01[c], rho, kSigmas * std::sqrt((1.0 + rho * rho) / kRuns)) << "component " << c;
   }
-  std::printf("[ measured ] Dryden over %d runs: Var nu(0) = (%.3f, %.3f, %.3f) (1 ± %.3f)\n", kRuns, var0[0],
-              var0[1], var0[2], kSigmas * std::sqrt(2.0 / kRuns));
+  std::printf("[ measured ] Dryden over %d runs: Var nu(0) = (%.3f, %.3f, %.3f) (1 ± %.3f)\n", kRuns, var0[0], var0[1], var0[2],
+              kSigmas * std::sqrt(2.0 / kRuns));
 }
 
 TEST(Dryden, QueryScalesByIntensityInterpolatesAndIsContinuous) {
@@ -576,8 +567,7 @@ TEST(Dryden, QueryScalesByIntensityInterpolatesAndIsContinuous) {
   const std::size_t k = 1234;
   const double tk = static_cast<double>(k) * p.sample_interval;
   EXPECT_TRUE(test::matricesNear(turb.at(tk, h), expected(x[k]), kSameFormulaTol));
-  EXPECT_TRUE(test::matricesNear(turb.at(tk + 0.5 * p.sample_interval, h), expected(0.5 * (x[k] + x[k + 1])),
-                                 kSameFormulaTol));
+  EXPECT_TRUE(test::matricesNear(turb.at(tk + 0.5 * p.sample_interval, h), expected(0.5 * (x[k] + x[k + 1])), kSameFormulaTol));
   // Continuous across a sample: the jump over 2e-9 s is the slope times 2e-9.
   const double eps = 1e-9;
   EXPECT_LE((turb.at(tk + eps, h) - turb.at(tk - eps, h)).norm(), 1e-6);
@@ -603,8 +593,8 @@ TEST(WindField, SumsItsPartsAndIsIndependentOfQueryOrder) {
 
   const Vector3d p(10.0, 120.0, -3.0);
   const double t = 7.123, h = p.y();
-  const Vector3d parts = w.constant + w.profile->at(h) + w.shear->at(h) + w.gusts[0].at(t) + w.gusts[1].at(t) +
-                         w.turbulence->at(t, h);
+  const Vector3d parts =
+      w.constant + w.profile->at(h) + w.shear->at(h) + w.gusts[0].at(t) + w.gusts[1].at(t) + w.turbulence->at(t, h);
   EXPECT_TRUE(test::matricesNear(w.at(p, t, h), parts, kSameFormulaTol));
 
   std::vector<double> times;

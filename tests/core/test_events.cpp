@@ -22,9 +22,11 @@ std::string freeFall(const std::string& integrator, double step, const std::stri
   return R"(
 [simulation]
 end_time = 10.0
-step = )" + std::to_string(step) + R"(
+step = )" +
+         std::to_string(step) + R"(
 output_interval = 0.01
-integrator = ")" + integrator + "\"\n" + (integrator == "dopri5" ? "rtol = 1e-10\natol = 1e-12\nmax_step = 0.05\n" : "") + R"(
+integrator = ")" +
+         integrator + "\"\n" + (integrator == "dopri5" ? "rtol = 1e-10\natol = 1e-12\nmax_step = 0.05\n" : "") + R"(
 
 [[virtual_body]]
 name = "mass"
@@ -129,8 +131,10 @@ std::string snatch(const std::string& integrator, double step, const std::string
   return R"(
 [simulation]
 end_time = 0.8
-step = )" + std::to_string(step) + R"(
-integrator = ")" + integrator + "\"\n" + (integrator == "dopri5" ? "rtol = 1e-11\natol = 1e-13\nmax_step = 0.01\n" : "") + R"(
+step = )" +
+         std::to_string(step) + R"(
+integrator = ")" +
+         integrator + "\"\n" + (integrator == "dopri5" ? "rtol = 1e-11\natol = 1e-13\nmax_step = 0.01\n" : "") + R"(
 
 [environment]
 gravity = [0.0, 0.0, 0.0]
@@ -196,8 +200,8 @@ TEST_P(SnatchEvents, StretchForceAndSpeedTriggersMatchTheClosedForm) {
   const double e1 = std::abs(find(out.key_times, "stretch")->time - t_s);
   const double e2 = std::abs(find(out.key_times, "near_peak")->time - t_force);
   const double e3 = std::abs(find(out.key_times, "slowed")->time - t_slow);
-  std::printf("[measured] %s h=%g: key-time errors stretch %.2e, line force %.2e, speed %.2e s\n",
-              GetParam().integrator.c_str(), GetParam().step, e1, e2, e3);
+  std::printf("[measured] %s h=%g: key-time errors stretch %.2e, line force %.2e, speed %.2e s\n", GetParam().integrator.c_str(),
+              GetParam().step, e1, e2, e3);
   EXPECT_LT(e1, 1e-9);
   EXPECT_LT(e2, 1e-7);
   EXPECT_LT(e3, 1e-7);
@@ -240,8 +244,8 @@ cut = ["tether"]
     EXPECT_NEAR(t_end, 0.8, 1e-12);
     const double x_expect = x_c + v_c * (t_end - t_c);
     const double x = tr.at(last, static_cast<std::size_t>(tr.column("mass.x")));
-    std::printf("[measured] %s: cut at %.9f s (closed form %.9f), final x error %.2e m, tension after cut %g N\n",
-                integ.c_str(), out.key_times[0].time, t_c, std::abs(x - x_expect),
+    std::printf("[measured] %s: cut at %.9f s (closed form %.9f), final x error %.2e m, tension after cut %g N\n", integ.c_str(),
+                out.key_times[0].time, t_c, std::abs(x - x_expect),
                 tr.at(last, static_cast<std::size_t>(tr.column("tether.tension"))));
     EXPECT_NEAR(x, x_expect, 1e-6);
     EXPECT_EQ(tr.at(last, static_cast<std::size_t>(tr.column("tether.tension"))), 0.0);
@@ -258,8 +262,8 @@ TEST(Events, Rk4AndDopri5KeyTimesAgreeWithinAMillisecond) {
     EXPECT_EQ(a.key_times[i].name, b.key_times[i].name);
     worst = std::max(worst, std::abs(a.key_times[i].time - b.key_times[i].time));
   }
-  std::printf("[measured] rk4 (h = 1e-4) vs dopri5 (rtol 1e-11): largest key-time difference %.2e s; steps %ld vs %ld\n",
-              worst, a.steps, b.steps);
+  std::printf("[measured] rk4 (h = 1e-4) vs dopri5 (rtol 1e-11): largest key-time difference %.2e s; steps %ld vs %ld\n", worst,
+              a.steps, b.steps);
   EXPECT_LT(worst, 1e-3);
 }
 
@@ -330,8 +334,10 @@ parachute = "main"
     const double d = std::abs(ta.at(r, cy) - tb.at(r, cy));
     (ta.at(r, 0) < t_full ? worst : after) = std::max(ta.at(r, 0) < t_full ? worst : after, d);
   }
-  std::printf("[measured] scheduled vs evented inflation start: largest payload vy difference %.2e m/s before full "
-              "inflation at %.6f s, %.2e after\n", worst, ob.key_times[1].time, after);
+  std::printf(
+      "[measured] scheduled vs evented inflation start: largest payload vy difference %.2e m/s before full "
+      "inflation at %.6f s, %.2e after\n",
+      worst, ob.key_times[1].time, after);
   EXPECT_LT(worst, 1e-9);
 }
 

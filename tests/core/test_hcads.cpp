@@ -70,8 +70,8 @@ TEST(Hcads, TheNominalDropRunsToLandingInTwoStages) {
     }
   EXPECT_EQ(d.out.key_times.size(), n_events);
   EXPECT_EQ(d.out.key_times.back().name, "landing");
-  std::printf("nominal drop: %zu key times, landing at %.4f s, %ld steps (%ld rejected), wall %.3f s\n",
-              d.out.key_times.size(), d.t("landing"), d.out.steps, d.out.rejected, d.out.wall_time);
+  std::printf("nominal drop: %zu key times, landing at %.4f s, %ld steps (%ld rejected), wall %.3f s\n", d.out.key_times.size(),
+              d.t("landing"), d.out.steps, d.out.rejected, d.out.wall_time);
 }
 
 TEST(Hcads, KeyEventsFireInTheOrderOfTheDeploymentSequence) {
@@ -173,8 +173,9 @@ TEST(Hcads, TheCargoLandsAtTheTerminalSpeedOfTheCluster) {
   const double w_below = (massOf(m, "platform") + massOf(m, "sling_confluence")) * g -
                          0.5 * rho * land.velocity.squaredNorm() * m.drags[0].drag_area;
   EXPECT_NEAR(d.column(last, "riser.tension"), w_below, 0.02 * w_below);
-  std::printf("landing: |v_y| = %.4f m/s vs terminal %.4f m/s (m = %.0f kg, sum CdS = %.1f m^2, rho = %.4f); riser %.4g N vs %.4g N\n",
-              -land.velocity.y(), v_terminal, mass, cds, rho, d.column(last, "riser.tension"), w_below);
+  std::printf(
+      "landing: |v_y| = %.4f m/s vs terminal %.4f m/s (m = %.0f kg, sum CdS = %.1f m^2, rho = %.4f); riser %.4g N vs %.4g N\n",
+      -land.velocity.y(), v_terminal, mass, cds, rho, d.column(last, "riser.tension"), w_below);
 }
 
 TEST(Hcads, ThePeakRiserForceIsTheOpeningShockAndFinite) {
@@ -223,8 +224,8 @@ TEST(Hcads, ThePlatformAttitudeStaysBoundedAndSettles) {
   EXPECT_LT(max_tilt, 125.0 * kDeg);
   EXPECT_LT(max_tilt_settled, 10.0 * kDeg);
   EXPECT_LT(tilt_landing, 5.0 * kDeg);
-  std::printf("platform tilt: max %.1f deg, after the cluster opened + 20 s max %.2f deg, at landing %.2f deg\n",
-              max_tilt / kDeg, max_tilt_settled / kDeg, tilt_landing / kDeg);
+  std::printf("platform tilt: max %.1f deg, after the cluster opened + 20 s max %.2f deg, at landing %.2f deg\n", max_tilt / kDeg,
+              max_tilt_settled / kDeg, tilt_landing / kDeg);
 }
 
 }  // namespace

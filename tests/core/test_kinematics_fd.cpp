@@ -124,7 +124,8 @@ TEST_P(KinematicsFd, PartialVelocitiesMatchDifferentiatedPositionsAndRotations) 
           Eigen::VectorXd out(rows);
           out.segment<3>(0) = d.kin.p[i];
           out.segment<3>(3) = rotationVector(d.kin.R[i] * d0.kin.R[i].transpose());
-          for (std::size_t j = 0; j < pts.size(); ++j) out.segment<3>(6 + 3 * static_cast<int>(j)) = d.kin.p[i] + d.kin.R[i] * pts[j];
+          for (std::size_t j = 0; j < pts.size(); ++j)
+            out.segment<3>(6 + 3 * static_cast<int>(j)) = d.kin.p[i] + d.kin.R[i] * pts[j];
           return out;
         };
         fd.col(k) = centralDifference(f, kStepQ);
@@ -250,8 +251,7 @@ TEST_P(KinematicsFd, VelocitiesAndAccelerationsMatchTimeDerivativesAlongAPath) {
     EXPECT_GT(qdd.norm(), 1.0);
     EXPECT_GT(fd.norm(), 1.0);
   }
-  std::printf("[ fd ] %s: max |(v, ω, v̇, ω̇) − d/dt| / scale = %.3g (tol %.1g)\n", describe(GetParam()).c_str(), worst,
-              kFdTol);
+  std::printf("[ fd ] %s: max |(v, ω, v̇, ω̇) − d/dt| / scale = %.3g (tol %.1g)\n", describe(GetParam()).c_str(), worst, kFdTol);
 }
 
 // The fast path's bias c_i: with A_i = (ω̇_i, v̇_i) from finite differences along the same path,
@@ -297,8 +297,7 @@ TEST_P(KinematicsFd, BiasAccelerationMatchesDifferentiatedRelativeMotion) {
 }
 
 INSTANTIATE_TEST_SUITE_P(RandomTrees, KinematicsFd,
-                         ::testing::Values(Case{6, 1u, false}, Case{6, 2u, true}, Case{12, 3u, false},
-                                           Case{12, 4u, true}),
+                         ::testing::Values(Case{6, 1u, false}, Case{6, 2u, true}, Case{12, 3u, false}, Case{12, 4u, true}),
                          [](const ::testing::TestParamInfo<Case>& p) {
                            return "n" + std::to_string(p.param.n) + "_seed" + std::to_string(p.param.tree_seed) +
                                   (p.param.locks ? "_locks" : "");

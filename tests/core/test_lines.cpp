@@ -167,7 +167,7 @@ TEST(LineTable, EnergyBalanceClosesOnANonLinearTable) {
   for (double damping : {0.0, 3.0}) {
     const TableRun coarse = runTablePendulum(damping, 2e-4), fine = runTablePendulum(damping, 1.25e-5);
     EXPECT_GT(fine.stretch_max, 0.04) << "the stretch must cross the table's rows up to the third";
-    EXPECT_GT(fine.line_energy_range, 10.0);  // energy really moved through the line [J]
+    EXPECT_GT(fine.line_energy_range, 10.0);                               // energy really moved through the line [J]
     EXPECT_LT(fine.drift, coarse.drift / 100.0) << "damping " << damping;  // better than h^1.66 over a factor 16
     EXPECT_LT(fine.drift, 1e-7 * fine.line_energy_range);
     if (damping > 0.0) {
@@ -323,10 +323,14 @@ struct DropOntoLine {
     std::string c = "[simulation]\nend_time = 0.8\nstep = 1e-4\noutput_interval = 1e-3\nintegrator = \"" + integrator + "\"\n";
     if (integrator == "dopri5") c += "rtol = 1e-11\natol = 1e-12\nmax_step = 2e-3\n";
     c += "[[virtual_body]]\nname = \"mass\"\ntype = \"cartesian\"\n"
-         "[[body]]\nname = \"mass\"\nvirtual_body = \"mass\"\nmass = " + num(m) + "\nposition = [0.0, " + num(anchor - d0) +
+         "[[body]]\nname = \"mass\"\nvirtual_body = \"mass\"\nmass = " +
+         num(m) + "\nposition = [0.0, " + num(anchor - d0) +
          ", 0.0]\n"
-         "[[line]]\nname = \"line\"\nfrom = { ground = [0.0, " + num(anchor) + ", 0.0] }\nto = { body = \"mass\" }\n"
-         "stiffness = " + num(k) + "\nlength = " + num(l0) + "\nbreaking_strength = " + num(strength) + "\n";
+         "[[line]]\nname = \"line\"\nfrom = { ground = [0.0, " +
+         num(anchor) +
+         ", 0.0] }\nto = { body = \"mass\" }\n"
+         "stiffness = " +
+         num(k) + "\nlength = " + num(l0) + "\nbreaking_strength = " + num(strength) + "\n";
     return c;
   }
 };
@@ -391,10 +395,11 @@ TEST(LineBreaking, AFallOntoASlackLineBreaksAtTheClosedFormInstantThenFallsFreel
     for (std::size_t r = 0; r < traj.rows(); ++r)
       worst = std::max(worst, std::abs(traj.at(r, static_cast<std::size_t>(ck)) + traj.at(r, static_cast<std::size_t>(cp)) -
                                        traj.at(r, static_cast<std::size_t>(cw)) - e0));
-    std::printf("[ line break ] %-12s: t_break %.12f s vs %.12f (error %.1e s); after %.2f s of fall |y − y*| = %.1e m, "
-                "|vy − vy*| = %.1e m/s, g only to %.1e m/s; W_nc + B²/2k = %.1e J; max |E − W_nc − E0| = %.1e J\n",
-                label.c_str(), kt.time, t_b, dt, t_end - t_b, std::abs(y - drop.y(t_end)), std::abs(vy - drop.vy(t_end)), g_only,
-                sim.nonconservativeWork() + e_el, worst);
+    std::printf(
+        "[ line break ] %-12s: t_break %.12f s vs %.12f (error %.1e s); after %.2f s of fall |y − y*| = %.1e m, "
+        "|vy − vy*| = %.1e m/s, g only to %.1e m/s; W_nc + B²/2k = %.1e J; max |E − W_nc − E0| = %.1e J\n",
+        label.c_str(), kt.time, t_b, dt, t_end - t_b, std::abs(y - drop.y(t_end)), std::abs(vy - drop.vy(t_end)), g_only,
+        sim.nonconservativeWork() + e_el, worst);
     EXPECT_NEAR(y, drop.y(t_end), tol_after) << label;
     EXPECT_NEAR(vy, drop.vy(t_end), tol_after) << label;
     EXPECT_NEAR(sim.nonconservativeWork(), -e_el, 1e-8) << label;
@@ -415,7 +420,8 @@ TEST(LineBreaking, ALineBelowItsStrengthNeverBreaks) {
   EXPECT_TRUE(sim.keyTimes().empty());
   EXPECT_FALSE(sim.state().discrete.isLineCut(0));
   double peak = 0.0;
-  for (std::size_t r = 0; r < traj.rows(); ++r) peak = std::max(peak, traj.at(r, static_cast<std::size_t>(traj.column("line.tension"))));
+  for (std::size_t r = 0; r < traj.rows(); ++r)
+    peak = std::max(peak, traj.at(r, static_cast<std::size_t>(traj.column("line.tension"))));
   EXPECT_NEAR(peak / drop.peakTension(), 1.0, 1e-4);  // sampled every 1 ms near the peak: (ω·0.5 ms)²/2 ≈ 1e-4
   EXPECT_LT(peak, 1.02 * drop.peakTension());
   EXPECT_NEAR(sim.totalEnergy() - sim.nonconservativeWork(), e0, 1e-8 * e0);
@@ -468,18 +474,22 @@ TEST(LineBreaking, ABrokenLineStaysBrokenInItsStageAndInTheNextOne) {
   // "line.broke" does not fire again); the mass falls freely on the closed form until "catch" (stage 2's
   // own line, intact) stretches at 3 m below the anchor.
   const DropOntoLine drop;
-  const std::string body = "[[stage.virtual_body]]\nname = \"mass\"\ntype = \"cartesian\"\n"
-                           "[[stage.body]]\nname = \"mass\"\nvirtual_body = \"mass\"\nmass = 2.0\nposition = [0.0, 9.5, 0.0]\n"
-                           "[[stage.line]]\nname = \"line\"\nfrom = { ground = [0.0, 10.0, 0.0] }\nto = { body = \"mass\" }\n"
-                           "stiffness = 2000.0\nlength = 1.0\nbreaking_strength = 150.0\n";
-  const std::string cfg = "[simulation]\nend_time = 1.5\nstep = 1e-4\noutput_interval = 1e-3\nintegrator = \"dopri5\"\n"
-                          "rtol = 1e-11\natol = 1e-12\nmax_step = 2e-3\n"
-                          "[[stage]]\nname = \"drop\"\n" + body +
-                          "[[stage.event]]\nname = \"switch\"\ntrigger = \"after\"\nafter = \"line.broke\"\ndelay = 0.05\nnext_stage = \"next\"\n"
-                          "[[stage]]\nname = \"next\"\n" + body +
-                          "[[stage.line]]\nname = \"catch\"\nfrom = { ground = [0.0, 10.0, 0.0] }\nto = { body = \"mass\" }\n"
-                          "stiffness = 500.0\nlength = 3.0\n"
-                          "[[stage.event]]\nname = \"caught\"\ntrigger = \"line_stretch\"\nline = \"catch\"\n";
+  const std::string body =
+      "[[stage.virtual_body]]\nname = \"mass\"\ntype = \"cartesian\"\n"
+      "[[stage.body]]\nname = \"mass\"\nvirtual_body = \"mass\"\nmass = 2.0\nposition = [0.0, 9.5, 0.0]\n"
+      "[[stage.line]]\nname = \"line\"\nfrom = { ground = [0.0, 10.0, 0.0] }\nto = { body = \"mass\" }\n"
+      "stiffness = 2000.0\nlength = 1.0\nbreaking_strength = 150.0\n";
+  const std::string cfg =
+      "[simulation]\nend_time = 1.5\nstep = 1e-4\noutput_interval = 1e-3\nintegrator = \"dopri5\"\n"
+      "rtol = 1e-11\natol = 1e-12\nmax_step = 2e-3\n"
+      "[[stage]]\nname = \"drop\"\n" +
+      body +
+      "[[stage.event]]\nname = \"switch\"\ntrigger = \"after\"\nafter = \"line.broke\"\ndelay = 0.05\nnext_stage = \"next\"\n"
+      "[[stage]]\nname = \"next\"\n" +
+      body +
+      "[[stage.line]]\nname = \"catch\"\nfrom = { ground = [0.0, 10.0, 0.0] }\nto = { body = \"mass\" }\n"
+      "stiffness = 500.0\nlength = 3.0\n"
+      "[[stage.event]]\nname = \"caught\"\ntrigger = \"line_stretch\"\nline = \"catch\"\n";
   const StagedModel sm = loadStagedModelString(cfg, "staged");
   const RunOutcome out = simulateStaged(sm);
   ASSERT_TRUE(out.ok) << out.reason;
@@ -490,7 +500,8 @@ TEST(LineBreaking, ABrokenLineStaysBrokenInItsStageAndInTheNextOne) {
   EXPECT_NEAR(out.key_times[0].time, t_b, 1e-8);
   EXPECT_NEAR(out.key_times[1].time, t_b + 0.05, 1e-8);
   // Free fall from the break to 3 m below the anchor: y(t) = 7 m.
-  const double tau = (-drop.breakSpeed() + std::sqrt(drop.breakSpeed() * drop.breakSpeed() + 2.0 * kG * (drop.y(t_b) - 7.0))) / kG;
+  const double tau =
+      (-drop.breakSpeed() + std::sqrt(drop.breakSpeed() * drop.breakSpeed() + 2.0 * kG * (drop.y(t_b) - 7.0))) / kG;
   EXPECT_NEAR(out.key_times[2].time, t_b + tau, 1e-8);
   // The trajectory: "line" carries nothing from the break on, in both stages, though it is stretched.
   const Trajectory& tr = out.trajectory;
@@ -565,7 +576,8 @@ struct Bridles {
     const int rot = addVirtualBody(m, "payload_rot", pos, VgcType::Euler);
     addBody(m, "payload", rot, mass, Vector3d::Zero(), Vector3d(300.0, 500.0, 400.0).asDiagonal());
     for (int i = 0; i < 4; ++i)
-      m.lines.push_back(makePointLine("bridle_" + std::to_string(i), {rot, corners[i]}, {-1, confluence}, k, c, lengths[i], true));
+      m.lines.push_back(
+          makePointLine("bridle_" + std::to_string(i), {rot, corners[i]}, {-1, confluence}, k, c, lengths[i], true));
     // Dashpots (k = 0, two-sided) from three body points to far anchors along X, Y and Z: they damp
     // every motion and exert nothing at rest, so they do not move the equilibrium.
     const double cd = 600.0, far = 1.0e4;
@@ -585,7 +597,8 @@ TEST(SlingBridles, UnequalSlingsSettleAtTheStaticAttitude) {
   const Vector3d p = br.solveStatics();
   ASSERT_LT(br.residual(p).norm(), 1e-6);
   for (int i = 0; i < 4; ++i) ASSERT_GT(br.tension(p, i), 100.0) << "the statics assume every sling taut";
-  EXPECT_GT(*std::max_element(br.lengths.begin(), br.lengths.end()) - *std::min_element(br.lengths.begin(), br.lengths.end()), 0.2);
+  EXPECT_GT(*std::max_element(br.lengths.begin(), br.lengths.end()) - *std::min_element(br.lengths.begin(), br.lengths.end()),
+            0.2);
   const Vector3d up_b = p.normalized();
   const double tilt = std::acos(up_b.y());  // between the body's Y and the vertical
   ASSERT_GT(tilt, 2.0 * M_PI / 180.0) << "unequal slings must tilt the payload";
@@ -643,7 +656,8 @@ length = 2.0
 )";
 
 TEST(LineConfig, ReadsAnElongationTableAndDefaults) {
-  const LoadedModel a = loadModelString(std::string(kLineBase) + "table = { elongation = [0.0, 0.1, 0.3], force = [0.0, 1e3, 4e3] }\n");
+  const LoadedModel a =
+      loadModelString(std::string(kLineBase) + "table = { elongation = [0.0, 0.1, 0.3], force = [0.0, 1e3, 4e3] }\n");
   const Line& l = a.model.lines[0];
   EXPECT_EQ(l.table.elongation, (std::vector<double>{0.0, 0.1, 0.3}));
   EXPECT_EQ(l.table.force, (std::vector<double>{0.0, 1e3, 4e3}));
@@ -659,10 +673,12 @@ TEST(LineConfig, RejectsAStiffnessWithATableAndATableWithoutTensionOnly) {
   const std::string t = "table = { elongation = [0.0, 0.1], force = [0.0, 1e3] }\n";
   EXPECT_THAT([&] { (void)loadModelString(std::string(kLineBase) + "stiffness = 1e3\n" + t, "f"); },
               ThrowsMessage<ConfigError>(HasSubstr("line[0].stiffness: expected either stiffness or table, not both")));
-  EXPECT_THAT([&] { (void)loadModelString(std::string(kLineBase) + "tension_only = false\n" + t, "f"); },
-              ThrowsMessage<ConfigError>(HasSubstr("line[0].table: expected a load-elongation table only on a tension-only line")));
-  EXPECT_THAT([&] { (void)loadModelString(std::string(kLineBase) + "table = { elongation = [0.0, 0.1], force = [0.0] }\n", "f"); },
-              ThrowsMessage<ConfigError>(HasSubstr("line[0].table.force: expected as many forces as elongation values (2), found 1")));
+  EXPECT_THAT(
+      [&] { (void)loadModelString(std::string(kLineBase) + "tension_only = false\n" + t, "f"); },
+      ThrowsMessage<ConfigError>(HasSubstr("line[0].table: expected a load-elongation table only on a tension-only line")));
+  EXPECT_THAT(
+      [&] { (void)loadModelString(std::string(kLineBase) + "table = { elongation = [0.0, 0.1], force = [0.0] }\n", "f"); },
+      ThrowsMessage<ConfigError>(HasSubstr("line[0].table.force: expected as many forces as elongation values (2), found 1")));
   EXPECT_THAT([&] { (void)loadModelString(std::string(kLineBase), "f"); },
               ThrowsMessage<ConfigError>(HasSubstr("line[0].stiffness: expected a positive number [N/m], found no value")));
 }

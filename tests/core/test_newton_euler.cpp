@@ -54,26 +54,26 @@ const double kG = 9.80665;  // standard gravity [m/s^2], the default of both sim
 // The physical description both models are built from. Points are in body axes relative to the CoM.
 struct BodySpec {
   std::string name;
-  double mass = 0.0;                              // [kg]
-  Matrix3d inertia = Matrix3d::Zero();            // about the CoM, body axes; zero: point mass [kg m^2]
-  Vector3d kane_origin = Vector3d::Zero();        // where the Kane virtual body's origin sits (rigid only)
-  Vector3d position = Vector3d::Zero();           // CoM, global [m]
-  Vector3d velocity = Vector3d::Zero();           // CoM, global [m/s]
-  Matrix3d attitude = Matrix3d::Identity();       // body → global
-  Vector3d body_rate = Vector3d::Zero();          // body axes [rad/s]
-  Vector3d force = Vector3d::Zero();              // constant force at the CoM, global [N]
-  Matrix3d added_mass = Matrix3d::Zero();         // apparent mass at the CoM, body axes [kg]
-  Matrix3d added_inertia = Matrix3d::Zero();      // rotational apparent mass, body axes [kg m^2]
+  double mass = 0.0;                          // [kg]
+  Matrix3d inertia = Matrix3d::Zero();        // about the CoM, body axes; zero: point mass [kg m^2]
+  Vector3d kane_origin = Vector3d::Zero();    // where the Kane virtual body's origin sits (rigid only)
+  Vector3d position = Vector3d::Zero();       // CoM, global [m]
+  Vector3d velocity = Vector3d::Zero();       // CoM, global [m/s]
+  Matrix3d attitude = Matrix3d::Identity();   // body → global
+  Vector3d body_rate = Vector3d::Zero();      // body axes [rad/s]
+  Vector3d force = Vector3d::Zero();          // constant force at the CoM, global [N]
+  Matrix3d added_mass = Matrix3d::Zero();     // apparent mass at the CoM, body axes [kg]
+  Matrix3d added_inertia = Matrix3d::Zero();  // rotational apparent mass, body axes [kg m^2]
   bool isPointMass() const { return inertia.isZero(0.0); }
 };
 
 struct LinkSpec {
   std::string name;
-  int a = -1, b = -1;                         // bodies
+  int a = -1, b = -1;                                     // bodies
   Vector3d ra = Vector3d::Zero(), rb = Vector3d::Zero();  // attachment points, body axes, from the CoM [m]
-  double stiffness = 0.0, damping = 0.0;      // [N/m], [N s/m]
-  double initial_stretch = 0.0;               // ℓ(0) − ℓ0 [m]
-  bool along_cable = false;                   // (b): b is a point mass riding on a cable VGC along this line
+  double stiffness = 0.0, damping = 0.0;                  // [N/m], [N s/m]
+  double initial_stretch = 0.0;                           // ℓ(0) − ℓ0 [m]
+  bool along_cable = false;                               // (b): b is a point mass riding on a cable VGC along this line
 };
 
 struct Scenario {
@@ -85,9 +85,9 @@ struct Scenario {
 // The test wind: a linear shear w = w0 + s·Y (a two-row profile for ppsim, heights 0 and 2000 m, so the
 // bodies near Y = 1000 m stay between the rows) plus a 1 − cos gust (A/2)(1 − cos 2π(t − t0)/T); for the
 // Newton–Euler side written out with its rate along a path, dw/dt = s v_Y + (π A/T) sin 2π(t − t0)/T.
-const Vector3d kShearW0(-8.0, 0.0, 4.0);          // [m/s] at Y = 0
-const Vector3d kShearSlope(0.01, 0.0, -0.005);    // [1/s]
-const Vector3d kGustAmplitude(3.0, 0.5, -2.0);    // A [m/s]
+const Vector3d kShearW0(-8.0, 0.0, 4.0);                 // [m/s] at Y = 0
+const Vector3d kShearSlope(0.01, 0.0, -0.005);           // [1/s]
+const Vector3d kGustAmplitude(3.0, 0.5, -2.0);           // A [m/s]
 constexpr double kGustStart = 0.5, kGustDuration = 1.5;  // t0, T [s]
 
 Vector3d testWind(const Vector3d& p, double t) {
@@ -97,7 +97,8 @@ Vector3d testWind(const Vector3d& p, double t) {
 }
 Vector3d testWindRate(const Vector3d& /*p*/, const Vector3d& v, double t) {
   const double s = (t - kGustStart) / kGustDuration;
-  const Vector3d gust = s < 0.0 || s > 1.0 ? Vector3d::Zero() : Vector3d(M_PI / kGustDuration * std::sin(2.0 * M_PI * s) * kGustAmplitude);
+  const Vector3d gust =
+      s < 0.0 || s > 1.0 ? Vector3d::Zero() : Vector3d(M_PI / kGustDuration * std::sin(2.0 * M_PI * s) * kGustAmplitude);
   return kShearSlope * v.y() + gust;
 }
 
@@ -271,8 +272,7 @@ KaneSystem makeKane(const Scenario& sc) {
     const double l0 = freeLength(sc, l);
     m.lines.push_back(l.along_cable ? makeCableLine(l.name, carrier[l.b], l.stiffness, l.damping, l0, true)
                                     : makePointLine(l.name, {carrier[l.a], Vector3d(l.ra + com[l.a])},
-                                                    {carrier[l.b], Vector3d(l.rb + com[l.b])}, l.stiffness, l.damping,
-                                                    l0, true));
+                                                    {carrier[l.b], Vector3d(l.rb + com[l.b])}, l.stiffness, l.damping, l0, true));
   }
   if (sc.wind) {
     const Vector3d top = kShearW0 + 2000.0 * kShearSlope;
@@ -301,11 +301,11 @@ KaneSystem makeKane(const Scenario& sc) {
 double rotationAngle(const Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
 
 struct Comparison {
-  double max_position_diff = 0.0;   // [m], over all bodies and samples
-  double max_attitude_diff = 0.0;   // [rad], rigid bodies
+  double max_position_diff = 0.0;                // [m], over all bodies and samples
+  double max_attitude_diff = 0.0;                // [rad], rigid bodies
   std::vector<double> min_tension, max_tension;  // [N], per line over the samples (NE)
-  double max_relative_motion = 0.0; // [m]: how far the bodies moved relative to the payload's CoM
-  double payload_turn = 0.0;        // [rad]: rotation of the payload from its initial attitude at the end
+  double max_relative_motion = 0.0;              // [m]: how far the bodies moved relative to the payload's CoM
+  double payload_turn = 0.0;                     // [rad]: rotation of the payload from its initial attitude at the end
   std::string worst;
 };
 
@@ -335,11 +335,11 @@ Comparison runBoth(const Scenario& sc, double end_time = kEndTime) {
         cmp.worst = rb.name + " at t = " + std::to_string(sim.state().t);
       }
       if (!sc.bodies[b].isPointMass())
-        cmp.max_attitude_diff = std::max(
-            cmp.max_attitude_diff, rotationAngle(d.kin.R[rb.vbody] * ne.body(b).attitude.toRotationMatrix().transpose()));
-      cmp.max_relative_motion = std::max(cmp.max_relative_motion, ((ne.body(b).position - ne.body(0).position) -
-                                                                    (sc.bodies[b].position - sc.bodies[0].position))
-                                                                       .norm());
+        cmp.max_attitude_diff = std::max(cmp.max_attitude_diff,
+                                         rotationAngle(d.kin.R[rb.vbody] * ne.body(b).attitude.toRotationMatrix().transpose()));
+      cmp.max_relative_motion =
+          std::max(cmp.max_relative_motion,
+                   ((ne.body(b).position - ne.body(0).position) - (sc.bodies[b].position - sc.bodies[0].position)).norm());
     }
     cmp.min_tension.resize(sc.links.size(), 1e300);
     cmp.max_tension.resize(sc.links.size(), 0.0);
@@ -354,10 +354,10 @@ Comparison runBoth(const Scenario& sc, double end_time = kEndTime) {
 }
 
 void report(const char* what, const Scenario& sc, const Comparison& c) {
-  std::printf("[ ne ] %s: max |Δp_CoM| = %.3g m (tol %.1g, worst %s), max attitude diff = %.3g rad, "
-              "relative motion %.3f m, payload turn %.2f rad\n",
-              what, c.max_position_diff, kPositionTol, c.worst.c_str(), c.max_attitude_diff, c.max_relative_motion,
-              c.payload_turn);
+  std::printf(
+      "[ ne ] %s: max |Δp_CoM| = %.3g m (tol %.1g, worst %s), max attitude diff = %.3g rad, "
+      "relative motion %.3f m, payload turn %.2f rad\n",
+      what, c.max_position_diff, kPositionTol, c.worst.c_str(), c.max_attitude_diff, c.max_relative_motion, c.payload_turn);
   for (std::size_t l = 0; l < sc.links.size(); ++l)
     std::printf("[ ne ]   %-16s tension %7.1f .. %7.1f N\n", sc.links[l].name.c_str(), c.min_tension[l], c.max_tension[l]);
 }
@@ -443,8 +443,7 @@ TEST(NewtonEuler, ComparisonIsSensitiveToRotationalInertia) {
     other.advance(kSensitivityTime, kStep);
     double diff = 0.0;
     for (int i = 0; i < base.bodyCount(); ++i) diff = std::max(diff, (base.body(i).position - other.body(i).position).norm());
-    std::printf("[ ne ] 1%% inertia change on %s: max |Δp_CoM| = %.3g m after %.1f s\n", b.name.c_str(), diff,
-                kSensitivityTime);
+    std::printf("[ ne ] 1%% inertia change on %s: max |Δp_CoM| = %.3g m after %.1f s\n", b.name.c_str(), diff, kSensitivityTime);
     EXPECT_GT(diff, 100.0 * kPositionTol) << b.name;
   }
 }

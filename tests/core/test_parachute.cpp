@@ -225,7 +225,8 @@ TEST(Inflation, DragAreaFollowsKnackesPowerLaw) {
       const CanopyState c = findCanopyState(m, s, 0);
       const double h = 1e-6;
       const double fd = (findCanopyInflation(m.parachutes[0], c, s.t + h).drag_area -
-                         findCanopyInflation(m.parachutes[0], c, s.t - h).drag_area) / (2.0 * h);
+                         findCanopyInflation(m.parachutes[0], c, s.t - h).drag_area) /
+                        (2.0 * h);
       EXPECT_NEAR(findCanopyInflation(m.parachutes[0], c, s.t).rate, fd, 1e-6 * std::abs(fd)) << tau;
     }
   }
@@ -437,7 +438,8 @@ TEST(ParachuteAerodynamics, ForceAndMomentEqualAnIndependentComputation) {
       const Vector3d r_cp = rotZ(th) * (com + cp);  // the virtual body's origin is the translation's
       Vector6d expected;
       expected << r_cp.cross(F) + M, F;
-      EXPECT_TRUE(matricesNear(d.forces.wrench[tc.rot], expected, 1e-12)) << "theta = " << theta_deg << (inflating ? " inflating" : "");
+      EXPECT_TRUE(matricesNear(d.forces.wrench[tc.rot], expected, 1e-12))
+          << "theta = " << theta_deg << (inflating ? " inflating" : "");
       EXPECT_NEAR(d.forces.power_nc, F.dot(Vector3d(0.0, -0.5 * V, 0.0)), 1e-9 * F.norm() * V);
     }
   }
@@ -486,7 +488,8 @@ TEST(ParachuteAerodynamics, PitchDampingOpposesTheCrossAxisRateOnly) {
   s.qd.segment<3>(3) = Vector3d(0.3, 2.0, -0.5);  // at zero angles: ω = (γ̇, φ̇, ϑ̇)
   Data d(tc.m);
   evaluateForces(tc.m, d, s);
-  const Vector3d M = q * p.reference_area * p.nominal_diameter * p.cmq * p.nominal_diameter / (2.0 * V) * Vector3d(0.3, 0.0, -0.5);
+  const Vector3d M =
+      q * p.reference_area * p.nominal_diameter * p.cmq * p.nominal_diameter / (2.0 * V) * Vector3d(0.3, 0.0, -0.5);
   EXPECT_TRUE(matricesNear(d.forces.wrench[tc.rot].head<3>(), M, 1e-12));
   EXPECT_LT(d.forces.wrench[tc.rot].head<3>().dot(Vector3d(0.3, 2.0, -0.5)), 0.0);  // it takes energy out
 }
@@ -590,7 +593,7 @@ TEST(ApparentMass, MomentumOfCanopyAndCarriedAirIsConservedWhileItGrows) {
   RecordProperty("energy_error", fmt(worst_energy));
   EXPECT_LT(worst, 1e-9);
   const Vector3d v = sim.state().qd.head<3>();
-  const double ma = fullAirMass(p, rho) * std::pow(0.99, 3.0);  // φ^(3/2), φ = 0.99²
+  const double ma = fullAirMass(p, rho) * std::pow(0.99, 3.0);         // φ^(3/2), φ = 0.99²
   EXPECT_NEAR(v.y(), m * v0.y() / (m + ma), 1e-8 * std::abs(v0.y()));  // about a third of v0
   EXPECT_NEAR(v.x(), m * v0.x() / (m + 0.5 * ma), 1e-8 * std::abs(v0.x()));
   // Work-energy: E_kin − W_nc = E(0); the capture of air at rest is inelastic, E_kin falls.
@@ -631,7 +634,7 @@ TEST(ApparentMass, WorkEnergyBalanceWithGravityDragAndWind) {
     EXPECT_LT(worst, 1e-9 * e0) << "part " << part;
     EXPECT_LT(sim.nonconservativeWork(), -1e4) << "part " << part;  // drag and the capture took energy out
     const double a = findDragArea(model, sim.state(), 0);
-    if (part == 0) {                       // it did fill
+    if (part == 0) {  // it did fill
       EXPECT_GT(a, 40.0);
     }
     if (part == 1) {  // and the overshoot decayed

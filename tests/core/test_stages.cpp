@@ -163,8 +163,9 @@ TEST(Stages, ASwitchCarriesPositionsVelocitiesAttitudesAndRatesExactly) {
   const double ke_b = computeKineticEnergy(b, db) - ke_marker;
   const Vector3d L_b = computeLinearMomentum(b, db) - 2.0 * marker.velocity;
   const Vector3d H_b = computeAngularMomentum(b, db, Vector3d::Zero()) - marker.position.cross(2.0 * marker.velocity);
-  std::printf("[measured] switch: |dp| %.1e m, |dv| %.1e m/s, |dR| %.1e, |dw| %.1e rad/s, dKE %.1e J (of %.1f), |dL| %.1e, |dH| %.1e\n",
-              dp, dv, dR, dw, ke_b - ke_a, ke_a, (L_b - L_a).norm(), (H_b - H_a).norm());
+  std::printf(
+      "[measured] switch: |dp| %.1e m, |dv| %.1e m/s, |dR| %.1e, |dw| %.1e rad/s, dKE %.1e J (of %.1f), |dL| %.1e, |dH| %.1e\n",
+      dp, dv, dR, dw, ke_b - ke_a, ke_a, (L_b - L_a).norm(), (H_b - H_a).norm());
   EXPECT_LT(dp, 1e-9);
   EXPECT_LT(dv, 1e-9);
   EXPECT_LT(dR, 1e-9);
@@ -191,8 +192,8 @@ TEST(Stages, AStagedRunReportsEveryStagesKeyTimesAndTheUnionOfColumns) {
   const int my = tr.column("marker.y"), ry = tr.column("riser_line.tension");
   ASSERT_GE(my, 0);
   ASSERT_GE(ry, 0);
-  EXPECT_TRUE(std::isnan(tr.at(0, static_cast<std::size_t>(my))));                 // not in the first stage
-  EXPECT_TRUE(std::isnan(tr.at(tr.rows() - 1, static_cast<std::size_t>(ry))));     // not in the second
+  EXPECT_TRUE(std::isnan(tr.at(0, static_cast<std::size_t>(my))));              // not in the first stage
+  EXPECT_TRUE(std::isnan(tr.at(tr.rows() - 1, static_cast<std::size_t>(ry))));  // not in the second
   EXPECT_FALSE(std::isnan(tr.at(tr.rows() - 1, static_cast<std::size_t>(my))));
 }
 

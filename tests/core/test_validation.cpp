@@ -35,9 +35,7 @@ std::string dataPath(const std::string& rel) { return std::string(PPSIM_TEST_DAT
 
 // A fatal failure of the running test, naming the data file. The readers below return an empty table after it, and
 // every test that reads one returns (`if (HasFatalFailure()) return;`) before indexing it.
-void failData(const std::string& rel, const std::string& why) {
-  FAIL() << "validation data " << dataPath(rel) << ": " << why;
-}
+void failData(const std::string& rel, const std::string& why) { FAIL() << "validation data " << dataPath(rel) << ": " << why; }
 
 // A table of numbers with named columns.
 struct Table {
@@ -155,8 +153,8 @@ ParticleState rk4(const PointMassLine& s, const ParticleState& y, bool taut, dou
 }
 
 struct ReferenceRun {
-  std::vector<ParticleState> samples;  // at t = j * interval
-  int snatches = 0;                    // slack → taut transitions after t = 0
+  std::vector<ParticleState> samples;              // at t = j * interval
+  int snatches = 0;                                // slack → taut transitions after t = 0
   std::vector<double> snatch_times, snatch_rates;  // their instants [s] and ℓ̇ there [m/s]
   double min_length = std::numeric_limits<double>::infinity();
 };
@@ -201,8 +199,8 @@ ReferenceRun solveExampleA(const PointMassLine& s, ParticleState y, double end_t
 
 struct ExampleACase {
   const char* file;
-  double speed;        // the initial speed the config is meant to have [m/s]
-  bool slack;          // whether the line is meant to go slack and snap taut again
+  double speed;  // the initial speed the config is meant to have [m/s]
+  bool slack;    // whether the line is meant to go slack and snap taut again
 };
 
 // Example A's tolerance has two parts.
@@ -271,16 +269,15 @@ TEST_P(PaperExampleA, MatchesEventLocatedCartesianSolution) {
   // A case meant to test slack must have it, and the smooth case must not, or the tolerance means nothing.
   EXPECT_EQ(ref.snatches > 0, cs.slack) << ref.snatches << " snatches";
   const double tol = kExampleASmoothTol + snatchErrorBound(sys, ref, h, T);
-  std::cout << "[ example A ] " << cs.file << ": max |dp| = " << err_p << " m (tolerance " << tol << " m), max |dv| = "
-            << err_v << " m/s; reference self-check " << ref_self << " m; " << ref.snatches
-            << " snatches; min line length " << ref.min_length << " m\n";
+  std::cout << "[ example A ] " << cs.file << ": max |dp| = " << err_p << " m (tolerance " << tol << " m), max |dv| = " << err_v
+            << " m/s; reference self-check " << ref_self << " m; " << ref.snatches << " snatches; min line length "
+            << ref.min_length << " m\n";
   EXPECT_LT(ref_self, kReferenceSelfTol);
   EXPECT_LT(err_p, tol);
 }
 
 INSTANTIATE_TEST_SUITE_P(Table3, PaperExampleA,
-                         ::testing::Values(ExampleACase{"case_a_v5.toml", 5.0, true},
-                                           ExampleACase{"case_a_v10.toml", 10.0, true},
+                         ::testing::Values(ExampleACase{"case_a_v5.toml", 5.0, true}, ExampleACase{"case_a_v10.toml", 10.0, true},
                                            ExampleACase{"case_a_v20.toml", 20.0, false}),
                          [](const ::testing::TestParamInfo<ExampleACase>& p) {
                            return "v" + std::to_string(static_cast<int>(p.param.speed));
@@ -392,8 +389,8 @@ TEST(AdamsTranSpring, Case02ElasticPendulumOnCableVgc) {
   // in +y, −3.06e-8 N in z, the CM being just below +y).
   const Deviation df = compareAdams(run, frc, [](const Sample& s) { return Vector3d(s.tension * s.p.normalized()); });
   std::cout << "[ ADAMS TranSpring_Case02, cable VGC ] max |dp| = " << dp.max << " m at t = " << dp.at
-            << " s, max |dv| = " << dv.max << " m/s, max |dF| = " << df.max << " N at t = " << df.at << " s; "
-            << compressed << " compressed samples\n";
+            << " s, max |dv| = " << dv.max << " m/s, max |dF| = " << df.max << " N at t = " << df.at << " s; " << compressed
+            << " compressed samples\n";
   EXPECT_LT(dp.max, kPrint7Tol);
   EXPECT_LT(dv.max, kPrint7Tol);
   EXPECT_LT(df.max, kSpringForceTol);
@@ -530,8 +527,8 @@ TEST(AdamsSpherical, Case01CompoundPendulumOnEulerVgc) {
     dang = std::max(dang, qa.angularDistance(r.run[k].q));
   }
   std::cout << "[ ADAMS Spherical_Case01 ] max |dp| = " << r.dp.max << " m at t = " << r.dp.at
-            << " s (ADAMS Revolute vs Spherical: " << spread_p << " m), max |dv| = " << r.dv.max << " m/s, max |dR| = "
-            << r.df.max << " N at t = " << r.df.at << " s (ADAMS Revolute vs Spherical: " << spread_f
+            << " s (ADAMS Revolute vs Spherical: " << spread_p << " m), max |dv| = " << r.dv.max
+            << " m/s, max |dR| = " << r.df.max << " N at t = " << r.df.at << " s (ADAMS Revolute vs Spherical: " << spread_f
             << " N), max attitude difference " << dang << " rad\n";
   EXPECT_LT(r.dp.max, position_tol);
   EXPECT_LT(r.df.max, force_tol);
@@ -573,8 +570,7 @@ TEST(NescCheckCase2, TumblingBrickBodyRatesWithinTheToolsSpread) {
   // The tools at their common 0.1 s grid (sim 05 records every ~0.01 s in float32 times: interpolated linearly,
   // one end of each bracket lies within 1e-7 s of the grid time, so the interpolation adds < 1e-5 deg/s).
   std::vector<Table> tools;
-  for (const auto& k : kNescTools)
-    tools.push_back(readCsv("nesc/Atmos_02_TumblingBrickNoDamping/Atmos_02_sim_" + k + ".csv"));
+  for (const auto& k : kNescTools) tools.push_back(readCsv("nesc/Atmos_02_TumblingBrickNoDamping/Atmos_02_sim_" + k + ".csv"));
   if (HasFatalFailure()) return;
   const std::array<std::string, 3> cols = {"bodyAngularRateWrtEi_deg_s_Roll", "bodyAngularRateWrtEi_deg_s_Pitch",
                                            "bodyAngularRateWrtEi_deg_s_Yaw"};
@@ -585,7 +581,8 @@ TEST(NescCheckCase2, TumblingBrickBodyRatesWithinTheToolsSpread) {
     const double t0 = t.rows[r - 1][static_cast<std::size_t>(c0)], t1 = t.rows[r][static_cast<std::size_t>(c0)];
     const double a = std::clamp((time - t0) / (t1 - t0), 0.0, 1.0);
     Vector3d w;
-    for (int c = 0; c < 3; ++c) w[c] = (1 - a) * t.at(r - 1, cols[static_cast<std::size_t>(c)]) + a * t.at(r, cols[static_cast<std::size_t>(c)]);
+    for (int c = 0; c < 3; ++c)
+      w[c] = (1 - a) * t.at(r - 1, cols[static_cast<std::size_t>(c)]) + a * t.at(r, cols[static_cast<std::size_t>(c)]);
     return w;
   };
   for (const Table& t : tools) {
@@ -766,15 +763,15 @@ TEST(NescCheckCase4, DroppedSphereWithDragWithinTheToolsSpread) {
       for (double x : xs) mean += x / static_cast<double>(xs.size());
       double spread = 0.0;
       for (double x : xs) spread = std::max(spread, std::abs(x - mean));
-      EXPECT_LE(std::abs(ours - mean), spread + 1e-4 * std::abs(mean)) << what << " at t = " << t << ": ours " << ours
-                                                                       << ", tools' mean " << mean << " ± " << spread;
+      EXPECT_LE(std::abs(ours - mean), spread + 1e-4 * std::abs(mean))
+          << what << " at t = " << t << ": ours " << ours << ", tools' mean " << mean << " ± " << spread;
       worst = std::max(worst, std::abs(ours - mean) / std::abs(mean));
     };
     check(alt, our_alt, worst_alt, "altitude [m]");
     check(vdown, our_v, worst_v, "downward speed [m/s]");
   }
-  std::cout << "[ NESC case 4 ] largest relative deviation from the tools' mean: altitude " << worst_alt << ", speed "
-            << worst_v << "\n";
+  std::cout << "[ NESC case 4 ] largest relative deviation from the tools' mean: altitude " << worst_alt << ", speed " << worst_v
+            << "\n";
   EXPECT_GT(worst_v, 0.0);
   // Sim 05's end state (README table: 16231.30691 ft, 867.1047769 ft/s at 30 s), which sims 04-06 share to
   // ~1e-6: tighter than the spread above, which sim 02's truncated μ widens.

@@ -375,7 +375,8 @@ TEST(Study, KeyTimesOfRealEventsFollowTheirClosedFormsRunByRun) {
   EXPECT_NEAR(h5::readDoubles(gs.id(), "mean")[0], std::sqrt(6.0 * g), 1e-6);
   // The phases: differences of the key times, per run, with the first of two starts; NaN where not reached.
   EXPECT_EQ(h5::readStrings(file.id(), "phases/names"), (std::vector<std::string>{"taut_after_three_metres", "to_heavy_load"}));
-  EXPECT_EQ(h5::readStrings(file.id(), "phases/start"), (std::vector<std::string>{"three_metres_down", "cord_taut,three_metres_down"}));
+  EXPECT_EQ(h5::readStrings(file.id(), "phases/start"),
+            (std::vector<std::string>{"three_metres_down", "cord_taut,three_metres_down"}));
   const auto d = h5::readDoubles(file.id(), "phases/duration", &dims);
   ASSERT_EQ(dims, (std::vector<hsize_t>{33, 2}));
   std::vector<double> d0;
@@ -458,7 +459,9 @@ TEST(Study, ARunThatReachesEndTimeBeforeItsEndEventFailsItsSimulatedTimeLimit) {
       ++ended;
     } else {
       EXPECT_EQ(code[i], 2) << i;
-      EXPECT_THAT(reason[i], HasSubstr("simulated-time limit: simulation.end_time = 1.5 s reached before an event that ends the run (deep)"));
+      EXPECT_THAT(
+          reason[i],
+          HasSubstr("simulated-time limit: simulation.end_time = 1.5 s reached before an event that ends the run (deep)"));
       ++limited;
     }
   }
@@ -493,7 +496,8 @@ seed = 7
   EXPECT_LT(seedOf(3), 9000000000000000ull);
   // Different realisations: the turbulent wind of runs 1 and 2 differs, and a run replayed gets its own again.
   const StagedModel a = makeRunModel(def, drawRunInputs(def, 1), 1), b = makeRunModel(def, drawRunInputs(def, 2), 2);
-  const Vector3d wa = a.stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0), wb = b.stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0);
+  const Vector3d wa = a.stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0),
+                 wb = b.stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0);
   EXPECT_GT((wa - wb).norm(), 1e-6);
   EXPECT_EQ(wa, makeRunModel(def, drawRunInputs(def, 1), 1).stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0));
 }

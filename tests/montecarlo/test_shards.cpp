@@ -203,7 +203,8 @@ TEST(Merge, ShardsMergeToTheSingleStudyBitForBit) {
     const char *config, *disp;
     std::size_t runs, shards;
   };
-  for (const Case& c : {Case{"bungee_events.toml", "vertical.disp.toml", 23, 3}, Case{"spring_rk4.toml", "diverge.disp.toml", 24, 4}}) {
+  for (const Case& c :
+       {Case{"bungee_events.toml", "vertical.disp.toml", 23, 3}, Case{"spring_rk4.toml", "diverge.disp.toml", 24, 4}}) {
     const StudyDefinition def = makeStudy(kMc + c.config, kMc + c.disp, 21, c.runs);
     const std::string single = tmp(std::string(c.config) + "single.h5"), merged = tmp(std::string(c.config) + "merged.h5");
     const StudyReport whole = runStudy(def, options(single));
@@ -239,26 +240,46 @@ TEST(Merge, ShardsOfDifferentSeedsOrConfigsAreRefusedNamingFilesAndField) {
   (void)runStudy(seed2, options(b, 2, 2));
   (void)runStudy(fast, options(c, 2, 2));
   (void)runStudy(runs9, options(d, 2, 2));
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, b}, out)); },
-              ThrowsMessage<ConfigError>(AllOf(HasSubstr("cannot merge " + a + " and " + b), HasSubstr("seed differs (1 in " + a + ", 2 in " + b + ")"))));
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, c}, out)); },
-              ThrowsMessage<ConfigError>(AllOf(HasSubstr("cannot merge " + a + " and " + c), HasSubstr("model config (its text) differs"))));
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, d}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr("runs differs (8 in " + a + ", 9 in " + d + ")")));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({a, b}, out));
+      },
+      ThrowsMessage<ConfigError>(
+          AllOf(HasSubstr("cannot merge " + a + " and " + b), HasSubstr("seed differs (1 in " + a + ", 2 in " + b + ")"))));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({a, c}, out));
+      },
+      ThrowsMessage<ConfigError>(
+          AllOf(HasSubstr("cannot merge " + a + " and " + c), HasSubstr("model config (its text) differs"))));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({a, d}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("runs differs (8 in " + a + ", 9 in " + d + ")")));
   // Another shard count, and another ppsim version (both shards say so: the merge refuses to recompute).
   const std::string e = tmp("e.h5");
   (void)runStudy(def, options(e, 2, 3));
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, e}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr("shard count (N of --shard k/N) differs (2 in " + a + ", 3 in " + e + ")")));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({a, e}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("shard count (N of --shard k/N) differs (2 in " + a + ", 3 in " + e + ")")));
   const std::string v1 = tmp("v1.h5"), v2 = tmp("v2.h5");
   std::filesystem::copy_file(a, v1);
   (void)runStudy(def, options(v2, 2, 2));
   setAttribute(v1, "ppsim_version", "0.0.1");
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({v1, v2}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr("ppsim version differs (0.0.1 in " + v1)));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({v1, v2}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("ppsim version differs (0.0.1 in " + v1)));
   setAttribute(v2, "ppsim_version", "0.0.1");
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({v1, v2}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr("its shards were made by ppsim 0.0.1 and this is ppsim " PPSIM_VERSION)));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({v1, v2}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("its shards were made by ppsim 0.0.1 and this is ppsim " PPSIM_VERSION)));
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_FALSE(std::filesystem::exists(out + ".partial"));
 }
@@ -269,22 +290,31 @@ TEST(Merge, OverlappingShardsAreRefused) {
   (void)runStudy(def, options(a, 1, 2));
   (void)runStudy(def, options(b, 2, 2));
   std::filesystem::copy_file(a, a2);
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, b, a2}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr("cannot merge " + a + " and " + a2 + ": both are shard 1/2 (overlapping run sets")));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({a, b, a2}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("cannot merge " + a + " and " + a2 + ": both are shard 1/2 (overlapping run sets")));
   // Two whole studies overlap everywhere.
   const std::string w1 = tmp("w1.h5"), w2 = tmp("w2.h5");
   (void)runStudy(def, options(w1));
   std::filesystem::copy_file(w1, w2);
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({w1, w2}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr("both are a whole study (no --shard)")));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({w1, w2}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("both are a whole study (no --shard)")));
   // A shard file that holds a run of another shard.
   {
     h5::Handle f(H5Fopen(b.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     const std::uint8_t ok = 1;
     h5::writeRows(f.id(), "status/code", h5::Type::U8, 4, 1, &ok);
   }
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({a, b}, out)); },
-              ThrowsMessage<ConfigError>(HasSubstr(b + ": holds run 4, which is not in its shard 2/2")));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({a, b}, out));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr(b + ": holds run 4, which is not in its shard 2/2")));
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
@@ -298,9 +328,13 @@ TEST(Merge, AMissingShardIsRefusedOrMergedIncompleteAndResumeCompletesIt) {
     const std::uint8_t none = 0;
     h5::writeRows(f.id(), "status/code", h5::Type::U8, 5, 1, &none);
   }
-  EXPECT_THAT([&] { (void)mergeShards(mergeOptions({parts[0], parts[2]}, out)); },
-              ThrowsMessage<ConfigError>(AllOf(HasSubstr("the shards lack 6 of the 14 runs (no file of shard 2 of 3): runs 1, 4-5, 7, 10, 13"),
-                                               HasSubstr("--allow-incomplete"))));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({parts[0], parts[2]}, out));
+      },
+      ThrowsMessage<ConfigError>(
+          AllOf(HasSubstr("the shards lack 6 of the 14 runs (no file of shard 2 of 3): runs 1, 4-5, 7, 10, 13"),
+                HasSubstr("--allow-incomplete"))));
   EXPECT_FALSE(std::filesystem::exists(out));
   MergeOptions m = mergeOptions({parts[0], parts[2]}, out);
   m.allow_incomplete = true;

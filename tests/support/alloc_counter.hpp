@@ -16,7 +16,7 @@ class AllocationCounter {
   ~AllocationCounter();
   AllocationCounter(const AllocationCounter&) = delete;
   AllocationCounter& operator=(const AllocationCounter&) = delete;
-  std::size_t count() const;  // allocations since construction
+  std::size_t count() const;   // allocations since construction
   static bool countsMalloc();  // whether malloc itself is counted (false under ASan)
 };
 

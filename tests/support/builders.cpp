@@ -2,8 +2,8 @@
 
 namespace ppsim::test {
 
-int addVirtualBody(Model& m, const std::string& name, int parent, VgcType type, const Vector3d& attach,
-                   const Matrix3d& mount, const std::array<bool, 3>& locked) {
+int addVirtualBody(Model& m, const std::string& name, int parent, VgcType type, const Vector3d& attach, const Matrix3d& mount,
+                   const std::array<bool, 3>& locked) {
   VirtualBody vb;
   vb.name = name;
   vb.parent = parent;

@@ -12,9 +12,8 @@
 namespace ppsim::test {
 
 // Appends a virtual body to m and returns its index.
-int addVirtualBody(Model& m, const std::string& name, int parent, VgcType type,
-                   const Vector3d& attach = Vector3d::Zero(), const Matrix3d& mount = Matrix3d::Identity(),
-                   const std::array<bool, 3>& locked = {});
+int addVirtualBody(Model& m, const std::string& name, int parent, VgcType type, const Vector3d& attach = Vector3d::Zero(),
+                   const Matrix3d& mount = Matrix3d::Identity(), const std::array<bool, 3>& locked = {});
 // Appends a real body (no apparent mass) riding on virtual body `vbody` and returns its index.
 int addBody(Model& m, const std::string& name, int vbody, double mass, const Vector3d& com, const Matrix3d& inertia);
 // A line along the cable VGC `vbody` (Eq. 18).

@@ -14,8 +14,8 @@ template <typename A, typename B>
 ::testing::AssertionResult matricesNear(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, double tol,
                                         bool relative = true) {
   if (a.rows() != b.rows() || a.cols() != b.cols())
-    return ::testing::AssertionFailure() << "shapes differ: " << a.rows() << "x" << a.cols() << " vs " << b.rows()
-                                         << "x" << b.cols();
+    return ::testing::AssertionFailure() << "shapes differ: " << a.rows() << "x" << a.cols() << " vs " << b.rows() << "x"
+                                         << b.cols();
   if (!a.allFinite() || !b.allFinite())
     return ::testing::AssertionFailure() << "non-finite entries\nlhs:\n" << a << "\nrhs:\n" << b;
   const double scale = relative ? std::max(1.0, std::max(a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff())) : 1.0;
@@ -23,7 +23,9 @@ template <typename A, typename B>
   if (err <= tol * scale) return ::testing::AssertionSuccess();
   Eigen::IOFormat f(Eigen::FullPrecision);
   return ::testing::AssertionFailure() << "max |lhs - rhs| = " << err << " > " << tol << " * " << scale << "\nlhs:\n"
-                                       << a.format(f) << "\nrhs:\n" << b.format(f) << "\ndiff:\n" << (a - b).format(f);
+                                       << a.format(f) << "\nrhs:\n"
+                                       << b.format(f) << "\ndiff:\n"
+                                       << (a - b).format(f);
 }
 
 }  // namespace ppsim::test

@@ -81,8 +81,7 @@ Model makeFig14bTree() {
   addBody(m, "mains_link", mains, 5.0, Vector3d::Zero(), Matrix3d::Zero());
   for (int k = 0; k < 4; ++k) {
     const int c = addVirtualBody(m, "main" + std::to_string(k + 1), mains, VgcType::Cable);
-    addBody(m, "canopy" + std::to_string(k + 1), c, 120.0, Vector3d(0.0, 2.0, 0.0),
-            Vector3d(400.0, 600.0, 400.0).asDiagonal());
+    addBody(m, "canopy" + std::to_string(k + 1), c, 120.0, Vector3d(0.0, 2.0, 0.0), Vector3d(400.0, 600.0, 400.0).asDiagonal());
   }
   const int dro = addVirtualBody(m, "drogues", conf, VgcType::Cable);
   addBody(m, "drogue_group", dro, 40.0, Vector3d(0.0, 0.5, 0.0), Vector3d(20.0, 30.0, 20.0).asDiagonal());

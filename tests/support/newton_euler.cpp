@@ -15,9 +15,7 @@ Eigen::Quaterniond toQuat(const Eigen::Vector4d& c) {
 }
 
 // Rotation matrix body -> global of a (possibly slightly unnormalised) quaternion.
-Eigen::Matrix3d rotation(const Eigen::Vector4d& c) {
-  return toQuat(c).normalized().toRotationMatrix();
-}
+Eigen::Matrix3d rotation(const Eigen::Vector4d& c) { return toQuat(c).normalized().toRotationMatrix(); }
 
 }  // namespace
 
@@ -38,8 +36,7 @@ int System::addBody(const Body& body) {
     const Eigen::Matrix3d& J = b.inertia;
     Eigen::LLT<Eigen::Matrix3d> llt(J);
     if (!J.isApprox(J.transpose(), 1e-12) || llt.info() != Eigen::Success) {
-      throw std::invalid_argument(
-          "ppsim::ref::System::addBody: inertia must be zero or symmetric positive definite");
+      throw std::invalid_argument("ppsim::ref::System::addBody: inertia must be zero or symmetric positive definite");
     }
     inv = llt.solve(Eigen::Matrix3d::Identity());
   }
@@ -51,8 +48,7 @@ int System::addBody(const Body& body) {
 int System::addLine(const Line& line) {
   for (const LineEnd* e : {&line.a, &line.b}) {
     if (e->body != kGround && (e->body < 0 || e->body >= bodyCount())) {
-      throw std::out_of_range("ppsim::ref::System::addLine: bad body index " +
-                              std::to_string(e->body));
+      throw std::out_of_range("ppsim::ref::System::addLine: bad body index " + std::to_string(e->body));
     }
   }
   if (line.stiffness < 0.0 || line.damping < 0.0 || line.free_length < 0.0) {
@@ -83,12 +79,10 @@ void System::loadState(std::vector<State>& s) const {
   }
 }
 
-System::LineEval System::evalLine(const Line& line, const std::vector<State>& s,
-                                   const std::vector<Eigen::Matrix3d>& R) const {
+System::LineEval System::evalLine(const Line& line, const std::vector<State>& s, const std::vector<Eigen::Matrix3d>& R) const {
   LineEval e;
   Eigen::Vector3d pA, pB, vA, vB;
-  auto endpoint = [&](const LineEnd& end, Eigen::Vector3d& pos, Eigen::Vector3d& vel,
-                      Eigen::Vector3d& lever) {
+  auto endpoint = [&](const LineEnd& end, Eigen::Vector3d& pos, Eigen::Vector3d& vel, Eigen::Vector3d& lever) {
     if (end.body == kGround) {
       pos = end.point;
       vel.setZero();
@@ -263,8 +257,7 @@ void System::step(double h) {
     b.position = y0_[i].p + c * (k1_[i].p + 2.0 * k2_[i].p + 2.0 * k3_[i].p + k4_[i].p);
     b.velocity = y0_[i].v + c * (k1_[i].v + 2.0 * k2_[i].v + 2.0 * k3_[i].v + k4_[i].v);
     if (b.isPointMass()) continue;
-    const Eigen::Vector4d q =
-        y0_[i].q + c * (k1_[i].q + 2.0 * k2_[i].q + 2.0 * k3_[i].q + k4_[i].q);
+    const Eigen::Vector4d q = y0_[i].q + c * (k1_[i].q + 2.0 * k2_[i].q + 2.0 * k3_[i].q + k4_[i].q);
     b.attitude = toQuat(q).normalized();
     b.omega = y0_[i].w + c * (k1_[i].w + 2.0 * k2_[i].w + 2.0 * k3_[i].w + k4_[i].w);
   }

@@ -43,14 +43,14 @@ inline constexpr int kGround = -1;
 
 /// A body.  All vectors are expressed in the frame stated next to them.
 struct Body {
-  double mass = 1.0;                                    ///< [kg], > 0 unless fixed
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();    ///< J_B about CoM, body frame [kg m^2]; zero => point mass
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();   ///< p: CoM position, global [m]
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();   ///< v: CoM velocity, global [m/s]
+  double mass = 1.0;                                             ///< [kg], > 0 unless fixed
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();             ///< J_B about CoM, body frame [kg m^2]; zero => point mass
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();            ///< p: CoM position, global [m]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();            ///< v: CoM velocity, global [m/s]
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  ///< q: body -> global (normalised on add)
-  Eigen::Vector3d omega = Eigen::Vector3d::Zero();      ///< w_B: angular velocity, body frame [rad/s]
-  Eigen::Vector3d external_force = Eigen::Vector3d::Zero();   ///< constant force at CoM, global [N]
-  Eigen::Vector3d external_torque = Eigen::Vector3d::Zero();  ///< constant torque, global [N m]
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();               ///< w_B: angular velocity, body frame [rad/s]
+  Eigen::Vector3d external_force = Eigen::Vector3d::Zero();      ///< constant force at CoM, global [N]
+  Eigen::Vector3d external_torque = Eigen::Vector3d::Zero();     ///< constant torque, global [N m]
   bool fixed = false;  ///< fixed bodies never move; their velocities are treated as zero
   /// M_A: Fossen's added-mass matrix, body axes about the CoM, linear first [kg, kg m, kg m^2];
   /// zero: none. Only for rigid (non-point-mass) bodies.
@@ -101,8 +101,7 @@ class System {
   /// The current (wind) the added mass moves in: velocity w(p, t) [m/s] and its rate along a path through
   /// p with velocity v, dw/dt = dw/dt|_p + (grad w) v [m/s^2], both global. Default: still air.
   using WindFunction = std::function<Eigen::Vector3d(const Eigen::Vector3d& p, double t)>;
-  using WindRateFunction =
-      std::function<Eigen::Vector3d(const Eigen::Vector3d& p, const Eigen::Vector3d& v, double t)>;
+  using WindRateFunction = std::function<Eigen::Vector3d(const Eigen::Vector3d& p, const Eigen::Vector3d& v, double t)>;
   void setWind(WindFunction wind, WindRateFunction rate) {
     wind_ = std::move(wind);
     wind_rate_ = std::move(rate);
@@ -164,7 +163,7 @@ class System {
     Eigen::Vector3d u;       // unit vector A -> B
     double length = 0.0;
     double length_rate = 0.0;
-    double force = 0.0;      // f (positive = tension)
+    double force = 0.0;  // f (positive = tension)
   };
 
   // R[i]: body i's rotation body -> global on state s (rotations()); computed once per derivative.
