@@ -75,18 +75,6 @@ QuantityCheck checkQuantity(const SampleSummary& base, const SampleSummary& now,
   return c;
 }
 
-std::string CheckRow::label() const {
-  switch (kind) {
-    case QuantityKind::KeyTime:
-      return name;
-    case QuantityKind::Phase:
-      return "phase:" + name;
-    case QuantityKind::Output:
-      return "output:" + name;
-  }
-  return name;
-}
-
 CheckReport checkStudy(const StudyView& study, const Baseline& baseline) {
   CheckReport rep;
   const auto unitText = [](const std::string& u) { return u.empty() ? std::string() : " " + u; };

@@ -98,7 +98,7 @@ struct CheckRow {
   Tolerance tolerance;
   QuantityCheck check;  // when both are present with n >= 2
   std::string why;      // for MOVED and MISSING: what moved, in words
-  std::string label() const;
+  std::string label() const { return quantityLabel(kind, name); }
 };
 
 struct CheckReport {

@@ -41,7 +41,7 @@ void readColumns(hid_t f, const std::string& names_path, const std::string& valu
 
 }  // namespace
 
-std::string StudyQuantity::label() const {
+std::string quantityLabel(QuantityKind kind, const std::string& name) {
   switch (kind) {
     case QuantityKind::KeyTime:
       return name;

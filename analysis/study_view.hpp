@@ -12,14 +12,16 @@ namespace ppsim::analysis {
 
 enum class QuantityKind { KeyTime, Phase, Output };
 
+// "pilot_stretch", "phase:pilot_deployment", "output:riser.peak_tension": a quantity's name with its kind
+// (/comparison/quantity and the baseline use the first two forms).
+std::string quantityLabel(QuantityKind kind, const std::string& name);
+
 struct StudyQuantity {
   QuantityKind kind = QuantityKind::KeyTime;
   std::string name;            // the event, phase or output name
   std::string unit;            // "s" for key times and phases
   std::vector<double> values;  // the finite values of the ok runs, in run order (NaN, not reached: left out)
-  // "pilot_stretch", "phase:pilot_deployment", "output:riser.peak_tension" (/comparison/quantity uses the
-  // first two forms).
-  std::string label() const;
+  std::string label() const { return quantityLabel(kind, name); }
 };
 
 struct StudyInfo {
