@@ -1,11 +1,8 @@
 #include "core/apparent_mass.hpp"
 
-namespace ppsim {
+#include "core/tensor.hpp"
 
-namespace {
-// Symmetric positive semi-definite (Model::finalize): a zero diagonal means a zero tensor.
-inline bool isZeroTensor(const Matrix3d& m) { return m(0, 0) == 0.0 && m(1, 1) == 0.0 && m(2, 2) == 0.0; }
-}  // namespace
+namespace ppsim {
 
 void computeApparentMassTerms(const Model& model, Data& data, const State& state) {
   const auto& k = data.kin;
@@ -24,7 +21,7 @@ void computeApparentMassTerms(const Model& model, Data& data, const State& state
       const Vector3d r = R * rb.com;
       const Vector3d p = k.p[rb.vbody] + r;
       const Vector3d v = k.v[rb.vbody] + w.cross(r);
-      const Matrix3d Ma = R * bd.added_mass[b] * R.transpose();
+      const Matrix3d Ma = rotateTensor(R, bd.added_mass[b]);
       const Vector3d vr = v - model.wind.at(p, state.t, p.y());
       const Vector3d wdot = model.wind.rateAlong(p, v, state.t, p.y());
       const Vector3d Pf = Ma * vr;                       // the fluid's impulse M_a v_r
@@ -33,7 +30,7 @@ void computeApparentMassTerms(const Model& model, Data& data, const State& state
       power = -(Ma * v).dot(w.cross(v));                 // ½ vᵀ(S(ω) M_a − M_a S(ω)) v
       power += v.dot(F);
     }
-    if (rotational) M -= w.cross(R * bd.added_inertia[b] * R.transpose() * w);  // −ω × (J_a ω)
+    if (rotational) M -= w.cross(rotateTensor(R, bd.added_inertia[b]) * w);  // −ω × (J_a ω)
     power += w.dot(M);
     aw.head<3>() = M;
     aw.tail<3>() = F;

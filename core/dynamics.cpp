@@ -10,6 +10,7 @@
 #include "core/forces.hpp"
 #include "core/kinematics.hpp"
 #include "core/parachute.hpp"
+#include "core/tensor.hpp"
 
 namespace ppsim {
 
@@ -117,20 +118,6 @@ inline bool invertSymmetric3(const Matrix3d& D, double tol, Matrix3d& Dinv) {
   return true;
 }
 
-// Exact tests, so that bodies without rotational inertia or apparent mass skip their 3 × 3 products. The
-// tensors are symmetric positive semi-definite (Model::finalize), so |m_ij| ≤ √(m_ii m_jj): a zero diagonal
-// means a zero tensor.
-inline bool isZero(const Matrix3d& m) { return m(0, 0) == 0.0 && m(1, 1) == 0.0 && m(2, 2) == 0.0; }
-inline bool isDiagonal(const Matrix3d& m) {
-  return m(0, 1) == 0.0 && m(0, 2) == 0.0 && m(1, 0) == 0.0 && m(1, 2) == 0.0 && m(2, 0) == 0.0 && m(2, 1) == 0.0;
-}
-
-// R J Rᵀ: a body-axes tensor in global axes.
-inline Matrix3d rotateTensor(const Matrix3d& R, const Matrix3d& J) {
-  if (isDiagonal(J)) return R * J.diagonal().asDiagonal() * R.transpose();
-  return R * J * R.transpose();
-}
-
 // The blocks of Tᵀ Mt T, T = [−S(r), I] (v_P = v − r × ω for a point P at r from the reference point):
 // a translational mass Mt at P seen about the reference point is [[TL, TR], [TRᵀ, Mt]] with TL = −S(r) Mt S(r)
 // and TR = S(r) Mt. Mt = m I + Ma, where Ma is null for m I alone.
@@ -197,7 +184,7 @@ void computeBodyInertias(const Model& model, Data& data) {
     for (int b : model.bodies_on[i]) {
       const RealBody& rb = model.bodies[b];
       const Vector3d rc = R * rb.com;
-      if (!isZero(rb.inertia)) {
+      if (!isZeroTensor(rb.inertia)) {
         const Matrix3d J = rotateTensor(R, rb.inertia);
         Jr += J;
         n += w.cross(J * w);  // Eq. (8): the gyroscopic ω × (J ω)
@@ -205,9 +192,9 @@ void computeBodyInertias(const Model& model, Data& data) {
       const double m = data.body.mass[b];
       const Matrix3d& added_mass = data.body.added_mass[b];
       const Matrix3d& added_inertia = data.body.added_inertia[b];
-      if (!isZero(added_inertia)) Jr += rotateTensor(R, added_inertia);
+      if (!isZeroTensor(added_inertia)) Jr += rotateTensor(R, added_inertia);
       Matrix3d Ma;
-      const bool added = !isZero(added_mass);
+      const bool added = !isZeroTensor(added_mass);
       if (added) Ma = rotateTensor(R, added_mass);
       addPointInertia(TL_J, TR_J, rc + k.r_h[i], m, added ? &Ma : nullptr);
       Mt.diagonal().array() += m;
@@ -215,7 +202,7 @@ void computeBodyInertias(const Model& model, Data& data) {
       // Eq. (7) velocity term at P: Mt ω × (ω × r_c).
       const Vector3d wwr = w.cross(w.cross(rc));
       Vector3d fc = added ? Vector3d(m * wwr + Ma * wwr) : Vector3d(m * wwr);
-      if (added || !isZero(added_inertia)) {  // the apparent mass's velocity terms, an inertia wrench −(M_v, F_v)
+      if (added || !isZeroTensor(added_inertia)) {  // the apparent mass's velocity terms, an inertia wrench −(M_v, F_v)
         const Vector6d& aw = data.body.added_wrench[b];
         fc -= aw.tail<3>();
         n -= aw.head<3>();
