@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "montecarlo/driver.hpp"
+#include "montecarlo/io/file_lock.hpp"
 #include "montecarlo/study_file.hpp"
 
 namespace ppsim::detail {
@@ -33,6 +34,7 @@ double threadCpuSeconds();
 std::string isoNow();
 
 struct PreparedStudy {
+  h5::FileLock lock;  // held while the file is written (declared first: released after the file is closed)
   std::unique_ptr<StudyFile> file;
   StudyFileSettings settings;
   std::vector<std::size_t> todo;  // the runs (of the shard) not done yet, in index order

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "core/errors.hpp"
+#include "montecarlo/io/file_lock.hpp"
 #include "montecarlo/io/h5.hpp"
 #include "montecarlo/study.hpp"
 #include "montecarlo/study_file.hpp"
@@ -322,6 +323,7 @@ void copyRuns(StudyFile& file, const std::vector<Shard>& shards, const StudyDefi
 
 MergeReport mergeShards(const MergeOptions& opt) {
   if (opt.inputs.empty()) throw ConfigError("ppsim merge: expected at least one shard file, found none");
+  const h5::FileLock lock = h5::FileLock::acquire(opt.out);  // a merge into a study being written is refused
   std::vector<Shard> shards;
   for (const std::string& p : opt.inputs) shards.push_back(openShard(p));
   requireOneStudy(shards);

@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "montecarlo/io/file_lock.hpp"
 #include "montecarlo/io/h5.hpp"
 #include "tests/support/cli_run.hpp"
 #include "tests/support/study_compare.hpp"
@@ -263,10 +264,13 @@ TEST(McCli, NumericOptionsAreCheckedStrictly) {
 
 // Issue 14: HDF5's own error stack (10-200 lines of HDF5-DIAG) is silenced; its innermost cause is one line.
 TEST(McCli, AnHdf5FailureIsOneLine) {
-  const CliResult r = runPpsim("mc " + kFast + " --dispersions " + kDisp + " --runs 2 --seed 1 --out /nonexistent_dir/s.h5");
+  // The study's temporary file name is taken by a folder: HDF5 cannot create it.
+  const std::string out = tempPath("s.h5");
+  std::filesystem::create_directories(out + ".partial");
+  const CliResult r = runPpsim("mc " + kFast + " --dispersions " + kDisp + " --runs 2 --seed 1 --out " + out);
+  std::filesystem::remove(out + ".partial");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("HDF5: cannot create /nonexistent_dir/s.h5.partial (No such file or directory)"), std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("HDF5: cannot create " + out + ".partial (Is a directory)"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("HDF5-DIAG"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
@@ -292,4 +296,64 @@ TEST(McCli, TheH5pyExampleOfDocsOutputMdReadsAStudy) {
   EXPECT_EQ(py.code, 0) << py.err;
   EXPECT_NE(py.out.find("12 of 12 runs ok"), std::string::npos) << py.out;
   EXPECT_NE(py.out.find("peak tension"), std::string::npos) << py.out;
+}
+
+// A lock held by this process (a POSIX lock: another process's ppsim sees it): a new study, a --resume and a
+// --force into the locked path are refused naming this pid, and the existing file is left as it was.
+TEST(McCli, AStudyInUseIsRefusedAndForceDoesNotRemoveIt) {
+  const std::string f = tempPath("locked.h5");
+  ASSERT_EQ(runPpsim("mc " + kModel + " --dispersions " + kDisp + " --runs 4 --seed 5 -q --out " + f).code, 0);
+  const std::string before = slurp(f);
+  const h5::FileLock lock = h5::FileLock::acquire(f);
+  const std::string pid = "in use by process " + std::to_string(getpid());
+  for (const std::string extra : {"", " --resume", " --force"}) {
+    const CliResult r = runPpsim("mc " + kModel + " --dispersions " + kDisp + " --runs 4 --seed 5 -q --out " + f + extra);
+    EXPECT_EQ(r.code, 2) << extra << ": " << r.err;
+    EXPECT_NE(r.err.find(f + ": " + pid), std::string::npos) << extra << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  const CliResult nowhere = runPpsim("mc " + kModel + " --dispersions " + kDisp + " --runs 4 --seed 1 --out /nonexistent_dir/s.h5");
+  EXPECT_EQ(nowhere.code, 2) << nowhere.err;
+  EXPECT_NE(nowhere.err.find("/nonexistent_dir/s.h5: cannot write there (no folder /nonexistent_dir)"), std::string::npos)
+      << nowhere.err;
+  const CliResult m = runPpsim("merge " + f + " --out " + f + " --force");
+  EXPECT_EQ(m.code, 2) << m.err;
+  EXPECT_NE(m.err.find(pid), std::string::npos) << m.err;
+  EXPECT_EQ(slurp(f), before) << "a refused writer changed the file";
+}
+
+// A real second process: while a study writes its file, --resume and --force on it are refused with the
+// writer's pid and the writer finishes its study untouched; after it ended (its lock released), --resume
+// opens the file. A writer that finished before the second command ran (a fast machine) is retried.
+TEST(McCli, ASecondWriterIsRefusedWhileTheFirstRuns) {
+  const std::string f = tempPath("busy.h5"), err = tempPath("busy.log");
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    std::filesystem::remove(f);
+    const pid_t pid = test::spawnPpsim(studyArgs(f, kTermRuns), err);
+    ASSERT_GT(pid, 0);
+    ASSERT_GT(test::waitForFlushedRuns(pid, err), 0) << slurp(err);
+    const CliResult resume = runPpsim(joined(studyArgs(f, kTermRuns)) + " --resume -q");
+    const CliResult force = runPpsim(joined(studyArgs(f, kTermRuns)) + " --force -q");
+    int status = 0;
+    const bool still_running = waitpid(pid, &status, WNOHANG) == 0;
+    if (still_running) waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(err);
+    if (!still_running) continue;  // the writer may have ended before the second commands: no evidence
+    const std::string in_use = f + ": in use by process " + std::to_string(pid);
+    EXPECT_EQ(resume.code, 2) << resume.err;
+    EXPECT_NE(resume.err.find(in_use), std::string::npos) << resume.err;
+    EXPECT_EQ(force.code, 2) << force.err;
+    EXPECT_NE(force.err.find(in_use), std::string::npos) << force.err;
+    {
+      OpenFile file(f);
+      ASSERT_GE(file.id(), 0);
+      h5::Handle meta = h5::openGroup(file.id(), "meta");
+      EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
+    }
+    EXPECT_FALSE(std::filesystem::exists(f + ".lock")) << "the writer left its lock file";
+    const CliResult after = runPpsim(joined(studyArgs(f, kTermRuns)) + " --resume -q");
+    EXPECT_EQ(after.code, 0) << after.err;
+    return;
+  }
+  GTEST_SKIP() << "the study ended before the second writer started, five times: nothing was shown";
 }
