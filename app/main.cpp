@@ -2,6 +2,7 @@
 // written, marked failed) or an I/O error, 2 bad input (config, dispersions or command line);
 // `ppsim mc` stopped by SIGINT / SIGTERM: 128 + the signal (130, 143), the file ready for --resume.
 // Each subcommand lives in app/cmd_<verb>.cpp (app/commands.hpp); this file holds the top level.
+#include <csignal>
 #include <iostream>
 #include <vector>
 
@@ -32,6 +33,11 @@ int runParsed(const std::vector<ppsim::cli::Command>& commands) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // No HDF5 clean-up at exit: every file is closed by its owner before main returns, and a file whose write
+  // failed (a full disk) cannot be closed; HDF5's atexit would then crash on it (issue 14).
+  H5dont_atexit();
+  // A write past `ulimit -f` fails with EFBIG (reported) instead of killing the process with SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   ppsim::h5::silenceDiagnostics();  // HDF5's failures become one-line messages (montecarlo/io/h5.hpp)
   CLI::App app{"ppsim " PPSIM_VERSION
                ": simulator of parachute-payload systems (Kane's method on a tree of virtual bodies, after Ke, Yang et "

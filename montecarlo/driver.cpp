@@ -244,9 +244,12 @@ void BatchWriter::flushLocked(bool force) {
       std::chrono::duration<double>(now - last_flush_).count() < opt_.flush_seconds)
     return;
   try {
-    on_disk_ += pending_.size();
     file_.writeBatch(pending_);
+    on_disk_ += pending_.size();  // only what the file holds now
     pending_.clear();
+  } catch (const h5::NoSpace& e) {
+    error_ = std::string(e.what()) + "; the file holds the " + std::to_string(on_disk_) +
+             " runs finished before: make room, then finish the study with --resume";
   } catch (const std::exception& e) {
     error_ = e.what();
   }
@@ -256,9 +259,14 @@ void BatchWriter::flushLocked(bool force) {
 void BatchWriter::close() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!error_.empty()) throw std::runtime_error(opt_.out + ": writing a batch failed: " + error_);
-  on_disk_ += pending_.size();
   const auto t_last = std::chrono::steady_clock::now();
-  file_.writeBatch(pending_);
+  try {
+    file_.writeBatch(pending_);
+  } catch (const h5::NoSpace& e) {
+    throw std::runtime_error(opt_.out + ": writing a batch failed: " + e.what() + "; the file holds the " +
+                             std::to_string(on_disk_) + " runs finished before: make room, then finish the study with --resume");
+  }
+  on_disk_ += pending_.size();
   pending_.clear();
   rep_.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_last).count();
   rep_.ran = done_ - rep_.already_done;
@@ -270,7 +278,12 @@ void finishStudy(StudyFile& file, const StudyFinishStep& step, StudyReport& rep)
   rep.interrupted = rep.signal != 0;
   if (!rep.interrupted) {
     const auto t_fin = std::chrono::steady_clock::now();
-    file.finish(isoNow(), step);
+    try {
+      file.finish(isoNow(), step);
+    } catch (const h5::NoSpace& e) {
+      throw std::runtime_error(std::string(e.what()) +
+                               ": every run is in the file, its statistics are not; make room, then --resume writes them");
+    }
     rep.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_fin).count();
   }
   // The failures over the whole file, grouped by kind.

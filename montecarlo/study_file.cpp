@@ -286,9 +286,29 @@ std::vector<RunCode> StudyFile::codes() const {
   return out;
 }
 
+// An upper bound of the bytes a batch adds to the file: twice its raw table rows (for the tables' chunk
+// granularity), its trajectories' compressed chunks as they are (written as stored) plus 512 bytes each,
+// 4 KiB of metadata per trajectory dataset and group (measured: 3.2 KiB per dataset, for 11 datasets of
+// 0.6 KiB of chunks each, tests/configs/mc/bungee_fast.toml), and 1 MiB for the flush's metadata.
+std::uint64_t StudyFile::batchBytes(const std::vector<RunResult>& batch) const {
+  const std::size_t columns = def_->output_names.size() + 7 * keytime_names_.size() + 8;
+  std::uint64_t bytes = std::uint64_t{1} << 20;
+  for (const RunResult& r : batch) {
+    bytes += 2 * (8 * (columns + 3 * r.key_times.size()) + r.reason.size() + 64);
+    if (!r.packed.empty()) bytes += 4096;
+    for (const h5::PackedDataset& d : r.packed) {
+      bytes += 4096;
+      for (const auto& c : d.chunks) bytes += c.size() + 512;
+    }
+  }
+  return bytes;
+}
+
 void StudyFile::writeBatch(std::vector<RunResult>& batch) {
   if (batch.empty()) return;
+  h5::silenceDiagnostics();  // this thread's HDF5 error stack (the writer may be any worker thread)
   const hid_t f = file_.id();
+  h5::reserveSpace(f, path_, batchBytes(batch));  // a full disk stops here, before the file is touched
   std::sort(batch.begin(), batch.end(), [](const RunResult& a, const RunResult& b) { return a.index < b.index; });
   // New key-time names grow the table by columns (NaN-filled: earlier runs did not reach them).
   std::vector<std::string> added;
@@ -367,6 +387,7 @@ void StudyFile::closeAndReopen() {
 }
 
 void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& step) {
+  h5::silenceDiagnostics();
   const hid_t f = file_.id();
   // The model's events keep their config order; names that only runs reported (none today: every key time
   // is an event of the model) follow, by the first run that reached them, then by time in it, then by name.
@@ -417,7 +438,14 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
     }
   }
   flush();
-  if (step) step(f);
+  if (step) {
+    // The statistics and envelopes: room for half the file again (they are a few quantiles of its tables
+    // and of one kept trajectory's samples each), at least 8 MiB.
+    hsize_t size = 0;
+    if (H5Fget_filesize(f, &size) < 0) h5::fail("get the size of " + path_);
+    h5::reserveSpace(f, path_, (std::uint64_t{8} << 20) + size / 2);
+    step(f);
+  }
   h5::Handle meta = h5::openGroup(f, layout::kMeta);
   h5::writeStringAttribute(meta.id(), layout::kMetaFinished, finished_utc);
   h5::writeStringAttribute(meta.id(), layout::kMetaComplete, layout::kTrue);

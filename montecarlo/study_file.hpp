@@ -65,6 +65,7 @@ class StudyFile {
   StudyFile() = default;
   void flush();
   void closeAndReopen();
+  std::uint64_t batchBytes(const std::vector<RunResult>& batch) const;
   std::string path_;
   h5::Handle file_;
   const StudyDefinition* def_ = nullptr;

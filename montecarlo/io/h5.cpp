@@ -1,11 +1,18 @@
 #include "montecarlo/io/h5.hpp"
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <zlib.h>
 
 #include "montecarlo/io/study_layout.hpp"
@@ -16,6 +23,47 @@ void silenceDiagnostics() {
   static thread_local bool silenced = false;
   if (!silenced) H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   silenced = true;
+}
+
+namespace {
+
+std::string megabytes(double bytes) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f MB", bytes / 1e6);
+  return b;
+}
+
+}  // namespace
+
+void reserveSpace(hid_t file, const std::string& path, std::uint64_t bytes) {
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || handle == nullptr) fail("find the descriptor of " + path);
+  const int fd = *static_cast<int*>(handle);
+  struct stat st {};
+  if (fstat(fd, &st) != 0) throw std::runtime_error("cannot stat " + path + ": " + std::strerror(errno));
+  hsize_t eof = 0;
+  if (H5Fget_filesize(file, &eof) < 0) fail("get the size of " + path);
+  const std::uint64_t end = std::max<std::uint64_t>(eof, static_cast<std::uint64_t>(st.st_size));
+  struct rlimit lim {};
+  if (getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY && end + bytes > lim.rlim_cur)
+    throw NoSpace(path + ": the process's file-size limit (ulimit -f: " + megabytes(static_cast<double>(lim.rlim_cur)) +
+                  ") leaves no room for the next " + megabytes(static_cast<double>(bytes)));
+  const int rc = fallocate(fd, FALLOC_FL_KEEP_SIZE, static_cast<off_t>(end), static_cast<off_t>(bytes));
+  if (rc == 0) return;
+  const int err = errno;
+  if (err == ENOSPC || err == EDQUOT || err == EFBIG)
+    throw NoSpace(path + ": no space left on its disk for the next " + megabytes(static_cast<double>(bytes)) + " (" +
+                  std::strerror(err) + ")");
+  if (err != EOPNOTSUPP && err != ENOSYS && err != EINVAL)
+    throw std::runtime_error("cannot reserve space in " + path + ": " + std::strerror(err));
+  // No fallocate on this file system: the free space is the best one can know.
+  struct statvfs vs {};
+  const std::string folder =
+      std::filesystem::path(path).parent_path().empty() ? std::string(".") : std::filesystem::path(path).parent_path().string();
+  if (statvfs(folder.c_str(), &vs) == 0 &&
+      static_cast<double>(vs.f_bavail) * static_cast<double>(vs.f_frsize) < static_cast<double>(bytes))
+    throw NoSpace(path + ": no space left on its disk for the next " + megabytes(static_cast<double>(bytes)) + " (" +
+                  megabytes(static_cast<double>(vs.f_bavail) * static_cast<double>(vs.f_frsize)) + " free)");
 }
 
 std::string describeLastError() {

@@ -3,6 +3,7 @@
 // commit(), so a reader never sees a half-written file.
 #pragma once
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,18 @@ void silenceDiagnostics();
 // there is one ("No such file or directory"); empty when the stack is empty.
 std::string describeLastError();
 [[noreturn]] void fail(const std::string& what);
+
+// The disk, or the process's file-size limit (RLIMIT_FSIZE), has no room for what is about to be written.
+// Thrown by reserveSpace before anything is written: the file is as it was.
+struct NoSpace : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+// Makes room for `bytes` more past the end of the open file `file` (named `path` in messages), so that the
+// writes and the flush that follow cannot meet a full disk half-way (HDF5 cannot recover a file whose
+// metadata flush failed half-way): fallocate with FALLOC_FL_KEEP_SIZE, which allocates the blocks without
+// growing the file, where the file system has it; else a check of the free space (statvfs). Throws NoSpace
+// when there is no room.
+void reserveSpace(hid_t file, const std::string& path, std::uint64_t bytes);
 
 class Handle {
  public:

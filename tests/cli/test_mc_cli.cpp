@@ -312,7 +312,8 @@ TEST(McCli, AStudyInUseIsRefusedAndForceDoesNotRemoveIt) {
     EXPECT_NE(r.err.find(f + ": " + pid), std::string::npos) << extra << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   }
-  const CliResult nowhere = runPpsim("mc " + kModel + " --dispersions " + kDisp + " --runs 4 --seed 1 --out /nonexistent_dir/s.h5");
+  const CliResult nowhere =
+      runPpsim("mc " + kModel + " --dispersions " + kDisp + " --runs 4 --seed 1 --out /nonexistent_dir/s.h5");
   EXPECT_EQ(nowhere.code, 2) << nowhere.err;
   EXPECT_NE(nowhere.err.find("/nonexistent_dir/s.h5: cannot write there (no folder /nonexistent_dir)"), std::string::npos)
       << nowhere.err;
@@ -356,4 +357,91 @@ TEST(McCli, ASecondWriterIsRefusedWhileTheFirstRuns) {
     return;
   }
   GTEST_SKIP() << "the study ended before the second writer started, five times: nothing was shown";
+}
+
+namespace {
+
+// The full-disk studies: studyArgs of fewer runs, keeping every trajectory (the file grows with every batch).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kDiskRuns = 40;
+#else
+constexpr int kDiskRuns = 120;
+#endif
+std::string keepAllArgs(const std::string& out) {
+  std::vector<std::string> a = studyArgs(out, kDiskRuns);
+  *(std::find(a.begin(), a.end(), "--keep-trajectories") + 1) = "all";
+  return joined(a);
+}
+
+// The most runs the progress lines in `err` reported on disk.
+long lastOnDisk(const std::string& err) {
+  const std::regex on_disk(R"(\((\d+) on disk\))");
+  long best = -1;
+  for (auto it = std::sregex_iterator(err.begin(), err.end(), on_disk); it != std::sregex_iterator(); ++it)
+    best = std::max(best, std::stol((*it)[1]));
+  return best;
+}
+
+// A study into `out` that cannot fit where it goes (`prefix` makes it so: a file-size limit, or a small
+// disk) ends with exit 1 and one clear message, not a signal; the file opens and holds exactly the runs the
+// progress line and the message said; once there is room (`make_room`), --resume completes it to the
+// uninterrupted study `ref`.
+void expectFullDiskRecovers(const std::string& prefix, const std::string& out, const std::string& ref,
+                            const std::string& make_room, const std::string& why) {
+  const std::string args = keepAllArgs(out);
+  const CliResult full = test::runShell(prefix + test::ppsimPath() + args);
+  ASSERT_EQ(full.code, 1) << full.err;
+  EXPECT_NE(full.err.find(why), std::string::npos) << full.err;
+  EXPECT_NE(full.err.find("make room, then finish the study with --resume"), std::string::npos) << full.err;
+  EXPECT_EQ(full.err.find("HDF5-DIAG"), std::string::npos) << full.err;
+  const long shown = lastOnDisk(full.err);
+  ASSERT_GE(OpenFile(out).id(), 0) << "the file of the full disk does not open";
+  const std::size_t done = test::doneRuns(out);
+  EXPECT_GT(done, 0u) << "the limit left no batch on disk: the test shows less than it could";
+  EXPECT_LT(done, static_cast<std::size_t>(kDiskRuns));
+  EXPECT_EQ(static_cast<long>(done), shown) << "the progress line said " << shown << " on disk";
+  EXPECT_NE(full.err.find("the file holds the " + std::to_string(done) + " runs"), std::string::npos) << full.err;
+  ASSERT_EQ(std::system(make_room.c_str()), 0) << make_room;
+  const CliResult resumed = runPpsim(args + " --resume -q");
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_TRUE(test::sameStudies(ref, out, test::isWallTime));
+}
+
+// The uninterrupted study the full-disk tests compare with; its file size.
+std::uintmax_t referenceStudy(const std::string& ref) {
+  const CliResult r = runPpsim(keepAllArgs(ref) + " -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  return std::filesystem::file_size(ref);
+}
+
+}  // namespace
+
+// Each limit is half the study's size plus the 1 MiB a batch reserves for its flush's metadata
+// (StudyFile::batchBytes), so that about half the runs fit.
+std::uintmax_t halfStudy(std::uintmax_t size) { return size / 2 + (std::uintmax_t{1} << 20); }
+
+// Issue 14: `ulimit -f` at half the study's size (any user can set it). The writes past it would be EFBIG (and
+// SIGXFSZ, which ppsim ignores); the study stops before them.
+TEST(McCli, AFileSizeLimitEndsTheStudyCleanlyAndResumeCompletesIt) {
+  const std::string ref = tempPath("fsize_ref.h5"), out = tempPath("fsize.h5");
+  const std::uintmax_t size = referenceStudy(ref);
+  expectFullDiskRecovers("ulimit -f " + std::to_string(halfStudy(size) / 512) + "; exec ", out, ref, "true",
+                         "file-size limit (ulimit -f");
+}
+
+// Issue 14: a real full disk, a tmpfs of half the study's size (root only); made bigger for the --resume.
+TEST(McCli, AFullDiskEndsTheStudyCleanlyAndResumeCompletesIt) {
+  if (geteuid() != 0) GTEST_SKIP() << "mounting a small tmpfs needs root (the ulimit -f test covers the same path)";
+  const std::string ref = tempPath("disk_ref.h5"), dir = tempPath("small_disk");
+  const std::uintmax_t size = referenceStudy(ref);
+  std::filesystem::create_directories(dir);
+  const std::string mount =
+      "mount -t tmpfs -o size=" + std::to_string(halfStudy(size) / 1024) + "k tmpfs " + dir + " 2>/dev/null";
+  if (std::system(mount.c_str()) != 0) GTEST_SKIP() << "cannot mount a tmpfs here (a container without CAP_SYS_ADMIN?)";
+  struct Unmount {
+    std::string dir;
+    ~Unmount() { (void)std::system(("umount " + dir).c_str()); }
+  } unmount{dir};
+  expectFullDiskRecovers("", dir + "/s.h5", ref, "mount -o remount,size=" + std::to_string(4 * size / 1024) + "k " + dir,
+                         "no space left on its disk");
 }
