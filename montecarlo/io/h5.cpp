@@ -15,6 +15,7 @@
 #include <sys/statvfs.h>
 #include <zlib.h>
 
+#include "core/errors.hpp"
 #include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim::h5 {
@@ -134,25 +135,87 @@ namespace {
 void dropAttribute(hid_t obj, const std::string& name) {
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
 }
+// The memory type of variable-length strings (files written before fixed-length strings, read only).
 Handle stringType() {
   Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
   H5Tset_size(type.id(), H5T_VARIABLE);
   H5Tset_cset(type.id(), H5T_CSET_UTF8);
   return type;
 }
+
+// Strings are written fixed-length (NUL-padded UTF-8): their bytes then sit in the dataset's own chunks,
+// under its checksum, or in the attribute's object header (checksummed too), not in HDF5's global heap,
+// whose damaged records crash H5Dread instead of failing it (issue 14).
+Handle fixedStringType(std::size_t bytes) {
+  Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
+  H5Tset_size(type.id(), std::max<std::size_t>(bytes, 1));
+  H5Tset_strpad(type.id(), H5T_STR_NULLPAD);
+  H5Tset_cset(type.id(), H5T_CSET_UTF8);
+  return type;
+}
+
+std::string fileNameOf(hid_t loc) {
+  const ssize_t n = H5Fget_name(loc, nullptr, 0);
+  if (n <= 0) return "the file";
+  std::string name(static_cast<std::size_t>(n) + 1, '\0');
+  H5Fget_name(loc, name.data(), name.size());
+  name.resize(static_cast<std::size_t>(n));
+  return name;
+}
+
+// A dataset or attribute that exists but cannot be read (a checksum mismatch, a damaged chunk): bad input,
+// named, not an I/O failure of ppsim.
+[[noreturn]] void failRead(hid_t loc, const std::string& what, const std::string& cause = describeLastError()) {
+  throw ConfigError(fileNameOf(loc) + ": damaged: cannot read " + what + (cause.empty() ? "" : " (" + cause + ")") +
+                    "; the file is not usable as it is");
+}
+
+// Chunked datasets carry HDF5's Fletcher32 checksum per chunk: a flipped bit fails the read.
+void addChecksum(hid_t dcpl) {
+  if (H5Pset_fletcher32(dcpl) < 0) fail("add the Fletcher32 filter");
+}
+
+// `values` as fixed-length strings of `bytes` each, in one buffer.
+std::vector<char> packStrings(const std::vector<std::string>& values, std::size_t bytes) {
+  std::vector<char> buf(values.size() * bytes, '\0');
+  for (std::size_t i = 0; i < values.size(); ++i) values[i].copy(buf.data() + i * bytes, std::min(bytes, values[i].size()));
+  return buf;
+}
+
+// Reads n strings of the string type `ftype` (fixed or variable length) with `read(memtype, buffer)`.
+template <class Read>
+std::vector<std::string> readStringValues(hid_t ftype, std::size_t n, Read read) {
+  std::vector<std::string> out;
+  if (H5Tis_variable_str(ftype) > 0) {
+    Handle type = stringType();
+    std::vector<char*> ptrs(n, nullptr);
+    if (!read(type.id(), static_cast<void*>(ptrs.data()))) return out;
+    for (char* p : ptrs) {
+      out.emplace_back(p ? p : "");
+      H5free_memory(p);
+    }
+    return out;
+  }
+  const std::size_t bytes = H5Tget_size(ftype);
+  Handle type = fixedStringType(bytes);
+  std::vector<char> buf(n * bytes);
+  if (!read(type.id(), static_cast<void*>(buf.data()))) return out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const char* p = buf.data() + i * bytes;
+    out.emplace_back(p, static_cast<std::size_t>(std::find(p, p + bytes, '\0') - p));
+  }
+  return out;
+}
 }  // namespace
 
 void writeStringAttribute(hid_t obj, const std::string& name, const std::string& value) {
   dropAttribute(obj, name);
-  // Variable-length UTF-8, so h5py reads it as str.
-  Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
-  H5Tset_size(type.id(), H5T_VARIABLE);
-  H5Tset_cset(type.id(), H5T_CSET_UTF8);
+  Handle type = fixedStringType(value.size());
   Handle space(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
   Handle attr(check(H5Acreate2(obj, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name),
               H5Aclose);
-  const char* ptr = value.c_str();
-  if (H5Awrite(attr.id(), type.id(), &ptr) < 0) fail("write attribute " + name);
+  const std::vector<char> buf = packStrings({value}, std::max<std::size_t>(value.size(), 1));
+  if (H5Awrite(attr.id(), type.id(), buf.data()) < 0) fail("write attribute " + name);
 }
 
 void writeDoubleAttribute(hid_t obj, const std::string& name, double value) {
@@ -164,10 +227,26 @@ void writeDoubleAttribute(hid_t obj, const std::string& name, double value) {
   if (H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, &value) < 0) fail("write attribute " + name);
 }
 
+namespace {
+// Dataset-creation properties of a dataset written whole: one chunk of its own shape with a checksum (none
+// for an empty one, which has no data to check).
+Handle wholeChunk(const std::vector<hsize_t>& dims) {
+  Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
+  hsize_t n = dims.empty() ? 0 : 1;
+  for (hsize_t x : dims) n *= x;
+  if (n > 0) {
+    if (H5Pset_chunk(dcpl.id(), static_cast<int>(dims.size()), dims.data()) < 0) fail("set a chunk");
+    addChecksum(dcpl.id());
+  }
+  return dcpl;
+}
+}  // namespace
+
 void writeDoubles(hid_t parent, const std::string& name, const std::vector<hsize_t>& dims, const double* data,
                   const std::string& units) {
   Handle space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), "create a dataspace"), H5Sclose);
-  Handle dset(check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  Handle dcpl = wholeChunk(dims);
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                     "create dataset " + name),
               H5Dclose);
   if (H5Dwrite(dset.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) fail("write dataset " + name);
@@ -175,17 +254,17 @@ void writeDoubles(hid_t parent, const std::string& name, const std::vector<hsize
 }
 
 void writeStrings(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
-  Handle type(check(H5Tcopy(H5T_C_S1), "copy a type"), H5Tclose);
-  H5Tset_size(type.id(), H5T_VARIABLE);
-  H5Tset_cset(type.id(), H5T_CSET_UTF8);
+  std::size_t bytes = 1;
+  for (const auto& v : values) bytes = std::max(bytes, v.size());
+  Handle type = fixedStringType(bytes);
   const hsize_t n = values.size();
   Handle space(check(H5Screate_simple(1, &n, nullptr), "create a dataspace"), H5Sclose);
-  Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  Handle dcpl = wholeChunk({n});
+  Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                     "create dataset " + name),
               H5Dclose);
-  std::vector<const char*> ptrs;
-  for (const auto& v : values) ptrs.push_back(v.c_str());
-  if (H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0) fail("write dataset " + name);
+  const std::vector<char> buf = packStrings(values, bytes);
+  if (n > 0 && H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) fail("write dataset " + name);
   writeStringAttribute(dset.id(), layout::kUnits, "1");
 }
 
@@ -240,7 +319,7 @@ std::vector<T> readAll(hid_t loc, const std::string& path, hid_t mem, std::vecto
   const auto shape = dimsOf(d.id());
   if (dims) *dims = shape;
   std::vector<T> out(count(shape));
-  if (!out.empty() && H5Dread(d.id(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) fail("read " + path);
+  if (!out.empty() && H5Dread(d.id(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) failRead(loc, "/" + path);
   return out;
 }
 hid_t memType(Type t) {
@@ -292,15 +371,16 @@ std::vector<std::int64_t> readI64(hid_t loc, const std::string& path) {
 std::vector<std::string> readStrings(hid_t loc, const std::string& path) {
   Handle d = openDataset(loc, path);
   const hsize_t n = count(dimsOf(d.id()));
-  Handle type = stringType();
-  std::vector<char*> ptrs(n, nullptr);
-  if (n > 0 && H5Dread(d.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0) fail("read " + path);
-  std::vector<std::string> out;
-  for (char* p : ptrs) out.emplace_back(p ? p : "");
-  if (n > 0) {
-    Handle space(check(H5Dget_space(d.id()), "get a dataspace"), H5Sclose);
-    H5Dvlen_reclaim(type.id(), space.id(), H5P_DEFAULT, ptrs.data());
-  }
+  Handle ftype(check(H5Dget_type(d.id()), "get the type of " + path), H5Tclose);
+  if (H5Tget_class(ftype.id()) != H5T_STRING) throw ConfigError(fileNameOf(loc) + ": /" + path + ": expected strings");
+  if (n == 0) return {};
+  std::string cause;  // taken at once: closing the memory type empties the error stack
+  std::vector<std::string> out = readStringValues(ftype.id(), n, [&](hid_t mem, void* buf) {
+    const bool ok = H5Dread(d.id(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0;
+    if (!ok) cause = describeLastError();
+    return ok;
+  });
+  if (out.size() != n) failRead(loc, "/" + path, cause);
   return out;
 }
 
@@ -308,25 +388,31 @@ bool hasAttribute(hid_t obj, const std::string& name) { return H5Aexists(obj, na
 
 std::string readStringAttribute(hid_t obj, const std::string& name) {
   Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
-  Handle type = stringType();
-  char* p = nullptr;
-  if (H5Aread(attr.id(), type.id(), &p) < 0) fail("read attribute " + name);
-  std::string s = p ? p : "";
-  H5free_memory(p);
-  return s;
+  Handle ftype(check(H5Aget_type(attr.id()), "get the type of attribute " + name), H5Tclose);
+  Handle space(check(H5Aget_space(attr.id()), "get a dataspace"), H5Sclose);
+  if (H5Tget_class(ftype.id()) != H5T_STRING || H5Sget_simple_extent_npoints(space.id()) != 1)
+    throw ConfigError(fileNameOf(obj) + ": attribute " + name + ": expected one string");
+  std::string cause;  // taken at once: closing the memory type empties the error stack
+  std::vector<std::string> v = readStringValues(ftype.id(), 1, [&](hid_t mem, void* buf) {
+    const bool ok = H5Aread(attr.id(), mem, buf) >= 0;
+    if (!ok) cause = describeLastError();
+    return ok;
+  });
+  if (v.size() != 1) failRead(obj, "attribute " + name, cause);
+  return v[0];
 }
 
 double readDoubleAttribute(hid_t obj, const std::string& name) {
   Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
   double v = 0.0;
-  if (H5Aread(attr.id(), H5T_NATIVE_DOUBLE, &v) < 0) fail("read attribute " + name);
+  if (H5Aread(attr.id(), H5T_NATIVE_DOUBLE, &v) < 0) failRead(obj, "attribute " + name);
   return v;
 }
 
 std::uint64_t readU64Attribute(hid_t obj, const std::string& name) {
   Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
   std::uint64_t v = 0;
-  if (H5Aread(attr.id(), H5T_NATIVE_UINT64, &v) < 0) fail("read attribute " + name);
+  if (H5Aread(attr.id(), H5T_NATIVE_UINT64, &v) < 0) failRead(obj, "attribute " + name);
   return v;
 }
 
@@ -376,7 +462,7 @@ void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows,
   Handle strtype;
   hid_t ftype;
   if (type == Type::String) {
-    strtype = stringType();
+    strtype = fixedStringType(kTableStringBytes);
     ftype = strtype.id();
   } else {
     ftype = fileType(type);
@@ -385,11 +471,21 @@ void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows,
     const double nan = std::numeric_limits<double>::quiet_NaN();
     H5Pset_fill_value(dcpl.id(), H5T_NATIVE_DOUBLE, &nan);
   }
-  if (growable_cols) {
-    const hsize_t chunk[3] = {std::max<hsize_t>(1, std::min(rows, chunk_rows)), 1, std::max<hsize_t>(inner, 1)};
-    H5Pset_chunk(dcpl.id(), rank, chunk);
-  } else {
-    H5Pset_layout(dcpl.id(), H5D_CONTIGUOUS);
+  // Chunked, with a checksum per chunk. Growable tables grow by columns, a chunk a column; fixed ones have
+  // chunks of whole rows of about 64 KiB (a batch rewrites the few chunks its rows fall in).
+  if (rows > 0) {
+    if (growable_cols) {
+      const hsize_t chunk[3] = {std::max<hsize_t>(1, std::min(rows, chunk_rows)), 1, std::max<hsize_t>(inner, 1)};
+      H5Pset_chunk(dcpl.id(), rank, chunk);
+    } else {
+      const hsize_t row_bytes = std::max<hsize_t>(1, cols) * std::max<hsize_t>(1, inner) *
+                                (type == Type::String ? kTableStringBytes
+                                 : type == Type::U8   ? 1
+                                                      : 8);
+      const hsize_t chunk[3] = {std::clamp<hsize_t>((64 << 10) / row_bytes, 1, rows), cols, inner};
+      H5Pset_chunk(dcpl.id(), rank, chunk);
+    }
+    addChecksum(dcpl.id());
   }
   H5Pset_alloc_time(dcpl.id(), H5D_ALLOC_TIME_EARLY);
   H5Pset_fill_time(dcpl.id(), H5D_FILL_TIME_ALLOC);
@@ -414,7 +510,8 @@ void createGrowingStrings(hid_t parent, const std::string& name) {
   Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
   H5Pset_obj_track_times(dcpl.id(), false);
   H5Pset_chunk(dcpl.id(), 1, &chunk);
-  Handle type = stringType();
+  addChecksum(dcpl.id());
+  Handle type = fixedStringType(kTableStringBytes);
   Handle dset(check(H5Dcreate2(parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                     "create dataset " + name),
               H5Dclose);
@@ -453,10 +550,19 @@ void writeStringRows(hid_t parent, const std::string& name, hsize_t row0, const 
   Handle fspace(check(H5Dget_space(d.id()), "get a dataspace"), H5Sclose);
   H5Sselect_hyperslab(fspace.id(), H5S_SELECT_SET, &start, nullptr, &cnt, nullptr);
   Handle mspace(check(H5Screate_simple(1, &cnt, nullptr), "create a dataspace"), H5Sclose);
-  Handle type = stringType();
-  std::vector<const char*> ptrs;
-  for (const auto& v : values) ptrs.push_back(v.c_str());
-  if (H5Dwrite(d.id(), type.id(), mspace.id(), fspace.id(), H5P_DEFAULT, ptrs.data()) < 0) fail("write rows of " + name);
+  Handle ftype(check(H5Dget_type(d.id()), "get the type of " + name), H5Tclose);
+  const std::size_t bytes = H5Tget_size(ftype.id());
+  // A longer string (a failure reason with a long path, say) is cut at a character boundary, marked "...".
+  std::vector<std::string> cut = values;
+  for (std::string& v : cut) {
+    if (v.size() <= bytes) continue;
+    std::size_t end = bytes - 3;
+    while (end > 0 && (static_cast<unsigned char>(v[end]) & 0xC0) == 0x80) --end;
+    v = v.substr(0, end) + "...";
+  }
+  Handle type = fixedStringType(bytes);
+  const std::vector<char> buf = packStrings(cut, bytes);
+  if (H5Dwrite(d.id(), type.id(), mspace.id(), fspace.id(), H5P_DEFAULT, buf.data()) < 0) fail("write rows of " + name);
 }
 
 namespace {
@@ -478,6 +584,7 @@ void writeCompressedDoubles(hid_t parent, const std::string& name, const std::ve
     H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_shuffle(dcpl.id());
     H5Pset_filter(dcpl.id(), H5Z_FILTER_DEFLATE, H5Z_FLAG_OPTIONAL, 1, std::vector<unsigned>{kDeflateLevel}.data());
+    addChecksum(dcpl.id());
   }
   Handle dset(check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                     "create dataset " + name),
@@ -486,6 +593,38 @@ void writeCompressedDoubles(hid_t parent, const std::string& name, const std::ve
     fail("write dataset " + name);
   writeStringAttribute(dset.id(), layout::kUnits, units);
 }
+
+namespace {
+// HDF5's Fletcher32 filter on write: the checksum of the chunk's bytes (as 16-bit big-endian words, a
+// trailing odd byte the high half of one more, sums folded every 360 words), appended as 4 little-endian
+// bytes. H5Dread checks it; a packed chunk that got it wrong would fail every read (tested by every test
+// that reads a kept trajectory).
+void appendFletcher32(std::vector<unsigned char>& chunk) {
+  const std::size_t len = chunk.size();
+  const unsigned char* d = chunk.data();
+  std::uint32_t sum1 = 0, sum2 = 0;
+  for (std::size_t words = len / 2; words > 0;) {
+    std::size_t t = std::min<std::size_t>(words, 360);
+    words -= t;
+    for (; t > 0; --t, d += 2) {
+      sum1 += (static_cast<std::uint32_t>(d[0]) << 8) | d[1];
+      sum2 += sum1;
+    }
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  if (len % 2) {
+    sum1 += static_cast<std::uint32_t>(*d) << 8;
+    sum2 += sum1;
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+  sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  const std::uint32_t f = (sum2 << 16) | sum1;
+  for (int k = 0; k < 4; ++k) chunk.push_back(static_cast<unsigned char>(f >> (8 * k)));
+}
+}  // namespace
 
 PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
                                     const std::string& units) {
@@ -524,6 +663,7 @@ PackedDataset packCompressedDoubles(const std::string& path, const std::vector<h
       p.chunks.push_back(shuffled);
       p.masks.push_back(2);
     }
+    appendFletcher32(p.chunks.back());  // the last filter of the pipeline (2), as H5Z's Fletcher32 writes it
   }
   return p;
 }
@@ -544,6 +684,7 @@ void writePacked(hid_t parent, const PackedDataset& p) {
     H5Pset_chunk(dcpl.id(), static_cast<int>(p.chunk.size()), p.chunk.data());
     H5Pset_shuffle(dcpl.id());
     H5Pset_filter(dcpl.id(), H5Z_FILTER_DEFLATE, H5Z_FLAG_OPTIONAL, 1, std::vector<unsigned>{kDeflateLevel}.data());
+    addChecksum(dcpl.id());  // the packed chunks end with their checksum (appendFletcher32)
   }
   Handle dset(check(H5Dcreate2(at, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                     "create dataset " + p.path),

@@ -49,6 +49,10 @@ class Handle {
   herr_t (*close_)(hid_t) = nullptr;
 };
 
+// The bytes of a string in a table of strings (createTable of Type::String, createGrowingStrings): names
+// and failure reasons; a longer one is cut and marked "..." when written.
+inline constexpr std::size_t kTableStringBytes = 256;
+
 // Creates or opens the group at `path` (parents created as needed).
 Handle makeGroup(hid_t parent, const std::string& path);
 // A dataset of doubles with shape `dims` (row-major data), with attribute units.

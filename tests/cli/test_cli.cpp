@@ -106,9 +106,9 @@ TEST(Cli, StagedRunPrintsKeyTimesAndWritesThem) {
                        "f = h5py.File(sys.argv[1], 'r')\n"
                        "names = [n.decode() for n in f['keytimes/names'][:]]\n"
                        "t = f['keytimes/time'][0]\n"
-                       "print(names, round(float(t[0]), 6), f['keytimes/time'].attrs['units'], f['keytimes/position'].shape)\n"
+                       "print(names, round(float(t[0]), 6), f['keytimes/time'].attrs['units'].decode(), f['keytimes/position'].shape)\n"
                        "d = f['phases/duration']\n"
-                       "print([n.decode() for n in f['phases/names'][:]], d.shape, d.attrs['units'], d[0, 0] == t[1] - t[0])\n";
+                       "print([n.decode() for n in f['phases/names'][:]], d.shape, d.attrs['units'].decode(), d[0, 0] == t[1] - t[0])\n";
   ASSERT_EQ(std::system(("/usr/bin/python3 " + py + " " + h5 + " >" + out).c_str()), 0);
   EXPECT_EQ(slurp(out), "['release', 'bob_low'] 0.7345 s (1, 2, 3)\n['release_to_low'] (1, 1) s True\n");
   EXPECT_NE(r.out.find("release_to_low"), std::string::npos) << r.out;

@@ -152,6 +152,8 @@ def _build(s, args):
             skipped.append((number, fig_title, str(e)))
         except BadInput:
             raise
+        except OSError as e:  # h5py: a kept trajectory failing its checksum (the tables were verified on opening)
+            raise BadInput(f"{args.study}: damaged: cannot read a kept trajectory for figure {number} ({e})")
         except Exception as e:  # a bug: the report still gets written, with the error in place of the figure
             if os.environ.get("PPSIM_REPORT_DEBUG"):
                 traceback.print_exc()

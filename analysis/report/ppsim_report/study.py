@@ -38,6 +38,31 @@ def _units(f, path, n):
     return [""] * n
 
 
+def _verify_readable(f, path):
+    """Reads every dataset and attribute outside /trajectories once, so that a damaged one (a chunk failing its
+    Fletcher32 checksum, docs/output.md) is bad input naming it, not a number averaged in or a crash later."""
+    bad = []
+
+    def visit(name, obj):
+        if bad or name.split("/")[0] == L.TRAJECTORIES:
+            return
+        try:
+            for key in obj.attrs:
+                obj.attrs[key]
+            if hasattr(obj, "shape") and obj.size:
+                obj[()]
+        except OSError as e:
+            bad.append((name, e))
+
+    try:
+        f.visititems(visit)
+    except OSError as e:
+        bad.append(("", e))
+    if bad:
+        name, e = bad[0]
+        raise BadInput(f"{path}: damaged: cannot read /{name} ({e}); the file is not usable as it is")
+
+
 class Study:
     """Everything the report needs, read at once; the file stays open for the envelopes and trajectories."""
 
@@ -68,10 +93,13 @@ class Study:
         lacking = [d for d in L.STUDY_DATASETS if d not in f]
         if lacking:
             raise BadInput(f"{path}: expected a dispersion study (made by ppsim mc), found a damaged study without /{lacking[0]}")
+        _verify_readable(f, path)
         try:
             self._read()
         except (KeyError, ValueError, TypeError, IndexError) as e:
             raise BadInput(f"{path}: a damaged or unknown study file layout ({type(e).__name__}: {e})")
+        except OSError as e:  # h5py: a chunk that fails its checksum, or a damaged object
+            raise BadInput(f"{path}: damaged: cannot read it ({e})")
 
     def close(self):
         self.f.close()
