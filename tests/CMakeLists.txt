@@ -32,6 +32,7 @@ target_precompile_headers(ppsim_test_support PRIVATE <gtest/gtest.h> <gmock/gmoc
 set(PPSIM_TEST_COST_test_newton_euler 60)
 set(PPSIM_TEST_COST_test_mc_cli 40)
 set(PPSIM_TEST_COST_test_damaged_files 40)
+set(PPSIM_TEST_COST_test_malformed_corpus 30)
 set(PPSIM_TEST_COST_test_conservation 30)
 set(PPSIM_TEST_COST_test_case_b 15)
 set(PPSIM_TEST_COST_test_events 14)
@@ -82,7 +83,7 @@ add_test(NAME Layout.PythonIsGenerated COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TA
 # The command line end to end (app/).
 ppsim_add_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli ppsim)
-foreach(t mc_cli cluster_cli damaged_files)
+foreach(t mc_cli cluster_cli damaged_files malformed_corpus)
   ppsim_add_test(test_${t} cli/test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE ppsim::montecarlo ppsim::analysis GTest::gmock)
   add_dependencies(test_${t} ppsim)
