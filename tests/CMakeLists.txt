@@ -83,6 +83,9 @@ add_test(NAME Layout.PythonIsGenerated COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TA
 # The command line end to end (app/).
 ppsim_add_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli ppsim)
+# The fuzzers' kept inputs (tests/fuzz/regressions/), through the fuzzers' own entry functions.
+ppsim_add_test(test_fuzz_regressions fuzz/test_fuzz_regressions.cpp)
+target_link_libraries(test_fuzz_regressions PRIVATE ppsim::montecarlo)
 foreach(t mc_cli cluster_cli damaged_files malformed_corpus)
   ppsim_add_test(test_${t} cli/test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE ppsim::montecarlo ppsim::analysis GTest::gmock)
