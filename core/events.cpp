@@ -11,12 +11,14 @@
 namespace ppsim {
 
 bool isTimeTrigger(const Model& model, const Event& ev) {
+  if (!ev.enabled) return true;  // a disabled event is a time trigger at +inf: it never fires
   if (ev.trigger == TriggerKind::InflationComplete) return !isInflationCompleteByDistance(model, ev.parachute);
   return ev.trigger == TriggerKind::Time || ev.trigger == TriggerKind::After;
 }
 
 double findTriggerTime(const Model& model, const State& state, int e) {
   const Event& ev = model.events[static_cast<std::size_t>(e)];
+  if (!ev.enabled) return std::numeric_limits<double>::infinity();
   switch (ev.trigger) {
     case TriggerKind::Time:
       return ev.value;
@@ -41,6 +43,7 @@ double findTriggerValue(const Model& model, const Data& data, const State& state
     const RealBody& b = model.bodies[static_cast<std::size_t>(ev.body)];
     return findPointKinematics(data, b.vbody, b.com);
   };
+  if (!ev.enabled) return -std::numeric_limits<double>::infinity();
   switch (ev.trigger) {
     case TriggerKind::InflationComplete:
       if (isInflationCompleteByDistance(model, ev.parachute)) return findInflationCompleteValue(model, state, ev.parachute);

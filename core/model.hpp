@@ -169,7 +169,10 @@ struct Event {
   std::vector<int> start_inflation;  // parachutes that start to inflate
   std::vector<int> disreef;          // parachutes whose next reefing line is cut
   bool end = false;                  // ends the run (e.g. landing)
-  std::string next_stage;            // switches to this stage (core/stages.hpp); ends this stage's run
+  // false: the event never fires (a reefing cutter or a release that fails): no key time, no actions, and
+  // the `after` events that follow it never fire either.
+  bool enabled = true;
+  std::string next_stage;  // switches to this stage (core/stages.hpp); ends this stage's run
 };
 
 struct Model {

@@ -42,8 +42,24 @@ const char* inflationThrustName(InflationThrust t) {
 
 const char* fillBasisName(FillBasis b) { return b == FillBasis::Distance ? "distance" : "time"; }
 
+const char* parachuteFailureName(ParachuteFailure f) {
+  switch (f) {
+    case ParachuteFailure::None:
+      return "none";
+    case ParachuteFailure::NoInflation:
+      return "no_inflation";
+    case ParachuteFailure::SkipReef:
+      return "skip_reef";
+    case ParachuteFailure::Partial:
+      return "partial";
+  }
+  return "?";
+}
+
 double Parachute::findTargetDragArea(int segment) const {
-  return segment < static_cast<int>(reef.size()) ? reef[static_cast<std::size_t>(segment)].drag_area : drag_area;
+  if (failure == ParachuteFailure::NoInflation) return start_drag_area;
+  const double area = segment < static_cast<int>(reef.size()) ? reef[static_cast<std::size_t>(segment)].drag_area : drag_area;
+  return failure == ParachuteFailure::Partial ? std::min(area, partial_fraction * drag_area) : area;
 }
 
 FillBasis Parachute::findSegmentBasis(int segment) const {
@@ -74,6 +90,8 @@ CanopyState makeInitialCanopyState(const Parachute& p) {
 CanopyInflation findCanopyInflation(const Parachute& p, const CanopyState& c, double t, double distance, double airspeed) {
   CanopyInflation out;
   if (c.phase == CanopyPhase::Packed) return out;
+  if (p.failure == ParachuteFailure::NoInflation)
+    return {CanopyPhase::Inflating, p.start_drag_area, 0.0};  // out of the bag, never fills
   const double target = p.findTargetDragArea(c.segment);
   const CanopyPhase settled = c.segment < p.numSegments() - 1 ? CanopyPhase::Reefed : CanopyPhase::Inflated;
   out.phase = settled;
@@ -171,10 +189,11 @@ bool startInflationAt(const Model& model, const Data& data, State& state, int p,
   c.phase = CanopyPhase::Inflating;
   c.inflation_start = t0;
   c.start_airspeed = v;
-  c.segment = 0;
+  // A skipped reef fills the first segment straight to full, with the full stage's filling.
+  c.segment = par.failure == ParachuteFailure::SkipReef ? par.numSegments() - 1 : 0;
   c.fill_start = t0;
   c.fill_from = par.start_drag_area;
-  setSegmentFilling(par, 0, v, findFillDistance(state, p), t0, c);
+  setSegmentFilling(par, c.segment, v, findFillDistance(state, p), t0, c);
   return true;
 }
 
@@ -182,6 +201,7 @@ bool disreefAt(const Model& model, const Data& data, State& state, int p, double
   CanopyState& c = state.discrete.canopies[static_cast<std::size_t>(p)];
   const Parachute& par = parachuteAt(model, p);
   if (c.phase == CanopyPhase::Packed || c.segment >= static_cast<int>(par.reef.size())) return false;
+  if (par.failure == ParachuteFailure::NoInflation) return false;  // nothing to disreef: it never fills
   const double x = findFillDistance(state, p);
   const double v = findAirspeed(model, data, state, par);
   const double from = findCanopyInflation(par, c, td, x, v).drag_area;
@@ -208,7 +228,7 @@ double findInflationCompleteTime(const Model& model, const State& state, int p) 
   const Parachute& par = parachuteAt(model, p);
   const CanopyState c = findCanopyState(model, state, p);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (c.phase == CanopyPhase::Packed) return nan;
+  if (c.phase == CanopyPhase::Packed || par.failure == ParachuteFailure::NoInflation) return nan;
   if (c.segment == par.numSegments() - 1) return c.fill_time > 0.0 ? c.fill_start + c.fill_time : nan;
   // Still reefed: the last segment starts at the last disreef and fills with the parachute's own t_f.
   return par.fill_time > 0.0 ? c.inflation_start + par.reef.back().disreef_time + par.fill_time : nan;
@@ -222,7 +242,9 @@ bool isInflationCompleteByDistance(const Model& model, int p) {
 double findInflationCompleteValue(const Model& model, const State& state, int p) {
   const Parachute& par = parachuteAt(model, p);
   const CanopyState c = findCanopyState(model, state, p);
-  if (c.phase == CanopyPhase::Packed || c.segment < par.numSegments() - 1 || !(c.fill_length > 0.0)) return -1.0;
+  if (c.phase == CanopyPhase::Packed || c.segment < par.numSegments() - 1 || !(c.fill_length > 0.0) ||
+      par.failure == ParachuteFailure::NoInflation)
+    return -1.0;
   return findFillProgress(c, findFillDistance(state, p)) - 1.0;
 }
 
@@ -235,7 +257,8 @@ double findFillProgress(const CanopyState& c, double distance) {
 
 double findFillEndTime(const Model& model, const State& state, int p) {
   const CanopyState c = findCanopyState(model, state, p);
-  if (c.phase == CanopyPhase::Packed || !(c.fill_time > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  if (c.phase == CanopyPhase::Packed || !(c.fill_time > 0.0) || parachuteAt(model, p).failure == ParachuteFailure::NoInflation)
+    return std::numeric_limits<double>::quiet_NaN();
   return c.fill_start + c.fill_time;
 }
 
@@ -278,6 +301,7 @@ double findScheduledTransitionTime(const Model& model, const State& state, int p
   const CanopyState& c = state.discrete.canopies[static_cast<std::size_t>(p)];
   const double none = std::numeric_limits<double>::infinity();
   if (c.phase == CanopyPhase::Packed) return std::isfinite(par.inflation_start) ? par.inflation_start : none;
+  if (par.failure == ParachuteFailure::NoInflation) return none;  // its reefing lines hold nothing to release
   if (c.segment < static_cast<int>(par.reef.size()))
     return c.inflation_start + par.reef[static_cast<std::size_t>(c.segment)].disreef_time;
   return none;
@@ -451,6 +475,27 @@ void checkDistanceFillings(const Parachute& pc, int k) {
   }
 }
 
+// The failure mode: one of the four, partial_fraction in (0, 1]; a canopy that fails to open or to stay
+// reefed starts packed, and skip_reef needs a reef stage to skip.
+void checkFailureMode(const Parachute& pc, int k) {
+  const auto fail = [&](const char* key, const std::string& expected, const std::string& found) {
+    throw ModelError(ModelError::Part::Parachute, k, pc.name, key, expected, found);
+  };
+  if (pc.failure != ParachuteFailure::None && pc.failure != ParachuteFailure::NoInflation &&
+      pc.failure != ParachuteFailure::SkipReef && pc.failure != ParachuteFailure::Partial)
+    fail("failure", "one of \"none\" | \"no_inflation\" | \"skip_reef\" | \"partial\"", "another mode");
+  if (!(pc.partial_fraction > 0.0 && pc.partial_fraction <= 1.0))
+    fail("partial_fraction", "a fraction of the full drag area in (0, 1]", describeNumber(pc.partial_fraction));
+  const bool packed_only = pc.failure == ParachuteFailure::NoInflation || pc.failure == ParachuteFailure::SkipReef;
+  if (packed_only && pc.initial_phase != CanopyPhase::Packed)
+    fail("failure",
+         std::string("failure = \"") + parachuteFailureName(pc.failure) +
+             "\" only with initial_phase = \"packed\" (it fails as it opens)",
+         "initial_phase = \"inflated\"");
+  if (pc.failure == ParachuteFailure::SkipReef && pc.reef.empty())
+    fail("failure", "failure = \"skip_reef\" only on a canopy with reef stages ([[parachute.reef]])", "no reef stage");
+}
+
 }  // namespace
 
 void finalizeParachutes(Model& model) {
@@ -514,6 +559,7 @@ void finalizeParachutes(Model& model) {
       fail("fill_time", "fill_time or fill_constant for a canopy that starts packed", "neither");
     checkReefStages(pc, k);
     if (pc.initial_phase == CanopyPhase::Packed) checkDistanceFillings(pc, k);
+    checkFailureMode(pc, k);
     if (!(pc.start_drag_area < pc.drag_area))
       fail("start_drag_area", "a drag area below the full canopy's " + describeNumber(pc.drag_area) + " m^2",
            describeNumber(pc.start_drag_area));

@@ -128,6 +128,20 @@ struct ReefStage {
 enum class CanopyPhase { Packed, Inflating, Reefed, Inflated };
 const char* canopyPhaseName(CanopyPhase p);
 
+// A failure mode of one canopy (docs/config.md, "Failure modes"), switched on per parachute, e.g. by a
+// categorical dispersion of `failure`:
+//   NoInflation: the canopy leaves its bag (its inflation starts: t0, the airspeed, the key times of the
+//     deployment) but never fills: its drag area stays at start_drag_area (the deployed bag's, a streamer's)
+//     for the rest of the run, in the phase Inflating; its reef stages never disreef and its
+//     inflation_complete never fires.
+//   SkipReef: the reefing line fails at line stretch: the first segment fills straight to the full drag
+//     area with the full stage's filling (the parachute's own fill_time / fill_constant / fill_basis), as if
+//     every reef stage had been cut at t0; the stages' disreef times and disreef events then do nothing.
+//   Partial: the canopy reaches only partial_fraction f of its full drag area: every segment fills to
+//     min(its drag area, f A_full) (a stage above f A_full is capped).
+enum class ParachuteFailure { None, NoInflation, SkipReef, Partial };
+const char* parachuteFailureName(ParachuteFailure f);  // "none", "no_inflation", "skip_reef", "partial"
+
 // The form of the inflation thrust (see above): −Ṁ_a v_r, or the paper's ṁ_A²/(ρA) along e.
 enum class InflationThrust { Momentum, Paper };
 const char* inflationThrustName(InflationThrust t);  // "momentum", "paper"
@@ -159,9 +173,12 @@ struct Parachute {
   double added_mass_axial = 0.0;   // k_A
   double added_mass_normal = 0.0;  // k_N
   InflationThrust inflation_thrust = InflationThrust::Momentum;
+  ParachuteFailure failure = ParachuteFailure::None;
+  double partial_fraction = 1.0;  // f in (0, 1]: the fraction of drag_area a Partial canopy reaches
 
   int numSegments() const { return static_cast<int>(reef.size()) + 1; }
-  // The drag area that segment s fills to: reef[s].drag_area, or drag_area for the last.
+  // The drag area that segment s fills to: reef[s].drag_area, or drag_area for the last; start_drag_area
+  // for a NoInflation canopy, at most partial_fraction · drag_area for a Partial one.
   double findTargetDragArea(int segment) const;
   // The basis of segment s's filling: reef[s].fill_basis if set, else fill_basis (the last segment's).
   FillBasis findSegmentBasis(int segment) const;

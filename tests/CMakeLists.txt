@@ -61,6 +61,9 @@ endforeach()
 foreach(t config config_units lines parachute deployment case_b inflation_thrust)
   target_link_libraries(test_${t} PRIVATE GTest::gmock)
 endforeach()
+# Failure modes of canopies and events (issue 17 §1).
+ppsim_add_test(test_failure_modes core/test_failure_modes.cpp)
+target_link_libraries(test_failure_modes PRIVATE GTest::gmock)
 # Filling by distance (issue 13 §3).
 ppsim_add_test(test_fill_distance core/test_fill_distance.cpp)
 target_link_libraries(test_fill_distance PRIVATE GTest::gmock)

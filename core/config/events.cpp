@@ -13,8 +13,8 @@ using namespace cfg;
 namespace {
 
 const std::vector<std::string> kEventKeys{
-    "name",      "trigger", "time",      "after", "delay",           "body",    "altitude", "line",      "force", "speed",
-    "direction", "height",  "parachute", "cut",   "start_inflation", "disreef", "end",      "next_stage"};
+    "name",      "trigger", "time",      "after", "delay",           "body",    "altitude", "line",       "force",  "speed",
+    "direction", "height",  "parachute", "cut",   "start_inflation", "disreef", "end",      "next_stage", "enabled"};
 
 struct TriggerSpec {
   const char* name;
@@ -158,6 +158,7 @@ void readEvents(const Reader& top, const std::string& file, Model& m) {
                  "a [[parachute]] with reef stages ([[parachute.reef]])",
                  inQuotes(names.parachutes[static_cast<std::size_t>(ev.disreef[i])]) + ", which has none");
     ev.end = r.boolean("end", false);
+    ev.enabled = r.boolean("enabled", true);
     ev.next_stage = r.has("next_stage") ? r.name("next_stage") : "";
     if (!ev.next_stage.empty() && ev.end) r.fail("next_stage", "either end = true or next_stage, not both", "both");
     m.events.push_back(ev);

@@ -29,7 +29,9 @@ const std::vector<std::string> kParachuteKeys{"name",
                                               "fill_exponent",
                                               "overshoot",
                                               "overshoot_decay",
-                                              "reef"};
+                                              "reef",
+                                              "failure",
+                                              "partial_fraction"};
 const std::vector<std::string> kReefKeys{"drag_area", "disreef_time", "fill_time", "fill_constant", "fill_basis"};
 
 namespace {
@@ -153,6 +155,30 @@ void readInflation(const Reader& r, const std::string& file, Parachute& p) {
   readReef(r, file, p);
 }
 
+// failure and partial_fraction (docs/config.md, "Failure modes"). partial_fraction may be written with any
+// mode (a study that switches a canopy between modes keeps it in the file) and is used by "partial" only.
+void readFailure(const Reader& r, Parachute& p) {
+  const std::string mode = r.choice("failure", "none", {"none", "no_inflation", "skip_reef", "partial"});
+  p.failure = mode == "no_inflation" ? ParachuteFailure::NoInflation
+              : mode == "skip_reef"  ? ParachuteFailure::SkipReef
+              : mode == "partial"    ? ParachuteFailure::Partial
+                                     : ParachuteFailure::None;
+  if (p.failure == ParachuteFailure::Partial && !r.has("partial_fraction"))
+    r.missing("partial_fraction",
+              "partial_fraction (the fraction of the full drag area reached, in (0, 1]) with failure = \"partial\"");
+  if (r.has("partial_fraction")) {
+    p.partial_fraction = r.positive("partial_fraction", std::nullopt, "1, a fraction of drag_area in (0, 1]");
+    if (p.partial_fraction > 1.0)
+      r.fail("partial_fraction", "a fraction of the full drag area in (0, 1]", num(p.partial_fraction));
+  }
+  if (p.initial_phase != CanopyPhase::Packed &&
+      (p.failure == ParachuteFailure::NoInflation || p.failure == ParachuteFailure::SkipReef))
+    r.fail("failure", "failure = \"" + mode + "\" only with initial_phase = \"packed\" (it fails as it opens)", inQuotes(mode));
+  if (p.failure == ParachuteFailure::SkipReef && p.reef.empty())
+    r.fail("failure", "failure = \"skip_reef\" only on a canopy with reef stages ([[parachute.reef]])",
+           "\"skip_reef\" without one");
+}
+
 }  // namespace
 
 void readParachutes(const Reader& top, const std::string& file, Model& m, const std::map<std::string, int>& bindex) {
@@ -178,6 +204,7 @@ void readParachutes(const Reader& top, const std::string& file, Model& m, const 
                            r.vec3("center_of_pressure", Vector3d::Zero(), "m, from the body's CoM, body axes");
     readAerodynamics(r, p);
     readInflation(r, file, p);
+    readFailure(r, p);
     pindex[p.name] = static_cast<int>(k);
     m.parachutes.push_back(p);
   }

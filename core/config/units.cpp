@@ -104,6 +104,7 @@ const std::map<std::string, std::string> kUnits{
     {"parachute.fill_exponent", "1"},
     {"parachute.overshoot", "1"},
     {"parachute.overshoot_decay", "s"},
+    {"parachute.partial_fraction", "1"},
     {"parachute.reef.drag_area", "m^2"},
     {"parachute.reef.disreef_time", "s"},
     {"parachute.reef.fill_time", "s"},
