@@ -170,8 +170,12 @@ int replayCommand(const std::string& config, const std::string& disp, std::uint6
                 static_cast<unsigned long long>(seed), samplingMethodName(def.spec.method),
                 def.isNominal(i) ? ", the nominal run" : "", rec.status.c_str());
     std::printf("  inputs\n");
-    for (std::size_t j = 0; j < values.size(); ++j)
-      std::printf("    %-40s %.17g %s\n", def.spec.parameters[j].name.c_str(), values[j], def.spec.parameters[j].unit.c_str());
+    for (std::size_t j = 0; j < values.size(); ++j) {
+      const DispersedParameter& p = def.spec.parameters[j];
+      const std::string label = p.labelOf(values[j]);
+      std::printf("    %-40s %.17g %s%s\n", p.name.c_str(), values[j], p.unit.c_str(),
+                  label.empty() ? "" : (" (= " + label + ")").c_str());
+    }
     std::printf("  key times\n");
     for (const KeyTime& kt : r.key_times) std::printf("    %-40s %.17g s\n", kt.name.c_str(), kt.time);
     std::printf("  outputs\n");

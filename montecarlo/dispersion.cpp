@@ -4,6 +4,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include "core/config/reader.hpp"
@@ -32,6 +33,8 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& distributio
       {"lognormal", {"mean", "sigma"}},
       {"triangular", {"min", "mode", "max"}},
       {"discrete", {"values", "weights"}},
+      {"bernoulli", {"p"}},
+      {"categorical", {"choices"}},
   };
   return d;
 }
@@ -134,6 +137,39 @@ Discrete makeDiscrete(const Reader& r, const std::string& unit) {
   return d;
 }
 
+// The categorical distribution: choices = { label = weight, … }, weights >= 0 with a positive sum, in the
+// order the file writes them (toml++ keeps a table's keys sorted, so the order is that of their positions).
+Categorical makeCategorical(const Reader& r) {
+  const std::string expected = "an inline table of choices and their weights, e.g. { none = 0.95, no_inflation = 0.05 }";
+  const toml::node* n = r.node("choices");
+  if (!n) r.missing("choices", expected);
+  const toml::table* t = n->as_table();
+  if (!t || t->empty()) r.fail("choices", expected, describe(*n));
+  struct Entry {
+    std::string label;
+    double weight;
+    toml::source_position at;
+  };
+  std::vector<Entry> entries;
+  for (auto&& [key, value] : *t) {
+    const std::string at = r.full("choices") + "." + std::string(key.str());
+    if (!value.is_number() || !std::isfinite(*value.value<double>()) || *value.value<double>() < 0.0)
+      r.failAt(value.source(), at, "a weight >= 0", describe(value));
+    entries.push_back({std::string(key.str()), *value.value<double>(), key.source().begin});
+  }
+  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+    return a.at.line != b.at.line ? a.at.line < b.at.line : a.at.column < b.at.column;
+  });
+  Categorical c;
+  for (const Entry& e : entries) {
+    c.labels.push_back(e.label);
+    c.weights.push_back(e.weight);
+  }
+  if (!(std::accumulate(c.weights.begin(), c.weights.end(), 0.0) > 0.0))
+    r.fail("choices", "weights with a positive sum", "all zero");
+  return c;
+}
+
 // `center`: the default mean/mode (the nominal for an absolute dispersion, 1 for a relative one).
 Distribution makeDistribution(const Reader& r, const std::string& kind, double center, const std::string& unit) {
   const std::string anum = "a number [" + unit + "]";
@@ -153,7 +189,42 @@ Distribution makeDistribution(const Reader& r, const std::string& kind, double c
     return LogNormal::fromMeanStd(m, r.nonNegative("sigma", std::nullopt, unit));
   }
   if (kind == "triangular") return makeTriangular(r, center, unit, anum);
+  if (kind == "bernoulli") {
+    const double p = r.number("p", std::nullopt, "a probability in [0, 1]");
+    if (!(p >= 0.0 && p <= 1.0)) r.fail("p", "a probability in [0, 1]", num(p));
+    return Bernoulli{p};
+  }
+  if (kind == "categorical") return makeCategorical(r);
   return makeDiscrete(r, unit);
+}
+
+// A choice (bernoulli, categorical) fits any key, the other distributions only numbers; relative only
+// multiplies a number (checked before the distribution's own keys are read).
+void checkKindFits(const Reader& r, const std::string& dist, const DispersedParameter& p) {
+  const bool choice = dist == "bernoulli" || dist == "categorical";
+  const std::string what = std::string("the ") + keyKindName(p.kind) + " key " + p.name;
+  if (p.kind == KeyKind::String && dist != "categorical")
+    r.fail("distribution", "\"categorical\" for " + what + " (a string takes one of its choices)", inQuotes(dist));
+  if (p.kind == KeyKind::Boolean && !choice)
+    r.fail("distribution", "\"bernoulli\" or \"categorical\" for " + what, inQuotes(dist));
+  if (p.relative && (p.kind != KeyKind::Number || dist == "categorical"))
+    r.fail("relative", "relative = false for a " + dist + " of " + what + " (its choices are the values)", "true");
+}
+
+// A categorical's labels are values of the key's kind: "true"/"false" for a boolean, numbers for a number.
+void checkChoiceLabels(const Reader& r, const DispersedParameter& p) {
+  const std::string what = std::string("the ") + keyKindName(p.kind) + " key " + p.name;
+  const auto* c = std::get_if<Categorical>(&p.distribution);
+  if (!c) return;
+  for (const std::string& label : c->labels) {
+    char* end = nullptr;
+    const double v = std::strtod(label.c_str(), &end);
+    const bool number = !label.empty() && end == label.c_str() + label.size() && std::isfinite(v);
+    if (p.kind == KeyKind::Boolean && label != "true" && label != "false")
+      r.fail("choices", "the choices true and false for " + what, inQuotes(label));
+    if (p.kind == KeyKind::Number && !number)
+      r.fail("choices", "numbers as the choices of " + what + " (\"2.5\" = 0.3; or use \"discrete\")", inQuotes(label));
+  }
 }
 
 }  // namespace
@@ -202,6 +273,34 @@ std::vector<double> DispersionSpec::nominalValues() const {
   return out;
 }
 
+void DispersionSpec::apply(toml::table& root, const std::vector<double>& values) const {
+  for (std::size_t j = 0; j < parameters.size(); ++j) parameters[j].apply(root, values[j]);
+}
+
+void DispersedParameter::apply(toml::table& root, double value) const {
+  if (const auto* c = std::get_if<Categorical>(&distribution)) {
+    const std::string& label = c->labels[static_cast<std::size_t>(value)];
+    if (kind == KeyKind::String) return setKeyValue(root, steps, label);
+    if (kind == KeyKind::Boolean) return setKeyValue(root, steps, label == "true");
+    return setKeyValue(root, steps, std::strtod(label.c_str(), nullptr));  // a number: checkKindFits
+  }
+  if (kind == KeyKind::Boolean) return setKeyValue(root, steps, value != 0.0);
+  setKeyValue(root, steps, value);
+}
+
+std::vector<std::string> DispersedParameter::labels() const {
+  if (const auto* c = std::get_if<Categorical>(&distribution)) return c->labels;
+  if (kind == KeyKind::Boolean) return {"false", "true"};
+  if (std::holds_alternative<Bernoulli>(distribution)) return {"0", "1"};  // of X, on a number key
+  return {};
+}
+
+std::string DispersedParameter::labelOf(double value) const {
+  const std::vector<std::string> l = labels();
+  const auto k = static_cast<std::size_t>(value);
+  return value >= 0.0 && k < l.size() ? l[k] : "";
+}
+
 namespace {
 
 toml::table parseDispersionToml(const std::string& text, const std::string& name) {
@@ -236,10 +335,12 @@ DispersedParameter makeParameter(const Reader& r, std::size_t k, const ResolvedK
   p.name = rk.name;
   p.pattern = pattern;
   p.steps = rk.steps;
+  p.kind = rk.kind;
   p.config_value = rk.value;
   p.relative = relative;
   p.source = k;
   p.unit = given_unit.empty() ? findConfigUnit(rk.generic, rk.component, rk.vgc_type) : given_unit;
+  if (p.unit.empty() && rk.kind != KeyKind::Number) p.unit = "1";  // a boolean's 0/1, a string's choice index
   if (p.unit.empty())
     r.fail("path", "a key whose unit ppsim knows, or a unit = \"...\" key in this [[dispersion]]",
            inQuotes(rk.name) + " (key " + rk.generic + ")");
@@ -274,11 +375,13 @@ void addDispersion(const std::string& file, const toml::table& table, std::size_
     if (auto it = column_of.find(p.name); it != column_of.end())
       r.fail("path", "a parameter that no other [[dispersion]] sets",
              inQuotes(p.name) + ", already set by dispersion[" + std::to_string(spec.parameters[it->second].source) + "]");
-    if (relative && p.config_value == 0.0)
+    if (relative && p.kind == KeyKind::Number && p.config_value == 0.0)
       r.fail("relative", "a parameter with a nonzero nominal value for relative = true (the sample multiplies it)",
              p.name + " = 0 in the model config");
     const std::string unit = relative ? "1, a multiple of the nominal " + num(p.config_value) + " " + p.unit : p.unit;
+    checkKindFits(r, kind, p);
     p.distribution = makeDistribution(r, kind, relative ? 1.0 : p.config_value, unit);
+    checkChoiceLabels(r, p);
     column_of[p.name] = spec.parameters.size();
     spec.parameters.push_back(std::move(p));
   }

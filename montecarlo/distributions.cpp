@@ -78,15 +78,21 @@ double Triangular::sample(double u) const {
 }
 double Triangular::variance() const { return (lo * lo + mode * mode + hi * hi - lo * mode - lo * hi - mode * hi) / 18.0; }
 
-double Discrete::sample(double u) const {
+std::size_t pickByWeight(const std::vector<double>& weights, double u) {
   const double total = std::accumulate(weights.begin(), weights.end(), 0.0);
   double cum = 0.0;
-  for (std::size_t k = 0; k < values.size(); ++k) {
+  for (std::size_t k = 0; k < weights.size(); ++k) {
     cum += weights[k];
-    if (u * total < cum) return values[k];
+    if (u * total < cum) return k;
   }
-  return values.back();
+  return weights.size() - 1;
 }
+
+std::size_t mostLikelyIndex(const std::vector<double>& weights) {
+  return static_cast<std::size_t>(std::max_element(weights.begin(), weights.end()) - weights.begin());
+}
+
+double Discrete::sample(double u) const { return values[pickByWeight(weights, u)]; }
 double Discrete::mean() const {
   double s = 0.0, w = 0.0;
   for (std::size_t k = 0; k < values.size(); ++k) s += weights[k] * values[k], w += weights[k];
@@ -98,9 +104,20 @@ double Discrete::variance() const {
   for (std::size_t k = 0; k < values.size(); ++k) s += weights[k] * (values[k] - m) * (values[k] - m), w += weights[k];
   return s / w;
 }
-double Discrete::mostLikely() const {
-  return values[static_cast<std::size_t>(std::max_element(weights.begin(), weights.end()) - weights.begin())];
+double Discrete::mostLikely() const { return values[mostLikelyIndex(weights)]; }
+
+namespace {
+// The values 0 … n−1 of a categorical's index, as a Discrete for its moments.
+Discrete indexDistribution(const std::vector<double>& weights) {
+  Discrete d;
+  d.weights = weights;
+  for (std::size_t k = 0; k < weights.size(); ++k) d.values.push_back(static_cast<double>(k));
+  return d;
 }
+}  // namespace
+
+double Categorical::mean() const { return indexDistribution(weights).mean(); }
+double Categorical::variance() const { return indexDistribution(weights).variance(); }
 
 double sample(const Distribution& d, double u) {
   return std::visit([u](const auto& x) { return x.sample(u); }, d);
@@ -113,8 +130,12 @@ double variance(const Distribution& d) {
 }
 double nominal(const Distribution& d) {
   if (const auto* c = std::get_if<Discrete>(&d)) return c->mostLikely();
+  if (const auto* b = std::get_if<Bernoulli>(&d)) return b->p > 0.5 ? 1.0 : 0.0;
+  if (const auto* c = std::get_if<Categorical>(&d)) return static_cast<double>(mostLikelyIndex(c->weights));
   return mean(d);
 }
+
+bool isChoice(const Distribution& d) { return std::holds_alternative<Bernoulli>(d) || std::holds_alternative<Categorical>(d); }
 
 std::string describe(const Distribution& d) {
   std::ostringstream os;
@@ -140,6 +161,12 @@ std::string describe(const Distribution& d) {
       os << "], weights = [";
       for (std::size_t k = 0; k < x.weights.size(); ++k) os << (k ? ", " : "") << x.weights[k];
       os << "])";
+    }
+    void operator()(const Bernoulli& x) { os << "bernoulli(p = " << x.p << ")"; }
+    void operator()(const Categorical& x) {
+      os << "categorical(";
+      for (std::size_t k = 0; k < x.labels.size(); ++k) os << (k ? ", " : "") << "\"" << x.labels[k] << "\" = " << x.weights[k];
+      os << ")";
     }
   };
   std::visit(V{os}, d);

@@ -62,6 +62,11 @@ struct Triangular {
   double variance() const;
 };
 
+// The index k of the first cumulative weight above u Σw: the inverse CDF of a choice by weights.
+std::size_t pickByWeight(const std::vector<double>& weights, double u);
+// The index of the first of the largest weights.
+std::size_t mostLikelyIndex(const std::vector<double>& weights);
+
 // One of `values` with probability proportional to `weights` (u picks by the cumulative weights).
 struct Discrete {
   std::vector<double> values, weights;
@@ -71,12 +76,37 @@ struct Discrete {
   double mostLikely() const;  // the first of the largest weights
 };
 
-using Distribution = std::variant<Constant, Normal, TruncatedNormal, Uniform, LogNormal, Triangular, Discrete>;
+// bernoulli(p): 1 (true) with probability p, else 0 (false); by the inverse CDF, 1 for u > 1 − p, so a
+// stratified or Sobol column gives the share p of ones to within one stratum. Nominal: the likelier value
+// (0 for p <= ½).
+struct Bernoulli {
+  double p = 0.5;
+  double sample(double u) const { return u > 1.0 - p ? 1.0 : 0.0; }
+  double mean() const { return p; }
+  double variance() const { return p * (1.0 - p); }
+};
+
+// categorical({label = weight, …}): the index k of labels[k] (a string, boolean or number of the model,
+// written as text) with probability weights[k] / Σw, by the cumulative weights in the order the file lists
+// them (pickByWeight). The sampled number is the index; the label is what the model gets. Nominal: the
+// most likely label's index.
+struct Categorical {
+  std::vector<std::string> labels;
+  std::vector<double> weights;
+  double sample(double u) const { return static_cast<double>(pickByWeight(weights, u)); }
+  double mean() const;      // of the index
+  double variance() const;  // of the index
+};
+
+using Distribution =
+    std::variant<Constant, Normal, TruncatedNormal, Uniform, LogNormal, Triangular, Discrete, Bernoulli, Categorical>;
 
 double sample(const Distribution& d, double u);
 double mean(const Distribution& d);
 double variance(const Distribution& d);
-double nominal(const Distribution& d);  // mean(), or the most likely value of a Discrete
+double nominal(const Distribution& d);  // mean(), or the most likely value of a Discrete, Bernoulli or Categorical
+// Whether d is a choice among labels or flags (Bernoulli, Categorical): its number is not a quantity.
+bool isChoice(const Distribution& d);
 // "normal(mu = 1, sigma = 0.02)" for /inputs and the log.
 std::string describe(const Distribution& d);
 

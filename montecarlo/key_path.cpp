@@ -157,15 +157,23 @@ void followSegment(const Branch& b, const Segment& seg, std::vector<Branch>& nex
   for (Branch& x : level) next.push_back(std::move(x));
 }
 
-// The number a fully followed branch ends at, as a ResolvedKey.
+// The value a fully followed branch ends at, as a ResolvedKey.
 ResolvedKey finishKey(Branch& b) {
-  if (!b.node->is_number()) {
-    const std::string hint = b.node->is_array() ? " (add an index, e.g. " + b.at + "[0])" : "";
-    throw KeyPathError{"a path that ends at a number", b.at + ", which holds " + cfg::describe(*b.node) + hint};
-  }
   b.key.name = b.at;
-  b.key.value = *b.node->value<double>();
-  b.key.integer = b.node->is_integer();
+  if (b.node->is_boolean()) {
+    b.key.kind = KeyKind::Boolean;
+    b.key.value = *b.node->value<bool>() ? 1.0 : 0.0;
+  } else if (b.node->is_string()) {
+    b.key.kind = KeyKind::String;
+    b.key.text = *b.node->value<std::string>();
+  } else if (b.node->is_number()) {
+    b.key.value = *b.node->value<double>();
+    b.key.integer = b.node->is_integer();
+  } else {
+    const std::string hint = b.node->is_array() ? " (add an index, e.g. " + b.at + "[0])" : "";
+    throw KeyPathError{"a path that ends at a number, a boolean or a string",
+                       b.at + ", which holds " + cfg::describe(*b.node) + hint};
+  }
   return std::move(b.key);
 }
 
@@ -183,7 +191,20 @@ std::vector<ResolvedKey> resolveKeyPath(const toml::table& root, const std::stri
   return out;
 }
 
-void setKeyValue(toml::table& root, const std::vector<KeyStep>& steps, double value) {
+const char* keyKindName(KeyKind k) {
+  switch (k) {
+    case KeyKind::Number:
+      return "number";
+    case KeyKind::Boolean:
+      return "boolean";
+    case KeyKind::String:
+      return "string";
+  }
+  return "?";
+}
+
+template <typename T>
+void setKeyValue(toml::table& root, const std::vector<KeyStep>& steps, T value) {
   toml::node* n = &root;
   for (std::size_t s = 0; s + 1 < steps.size(); ++s) {
     if (const auto* k = std::get_if<std::string>(&steps[s]))
@@ -197,5 +218,9 @@ void setKeyValue(toml::table& root, const std::vector<KeyStep>& steps, double va
   else
     n->as_array()->replace(n->as_array()->begin() + static_cast<std::ptrdiff_t>(std::get<std::size_t>(last)), value);
 }
+
+template void setKeyValue(toml::table&, const std::vector<KeyStep>&, double);
+template void setKeyValue(toml::table&, const std::vector<KeyStep>&, bool);
+template void setKeyValue(toml::table&, const std::vector<KeyStep>&, std::string);
 
 }  // namespace ppsim

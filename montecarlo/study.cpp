@@ -32,6 +32,30 @@ std::size_t rowOf(const StudyDefinition& def, std::size_t run) { return def.spec
 
 }  // namespace
 
+void checkEveryChoiceLoads(const StudyDefinition& def) {
+  // Each choice of a bernoulli or categorical, with the others at their nominal values: a label the model
+  // rejects ("skip_ref") is an error of the study, before any run, not a failure of the runs that draw it.
+  const std::vector<double> nominal = def.spec.nominalValues();
+  for (std::size_t j = 0; j < def.spec.parameters.size(); ++j) {
+    const DispersedParameter& p = def.spec.parameters[j];
+    if (!isChoice(p.distribution)) continue;
+    const std::size_t n =
+        std::holds_alternative<Bernoulli>(p.distribution) ? 2 : std::get<Categorical>(p.distribution).labels.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      std::vector<double> values = nominal;
+      values[j] = static_cast<double>(k);
+      if (values[j] == nominal[j]) continue;
+      try {
+        (void)makeRunModel(def, values, 0);
+      } catch (const ConfigError& e) {
+        const std::string label = p.labelOf(values[j]).empty() ? cfg::num(values[j]) : "\"" + p.labelOf(values[j]) + "\"";
+        throw ConfigError(def.spec.path + ": dispersion[" + std::to_string(p.source) + "]: the choice " + p.name + " = " + label +
+                          " does not load as a model: " + e.what());
+      }
+    }
+  }
+}
+
 StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::string& config_name,
                                      const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
                                      std::size_t runs) {
@@ -55,6 +79,7 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
   } catch (const ConfigError& e) {
     throw ConfigError(dispersion_name + ": the nominal run (every parameter at its nominal value) does not load: " + e.what());
   }
+  checkEveryChoiceLoads(def);
   def.view = makeOutputView(nominal);
   def.phases = nominal.phases;
   def.nominal_output_interval = def.view.settings.output_interval;
@@ -123,7 +148,7 @@ void setTurbulenceSeed(const StudyDefinition& def, toml::table& root, std::size_
 
 StagedModel makeRunModel(const StudyDefinition& def, const std::vector<double>& values, std::size_t run) {
   toml::table root = def.config_root;
-  for (std::size_t j = 0; j < def.spec.parameters.size(); ++j) setKeyValue(root, def.spec.parameters[j].steps, values[j]);
+  def.spec.apply(root, values);
   setTurbulenceSeed(def, root, run);
   return loadStagedModelTable(root, def.config_text, def.config_path + " (run " + std::to_string(run) + ")");
 }
@@ -262,7 +287,7 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
       res.has_trajectory = true;
       std::ostringstream text;
       toml::table root = def.config_root;
-      for (std::size_t j = 0; j < def.spec.parameters.size(); ++j) setKeyValue(root, def.spec.parameters[j].steps, values[j]);
+      def.spec.apply(root, values);
       setTurbulenceSeed(def, root, run);
       text << "# " << def.config_path << ", run " << run << " of a dispersion study (" << def.spec.path << ", seed " << def.seed
            << "): the values of the run set\n"

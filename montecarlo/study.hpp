@@ -55,6 +55,9 @@ std::uint64_t runStreamId(const StudyDefinition& def, std::size_t run);
 // The model of one run (all its stages): the config with the run's values set. Throws ConfigError when a
 // value is invalid.
 StagedModel makeRunModel(const StudyDefinition& def, const std::vector<double>& values, std::size_t run);
+// Every choice of every bernoulli and categorical dispersion, one at a time with the others nominal, loads as
+// a model; else ConfigError naming the dispersion, the parameter and the choice (makeStudy calls it).
+void checkEveryChoiceLoads(const StudyDefinition& def);
 
 struct RunOptions {
   double wall_limit = std::numeric_limits<double>::infinity();  // [s] per run

@@ -82,12 +82,37 @@ void writeMeta(hid_t f, const StudyDefinition& def, const StudyFileSettings& set
   h5::writeStringAttribute(m, kMetaAttitudeConvention, kAttitudeConvention);
 }
 
+// ["a", "b"] with JSON's escapes of '"', '\\' and control characters; "" for no labels.
+std::string jsonStringArray(const std::vector<std::string>& items) {
+  if (items.empty()) return "";
+  std::string out = "[";
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    out += k ? ", \"" : "\"";
+    for (const char c : items[k]) {
+      if (c == '"' || c == '\\') {
+        out += '\\';
+        out += c;
+      } else if (static_cast<unsigned char>(c) < 0x20) {
+        char buf[8];
+        std::snprintf(buf, sizeof buf, "\\u%04x", c);
+        out += buf;
+      } else {
+        out += c;
+      }
+    }
+    out += '"';
+  }
+  return out + "]";
+}
+
 void writeInputs(hid_t f, const StudyDefinition& def, const std::vector<double>& inputs) {
   using namespace layout;
   const hsize_t N = def.runs, P = def.spec.parameters.size();
   std::vector<std::string> patterns, dists;
   std::vector<double> config_values, relative;
+  std::vector<std::string> labels;
   for (const auto& p : def.spec.parameters) {
+    labels.push_back(jsonStringArray(p.labels()));
     patterns.push_back(p.pattern);
     dists.push_back((p.relative ? "relative: value = config_value * X, X ~ " : "X ~ ") + describe(p.distribution));
     config_values.push_back(p.config_value);
@@ -101,6 +126,9 @@ void writeInputs(hid_t f, const StudyDefinition& def, const std::vector<double>&
   h5::writeDoubles(f, kInputConfigValues, {P}, config_values.data(), kPerColumnUnits);
   h5::writeDoubles(f, kInputRelative, {P}, relative.data(), "1");
   h5::writeDoubles(f, kInputValues, {N, P}, inputs.data(), kPerColumnUnits);
+  h5::writeStrings(f, kInputLabels, labels);
+  const std::vector<double> nominal = def.spec.nominalValues();
+  h5::writeDoubles(f, kInputNominalValues, {P}, nominal.data(), kPerColumnUnits);
 }
 
 void createStatus(hid_t f, const StudyDefinition& def) {

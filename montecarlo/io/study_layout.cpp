@@ -35,6 +35,8 @@ const std::vector<Name>& allNames() {
       N(kInputConfigValues),
       N(kInputRelative),
       N(kInputValues),
+      N(kInputLabels),
+      N(kInputNominalValues),
       N(kStatusCode),
       N(kStatusReason),
       N(kStatusWallTime),

@@ -38,6 +38,8 @@ inline constexpr char kInputDistributions[] = "inputs/distributions";
 inline constexpr char kInputConfigValues[] = "inputs/config_values";
 inline constexpr char kInputRelative[] = "inputs/relative";
 inline constexpr char kInputValues[] = "inputs/values";
+inline constexpr char kInputLabels[] = "inputs/labels";                 // [P]: a choice's labels as a JSON array, "" for a number
+inline constexpr char kInputNominalValues[] = "inputs/nominal_values";  // [P]: the nominal run's values
 
 // --- /status [N] (a study), or [1] (a run) ---
 inline constexpr char kStatusCode[] = "status/code";  // uint8: RunCode

@@ -161,6 +161,112 @@ sigma = 10.0
   EXPECT_EQ(s.nominalValues(), (std::vector<double>{20.0, 21.0, 1000.0}));
 }
 
+// A model with a string key (a parachute's failure mode), a boolean (an event's enabled) and numbers.
+const char* kChoices = R"(
+[simulation]
+integrator = "dopri5"
+[[parachute]]
+name = "main1"
+failure = "none"
+partial_fraction = 0.5
+[[parachute]]
+name = "main2"
+failure = "none"
+[[event]]
+name = "cutter"
+enabled = true
+delay = 3.0
+)";
+
+TEST(Choices, CategoricalKeepsTheFileOrderAndSetsStringsBooleansAndNumbers) {
+  const toml::table t = toml::parse(kChoices);
+  const std::string disp = R"(
+[sampling]
+method = "sobol"
+[[dispersion]]
+path = "parachute[main*].failure"
+distribution = "categorical"
+choices = { none = 0.93, skip_reef = 0.05, no_inflation = 0.02 }
+[[dispersion]]
+path = "event[cutter].enabled"
+distribution = "bernoulli"
+p = 0.99
+[[dispersion]]
+path = "parachute[main1].partial_fraction"
+distribution = "categorical"
+choices = { "0.25" = 1, "0.75" = 3 }
+[[dispersion]]
+path = "event[cutter].delay"
+distribution = "bernoulli"
+p = 0.1
+)";
+  const DispersionSpec s = loadDispersionString(disp, "d.toml", t);
+  ASSERT_EQ(s.parameters.size(), 5u);
+  const auto& c = std::get<Categorical>(s.parameters[0].distribution);
+  EXPECT_EQ(c.labels, (std::vector<std::string>{"none", "skip_reef", "no_inflation"}));  // as written, not sorted
+  EXPECT_EQ(c.weights, (std::vector<double>{0.93, 0.05, 0.02}));
+  EXPECT_EQ(s.parameters[0].kind, KeyKind::String);
+  EXPECT_EQ(s.parameters[0].unit, "1");
+  EXPECT_EQ(s.parameters[2].kind, KeyKind::Boolean);
+  EXPECT_EQ(s.parameters[2].labels(), (std::vector<std::string>{"false", "true"}));
+  EXPECT_EQ(s.parameters[4].labels(), (std::vector<std::string>{"0", "1"}));  // a bernoulli of a number: 0 or 1
+  EXPECT_TRUE(s.parameters[3].labels() == (std::vector<std::string>{"0.25", "0.75"}));
+  EXPECT_EQ(s.parameters[4].unit, "s");
+  // Nominal: the likeliest choice of each.
+  EXPECT_EQ(s.nominalValues(), (std::vector<double>{0.0, 0.0, 1.0, 1.0, 0.0}));
+  // u past the cumulative 0.93, 0.98: skip_reef, then no_inflation; u <= 0.01: cutter disabled.
+  const std::vector<double> v = s.values({0.95, 0.99, 0.005, 0.1, 0.95});
+  EXPECT_EQ(v, (std::vector<double>{1.0, 2.0, 0.0, 0.0, 1.0}));
+  EXPECT_EQ(s.parameters[1].labelOf(v[1]), "no_inflation");
+  toml::table run = t;
+  s.apply(run, v);
+  EXPECT_EQ(resolveKeyPath(run, "parachute[main1].failure")[0].text, "skip_reef");
+  EXPECT_EQ(resolveKeyPath(run, "parachute[main2].failure")[0].text, "no_inflation");
+  EXPECT_EQ(resolveKeyPath(run, "event[cutter].enabled")[0].kind, KeyKind::Boolean);
+  EXPECT_EQ(resolveKeyPath(run, "event[cutter].enabled")[0].value, 0.0);
+  EXPECT_EQ(resolveKeyPath(run, "parachute[main1].partial_fraction")[0].value, 0.25);
+  EXPECT_EQ(resolveKeyPath(run, "event[cutter].delay")[0].value, 1.0);
+}
+
+TEST(Choices, KeysOfAnotherKindAreLocatedErrors) {
+  const toml::table t = toml::parse(kChoices);
+  const auto load = [&](const std::string& d) { return [d, &t] { (void)loadDispersionString(d, "d.toml", t); }; };
+  EXPECT_THAT(
+      load("[[dispersion]]\npath = \"event[cutter].enabled\"\ndistribution = \"uniform\"\nmin = 0\nmax = 1\n"),
+      ThrowsMessage<ConfigError>(HasSubstr("d.toml:3:16: dispersion[0].distribution: expected \"bernoulli\" or "
+                                           "\"categorical\" for the boolean key event[cutter].enabled, found \"uniform\"")));
+  EXPECT_THAT(
+      load("[[dispersion]]\npath = \"event[cutter].enabled\"\ndistribution = \"categorical\"\nchoices = { yes = 1 }\n"),
+      ThrowsMessage<ConfigError>(HasSubstr("expected the choices true and false for the boolean key event[cutter].enabled")));
+  EXPECT_THAT(load("[[dispersion]]\npath = \"parachute[main1].failure\"\ndistribution = \"bernoulli\"\np = 0.5\n"),
+              ThrowsMessage<ConfigError>(HasSubstr("expected \"categorical\" for the string key parachute[main1].failure")));
+  EXPECT_THAT(load("[[dispersion]]\npath = \"event[cutter].delay\"\ndistribution = \"categorical\"\nrelative = true\n"
+                   "choices = { \"1\" = 1 }\n"),
+              ThrowsMessage<ConfigError>(HasSubstr("dispersion[0].relative: expected relative = false for a categorical")));
+  EXPECT_THAT(load("[[dispersion]]\npath = \"parachute[main1].failure\"\ndistribution = \"categorical\"\nchoices = []\n"),
+              ThrowsMessage<ConfigError>(HasSubstr("dispersion[0].choices: expected an inline table of choices")));
+  EXPECT_THAT(load("[[dispersion]]\npath = \"parachute[main1].failure\"\ndistribution = \"categorical\"\n"
+                   "choices = { none = 0, skip_reef = 0 }\n"),
+              ThrowsMessage<ConfigError>(HasSubstr("expected weights with a positive sum")));
+}
+
+TEST(Choices, AChoiceTheModelRejectsIsBadInputBeforeAnyRun) {
+  // The bungee model on rk4's fixed step (rtol and friends are dopri5's), so that both integrators load.
+  std::string model = test::slurp(kModelPath);
+  model.replace(model.find("rtol"), model.find("output_interval") - model.find("rtol"), "step = 1e-3\n");
+  const std::string disp =
+      "[[dispersion]]\npath = \"simulation.integrator\"\ndistribution = \"categorical\"\n"
+      "choices = { dopri5 = 0.9, rk5 = 0.1 }\n";
+  EXPECT_THAT([&] { (void)makeStudyFromStrings(model, "bungee.toml", disp, "d.toml", 1, 10); },
+              ThrowsMessage<ConfigError>(AllOf(HasSubstr("d.toml: dispersion[0]: the choice simulation.integrator = \"rk5\" "
+                                                         "does not load as a model"),
+                                               HasSubstr("simulation.integrator"))));
+  const std::string ok =
+      "[[dispersion]]\npath = \"simulation.integrator\"\ndistribution = \"categorical\"\n"
+      "choices = { dopri5 = 0.9, rk4 = 0.1 }\n";
+  EXPECT_NO_THROW((void)makeStudyFromStrings(model, "bungee.toml", ok, "d.toml", 1, 10));
+}
+
 TEST(Dispersion, EveryKeyIsDocumented) {
   const std::string docs = test::slurp(kSrc + "/docs/dispersions.md");
   ASSERT_FALSE(docs.empty());
@@ -172,6 +278,20 @@ TEST(Dispersion, ShippedExamplesLoad) {
   const toml::table sling = toml::parse(test::slurp(kSrc + "/configs/examples/sling_swing.toml"));
   EXPECT_NO_THROW((void)loadDispersionFile(kSrc + "/configs/examples/sling_swing.disp.toml", sling));
   EXPECT_NO_THROW((void)loadDispersionFile(kSrc + "/tests/configs/mc/bungee.disp.toml", model()));
+  // The failure study: the shipped dispersions plus one categorical failure mode per main (a column each).
+  const toml::table hcads = toml::parse(test::slurp(kSrc + "/configs/hcads.toml"));
+  const DispersionSpec failures = loadDispersionFile(kSrc + "/configs/hcads_failures.toml", hcads);
+  const DispersionSpec shipped = loadDispersionFile(kSrc + "/configs/hcads_dispersion.toml", hcads);
+  ASSERT_EQ(failures.parameters.size(), shipped.parameters.size() + 4);
+  for (std::size_t j = 0; j < 4; ++j) {
+    EXPECT_EQ(failures.parameters[j].name, "stage[descent].parachute[main" + std::to_string(j + 1) + "].failure");
+    EXPECT_EQ(std::get<Categorical>(failures.parameters[j].distribution).weights, (std::vector<double>{0.93, 0.02, 0.05}));
+  }
+  for (std::size_t j = 0; j < shipped.parameters.size(); ++j) {
+    EXPECT_EQ(failures.parameters[j + 4].name, shipped.parameters[j].name);
+    EXPECT_EQ(describe(failures.parameters[j + 4].distribution), describe(shipped.parameters[j].distribution));
+  }
+  EXPECT_EQ(failures.method, shipped.method);
 }
 
 TEST(Dispersion, AnInvalidNominalIsBadInput) {
@@ -223,6 +343,15 @@ const std::vector<BadCase>& badCases() {
        "an unknown key 'sigam' (did you mean 'sigma'?)", "sigma = 0.5"},
       {"key_of_other_distribution", "min", "dispersion[0].min", "one of the keys path, distribution, relative, unit, mean, sigma",
        "an unknown key 'min'", ""},
+      // Choices (bernoulli, categorical).
+      {"continuous_on_string", "\"normal\"", "dispersion[0].distribution",
+       "\"categorical\" for the string key simulation.integrator (a string takes one of its choices)", "\"normal\"",
+       "distribution = \"categorical\"\nchoices = { dopri5 = 0.5, rk4 = 0.5 }"},
+      {"bernoulli_p_out_of_range", "1.5", "dispersion[0].p", "a probability in [0, 1]", "1.5", "p = 0.5"},
+      {"categorical_negative_weight", "-0.1", "dispersion[0].choices.rk4", "a weight >= 0", "the number -0.1",
+       "choices = { dopri5 = 0.9, rk4 = 0.1 }"},
+      {"categorical_label_not_number", "{", "dispersion[0].choices", "numbers as the choices of the number key line[cord].length",
+       "\"short\"", "choices = { \"4.5\" = 0.5, \"5.5\" = 0.5 }"},
       {"unknown_method", "\"halton\"", "sampling.method", "one of \"random\" | \"lhs\" | \"sobol\"", "\"halton\"",
        "method = \"sobol\""},
       // Correlations.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <boost/math/distributions/binomial.hpp>
 #include <cmath>
 #include <functional>
 #include <numeric>
@@ -127,6 +128,63 @@ TEST(Distributions, DiscreteChoiceFrequenciesFollowTheWeights) {
   expectMoments(d, x);
   EXPECT_EQ(nominal(d), 2.0);  // the most likely value, not the mean 2.7
   EXPECT_DOUBLE_EQ(mean(d), 0.2 + 1.0 + 1.5);
+}
+
+// The central 1 − 2·1e-6 range of the count of a binomial(n, p), from Boost.Math's exact quantiles.
+std::pair<double, double> binomialBounds(double n, double p) {
+  const boost::math::binomial_distribution<double> b(n, p);
+  return {boost::math::quantile(b, 1e-6), boost::math::quantile(boost::math::complement(b, 1e-6))};
+}
+
+TEST(Distributions, BernoulliFrequenciesAreWithinBinomialBoundsOver10000Draws) {
+  constexpr std::size_t n = 10000;
+  for (double p : {0.02, 0.05, 0.5, 0.97}) {
+    const Bernoulli b{p};
+    const auto x = draw(b, n);
+    for (double v : x) EXPECT_TRUE(v == 0.0 || v == 1.0);
+    const double ones = static_cast<double>(std::count(x.begin(), x.end(), 1.0));
+    const auto [lo, hi] = binomialBounds(static_cast<double>(n), p);
+    EXPECT_GE(ones, lo) << "p = " << p;
+    EXPECT_LE(ones, hi) << "p = " << p;
+    RecordProperty("bernoulli_ones_p" + std::to_string(p), std::to_string(ones));
+    EXPECT_DOUBLE_EQ(mean(b), p);
+    EXPECT_DOUBLE_EQ(variance(b), p * (1 - p));
+    EXPECT_EQ(nominal(b), p > 0.5 ? 1.0 : 0.0);  // the likelier value
+  }
+  EXPECT_EQ(sample(Bernoulli{0.0}, 1.0 - 1e-16), 0.0);
+  EXPECT_EQ(sample(Bernoulli{1.0}, 1e-16), 1.0);
+}
+
+TEST(Distributions, CategoricalFrequenciesFollowTheWeightsInTheirOrder) {
+  const Categorical c{{"none", "no_inflation", "skip_reef"}, {0.93, 0.02, 0.05}};
+  constexpr std::size_t n = 10000;
+  const auto x = draw(c, n);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double count = static_cast<double>(std::count(x.begin(), x.end(), static_cast<double>(k)));
+    const auto [lo, hi] = binomialBounds(static_cast<double>(n), c.weights[k]);
+    EXPECT_GE(count, lo) << c.labels[k];
+    EXPECT_LE(count, hi) << c.labels[k];
+  }
+  // The inverse CDF on the cumulative weights 0.93, 0.95, 1.
+  EXPECT_EQ(sample(c, 0.9299), 0.0);
+  EXPECT_EQ(sample(c, 0.9301), 1.0);
+  EXPECT_EQ(sample(c, 0.9501), 2.0);
+  EXPECT_EQ(nominal(c), 0.0);
+  EXPECT_EQ(describe(c), "categorical(\"none\" = 0.93, \"no_inflation\" = 0.02, \"skip_reef\" = 0.05)");
+}
+
+TEST(Distributions, StratifiedSamplingGivesAChoiceItsShareToWithinOneStratum) {
+  // The choices are inverse CDFs of the column's u: an lhs column of M rows has one u in each stratum of
+  // 1/M, a Sobol column of 2^m rows one in each interval of 2^-m, so the count of ones of a bernoulli(p) is
+  // p M to within one (the strata that straddle 1 − p), where pseudo-random numbers scatter by √(M p (1−p)).
+  const Bernoulli b{0.05};
+  for (const auto& [method, rows] :
+       {std::pair{SamplingMethod::LatinHypercube, std::size_t{1000}}, std::pair{SamplingMethod::Sobol, std::size_t{1024}}}) {
+    const Sampler s(method, kSeed, rows, 3);
+    double ones = 0.0;
+    for (std::size_t k = 0; k < rows; ++k) ones += sample(b, s.row(k, k + 1)[2]);
+    EXPECT_NEAR(ones, 0.05 * static_cast<double>(rows), 1.0) << samplingMethodName(method);
+  }
 }
 
 TEST(Distributions, TruncationIsRespectedAndRenormalisesTheDensity) {
