@@ -92,11 +92,11 @@ class Context:
             n, mean[:, c], q[:, c, :] = nc, m, qq
         return t, n, mean, q, K, f"the kept trajectories (the file has no /{L.STATISTICS_ENVELOPES})"
 
-    def trajectory_samples(self, sig, transform=None):
-        """(t, S) with S (K, T, C) the signal of every kept ok run on the longest run's time grid (NaN
-        where a run has no sample); transform maps one run's (T_r, C) array first."""
+    def trajectory_samples(self, sig, transform=None, among=None):
+        """(t, S) with S (K, T, C) the signal of every kept ok run (of those in `among`, if given) on the longest
+        run's time grid (NaN where a run has no sample); transform maps one run's (T_r, C) array first."""
         s = self.s
-        runs = [r for r in s.kept_ok_runs if f"{L.TRAJECTORIES}/{r}/{sig}" in s.f]
+        runs = [r for r in s.kept_ok_runs if f"{L.TRAJECTORIES}/{r}/{sig}" in s.f and (among is None or r in among)]
         if not runs:
             return None, None
         data, times = [], []
@@ -860,6 +860,128 @@ def fig_convergence(ctx):
     return [(name, caption)]
 
 
+# ------------------------------------------------------------------------------------------------
+# Figure 10: the failure scenarios (the runs' choices off their nominal values, Study.scenarios).
+SCENARIO_LINES = 8  # the most loaded lines shown
+
+
+def scenario_colour(k, name):
+    return "0.45" if name.startswith("two or more") else f"C{k % 10}"
+
+
+def scenario_quantities(ctx):
+    """[(title, unit, values over all runs)]: the landing speed (the landing event's body speed, else the cargo's
+    final speed), then the peak tension [kN] of the SCENARIO_LINES lines with the largest peak in some ok run."""
+    s = ctx.s
+    out = []
+    e = s.landing_event()
+    if e is not None and s.output(f"{e}.speed") is not None:
+        out.append((f"landing speed ({e}.speed)", "m/s", s.output(f"{e}.speed")))
+    elif ctx.cargo and s.output(f"{ctx.cargo}.final_speed") is not None:
+        out.append((f"final speed of {ctx.cargo}", "m/s", s.output(f"{ctx.cargo}.final_speed")))
+    lines = []
+    for l in s.line_names():
+        v = s.output(l + ".peak_tension")
+        ok = stats.finite(s.ok_column(v))
+        if ok.size and ok.max() > 0:
+            lines.append((ok.max(), l, v))
+    lines.sort(key=lambda x: -x[0])
+    for _, l, v in lines[:SCENARIO_LINES]:
+        out.append((f"{l}.peak_tension", "kN", np.asarray(v, float) / 1e3))
+    return out
+
+
+def fig_scenarios(ctx):
+    s = ctx.s
+    names, order = s.scenarios()
+    if not order:
+        raise Skip("the study disperses no choice (bernoulli or categorical: a failure mode, an event's enabled), so "
+                   "it has one scenario")
+    if len(order) < 2:
+        raise Skip(f"every ok run has the same scenario ({order[0][0]})")
+    quantities = scenario_quantities(ctx)
+    if not quantities:
+        raise Skip("the study has no landing speed, final speed or line peak tension to split by scenario")
+    names = np.asarray(names, dtype=object)
+    labels = [n for n, _ in order]
+    colours = {n: scenario_colour(k, n) for k, n in enumerate(labels)}
+    made = []
+    # (a) the landing speed and the peak loads, one panel each, one box per scenario.
+    n = len(quantities)
+    ncols = 1 if n == 1 else 3
+    fig, axes = grid(n, ncols, 3.6, 0.32 * len(labels) + 0.5, left=0.8, right=0.2, top=0.35,
+                     bottom=0.4 + 0.22 * len(labels), hspace=0.75, wspace=0.85)
+    rng = np.random.default_rng(0)
+    for ax, (title, unit, v) in zip(axes, quantities):
+        for i, lab in enumerate(labels):
+            sel = s.ok & (names == lab)
+            x = stats.finite(np.asarray(v, float)[sel])
+            y = len(labels) - 1 - i
+            if x.size:
+                ax.boxplot([x], positions=[y], vert=False, whis=(0, 100), widths=0.5, showfliers=False,
+                           medianprops={"color": colours[lab], "lw": 1.5}, boxprops={"color": colours[lab]},
+                           whiskerprops={"color": colours[lab]}, capprops={"color": colours[lab]})
+                ax.scatter(x, y + 0.12 * rng.uniform(-1, 1, x.size), s=5, color=colours[lab], alpha=0.6, lw=0, zorder=3)
+        ax.set_yticks(range(len(labels)))
+        ax.set_yticklabels([f"n = {int(np.sum(s.ok & (names == lab)))}" for lab in reversed(labels)], fontsize=7)
+        ax.set_ylim(-0.6, len(labels) - 0.4)
+        ax.set_title(title, loc="left", fontsize=8)
+        ax.set_xlabel(f"[{unit}]", fontsize=8)
+    import matplotlib.patches as mp
+
+    fig.legend(handles=[mp.Patch(color=colours[lab], label=f"{lab}: {cnt} ok runs") for lab, cnt in order],
+               loc="lower center", ncol=1, frameon=False, fontsize=7)
+    made.append((save(fig, ctx.outdir, "fig10_scenarios.png"),
+                 f"The landing speed and the peak line loads split by scenario: a run's scenario is the set of its "
+                 f"choices (bernoulli, categorical dispersions: failure modes, events that do not fire) that are off "
+                 f"their nominal value (/inputs/labels, /inputs/nominal_values); 'all nominal' is every choice at its "
+                 f"nominal value (for a failure study: all canopies open), '1 × path = label' the runs with exactly "
+                 f"that one choice off nominal (a wildcard path counts any of its matches: one main failed, one skipped "
+                 f"stage), runs with two or more off-nominal choices are pooled. Per panel one box per scenario, top to "
+                 f"bottom in the legend's order (whiskers min–max, line the median), dots the ok runs; the "
+                 f"{SCENARIO_LINES} lines with the largest peak tension are shown (kN)."))
+    # (b) envelopes of the cargo's height and speed per scenario, from the kept trajectories.
+    b = ctx.cargo
+    if b:
+        runs = [r for r in s.kept_ok_runs if f"{L.TRAJECTORIES}/{r}/{L.BODIES}/{b}/{L.BODY_POSITION}" in s.f]
+        if runs:
+            fig, (ax_h, ax_v) = plt.subplots(1, 2, figsize=(12, 4.6))
+            drawn = []
+            for lab in labels:
+                rr = [r for r in runs if names[r] == lab]
+                if not rr:
+                    continue
+                t, pos = ctx.trajectory_samples(f"{L.BODIES}/{b}/{L.BODY_POSITION}", among=set(rr))
+                _, vel = ctx.trajectory_samples(f"{L.BODIES}/{b}/{L.BODY_VELOCITY}", among=set(rr))
+                if pos is None or vel is None:
+                    continue
+                for ax, S in ((ax_h, pos[:, :, 1]), (ax_v, np.linalg.norm(vel, axis=2))):
+                    n_t, med, _, q = stats.envelope(S, [0.025, 0.5, 0.975])
+                    keep = n_t >= max(1, math.ceil(len(rr) / 2))
+                    ax.plot(t[keep], q[keep, 1], color=colours[lab], lw=1.3)
+                    if len(rr) >= 3:
+                        ax.fill_between(t[keep], q[keep, 0], q[keep, 2], color=colours[lab], alpha=0.18, lw=0)
+                drawn.append((lab, len(rr)))
+            if not drawn:  # no kept run has the cargo's velocity
+                plt.close(fig)
+                return made
+            ax_h.set_xlabel("t [s]")
+            ax_h.set_ylabel(f"height of {b} [m]")
+            ax_v.set_xlabel("t [s]")
+            ax_v.set_ylabel(f"speed of {b} [m/s]")
+            ax_h.set_title(f"Height of the cargo '{b}' by scenario")
+            ax_v.set_title(f"Speed of the cargo '{b}' by scenario")
+            ax_v.legend(handles=[plt.Line2D([], [], color=colours[lab], lw=2, label=f"{lab} ({k} kept)") for lab, k in drawn],
+                        loc="upper right", fontsize=7)
+            fig.tight_layout()
+            made.append((save(fig, ctx.outdir, "fig10_scenario_envelopes.png"),
+                         f"Envelopes of the cargo's height (Y) and speed |v| against time, by scenario, over the kept ok "
+                         f"trajectories (--keep-trajectories): line the median, band 2.5–97.5 % (drawn for scenarios with "
+                         f"3 or more kept runs), where at least half of the scenario's kept runs have a sample; the "
+                         f"scenarios as in Figure 10a."))
+    return made
+
+
 FIGURES = [
     (1, "Trajectories of the mass centres", fig_trajectories),
     (2, "Attitude of the cargo", fig_attitude),
@@ -870,4 +992,5 @@ FIGURES = [
     (7, "Landing scatter", fig_landing),
     (8, "Sensitivity of the key times to the inputs", fig_sensitivity),
     (9, "Convergence of mean and σ", fig_convergence),
+    (10, "Failure scenarios: landing speed, peak loads and envelopes", fig_scenarios),
 ]

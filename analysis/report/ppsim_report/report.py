@@ -125,6 +125,35 @@ def failure_rows(study):
     return rows
 
 
+def scenario_parts(ctx):
+    """The table of the scenarios (Study.scenarios): runs, share, and per quantity of Figure 10 the mean and max."""
+    s = ctx.s
+    names, order = s.scenarios()
+    if not order:
+        return ["<p>The study disperses no choice (bernoulli or categorical), so it has one scenario.</p>"]
+    names = np.asarray(names, dtype=object)
+    quantities = figures.scenario_quantities(ctx)
+    rows = []
+    for lab, cnt in order:
+        sel = s.ok & (names == lab)
+        row = [lab, str(cnt), html.num(100.0 * cnt / max(1, s.n_ok), 3)]
+        for _, _, v in quantities:
+            x = stats.finite(np.asarray(v, float)[sel])
+            row.append(f"{html.num(x.mean(), 4)} / {html.num(x.max(), 4)}" if x.size else "–")
+        rows.append(row)
+    failed = {}
+    for r in range(s.N):
+        if s.code[r] == L.RUN_FAILED:
+            failed[names[r]] = failed.get(names[r], 0) + 1
+    head = ["scenario", "ok runs", "share [%]"] + [f"{t} [{u}] mean / max" for t, u, _ in quantities]
+    out = [f"<p>A run's scenario is the set of its choices that are off their nominal value (Figure 10; "
+           f"docs/report.md). Over the {s.n_ok} ok runs:</p>", html.table(head, rows, left=1)]
+    if failed:
+        out.append("<p class=\"small\">Failed runs by scenario (left out above): "
+                   + html.esc("; ".join(f"{k}: {v}" for k, v in sorted(failed.items()))) + ".</p>")
+    return out
+
+
 def build(args):
     s = Study(args.study)
     try:
@@ -208,7 +237,7 @@ def _build(s, args):
         parts.append(f"<li><a href=\"#fig{number}\">Figure {number}: {html.esc(fig_title)}</a></li>")
     parts.append("</ul><ul><li><a href=\"#keytimes\">Key-time statistics</a></li><li><a href=\"#phases\">Phase "
                  "statistics</a></li><li><a href=\"#comparison\">Comparison with the test data</a></li>"
-                 "<li><a href=\"#failures\">Failed runs</a></li><li><a href=\"#inputs\">Dispersed inputs</a></li></ul>")
+                 "<li><a href=\"#failures\">Failed runs</a></li><li><a href=\"#scenarios\">Failure scenarios</a></li><li><a href=\"#inputs\">Dispersed inputs</a></li></ul>")
 
     parts.append("<h2>Figures</h2>")
     by_number = {m[0]: m for m in made}
@@ -292,6 +321,9 @@ def _build(s, args):
         parts.append(html.table(["reason", "runs", "run indices", "example"], frows, left=1))
     else:
         parts.append(f"<p>No run failed ({s.n_ok} ok of {s.N}).</p>")
+
+    parts.append("<h2 id=\"scenarios\">Failure scenarios</h2>")
+    parts.extend(scenario_parts(ctx))
 
     parts.append("<h2 id=\"inputs\">Dispersed inputs</h2>")
     if s.input_names:

@@ -1,4 +1,5 @@
 """Reads a study file of `ppsim mc` (docs/output.md, "Output of ppsim mc") into numpy arrays."""
+import json
 import math
 import os
 
@@ -36,6 +37,12 @@ def _units(f, path, n):
         u = _strings(f[path])
         return u + [""] * (n - len(u))
     return [""] * n
+
+
+def short_path(path):
+    """'stage[descent].parachute[main*].failure' -> 'parachute[main*].failure': the last two segments."""
+    parts = path.split(".")
+    return ".".join(parts[-2:]) if len(parts) > 2 else path
 
 
 class Study:
@@ -107,6 +114,14 @@ class Study:
         self.input_distributions = _strings(f[L.INPUT_DISTRIBUTIONS]) if L.INPUT_DISTRIBUTIONS in f else [""] * P
         self.input_config_values = (np.asarray(f[L.INPUT_CONFIG_VALUES][()], dtype=float).reshape(-1)
                                     if L.INPUT_CONFIG_VALUES in f else np.full(P, math.nan))
+        self.input_paths = _strings(f[L.INPUT_PATHS]) if L.INPUT_PATHS in f else list(self.input_names)
+        # The choices (bernoulli, categorical): the labels their numbers stand for, and the nominal values.
+        self.input_labels = [[] for _ in range(P)]
+        if L.INPUT_LABELS in f:
+            for j, text in enumerate(_strings(f[L.INPUT_LABELS])[:P]):
+                self.input_labels[j] = json.loads(text) if text else []
+        self.input_nominal = (np.asarray(f[L.INPUT_NOMINAL_VALUES][()], dtype=float).reshape(-1)
+                              if L.INPUT_NOMINAL_VALUES in f else np.full(P, math.nan))
         self.output_names, self.output_units, self.outputs = table(L.OUTPUT_NAMES, L.OUTPUT_UNITS, L.OUTPUT_VALUES)
 
         self.event_names = _strings(f[L.KEY_TIME_NAMES]) if L.KEY_TIME_NAMES in f else []
@@ -269,6 +284,48 @@ class Study:
                 if np.isfinite(self.key_position[self.ok, j, 0]).any():
                     return e
         return None
+
+    # --- scenarios: the runs' choices off their nominal values (docs/report.md, "Failure scenarios") -----
+    def choice_columns(self):
+        """The columns of /inputs that are choices (they have labels) with a known nominal value."""
+        return [j for j, lab in enumerate(self.input_labels) if lab and math.isfinite(self.input_nominal[j])]
+
+    def scenarios(self):
+        """(names, order): names[r] is run r's scenario, order the scenario names with their run counts over the ok
+        runs, most frequent first (the all-nominal one first). A run's scenario is the set of its choices that are
+        off their nominal value, each written '<path as in the dispersion file> = <label>' (a wildcard path counts
+        its matches: '1 × stage[descent].parachute[main*].failure = no_inflation'); runs with two or more such
+        choices make one scenario 'two or more off-nominal choices'. Empty when the study has no choice."""
+        cols = self.choice_columns()
+        if not cols:
+            return [], []
+        nominal_text = ", ".join(sorted({f"{short_path(self.input_paths[j])} = {self.label(j, self.input_nominal[j])}"
+                                         for j in cols}))
+        names = []
+        for r in range(self.N):
+            off = {}
+            for j in cols:
+                v = self.inputs[r, j]
+                if math.isfinite(v) and v != self.input_nominal[j]:
+                    key = f"{self.input_paths[j]} = {self.label(j, v)}"
+                    off[key] = off.get(key, 0) + 1
+            if not off:
+                names.append(f"all nominal ({nominal_text})")
+            elif sum(off.values()) == 1:
+                names.append("1 × " + next(iter(off)))
+            else:
+                names.append("two or more off-nominal choices")
+        counts = {}
+        for r in self.ok_runs:
+            counts[names[r]] = counts.get(names[r], 0) + 1
+        order = sorted(counts.items(), key=lambda kv: (not kv[0].startswith("all nominal"),
+                                                        kv[0].startswith("two or more"), -kv[1], kv[0]))
+        return names, order
+
+    def label(self, j, value):
+        lab = self.input_labels[j]
+        k = int(value) if math.isfinite(value) else -1
+        return lab[k] if 0 <= k < len(lab) and k == value else f"{value:g}"
 
     def run_label(self, r):
         return "nominal run 0" if r == 0 and self.nominal_run else f"run {r}"

@@ -33,8 +33,11 @@ def _strings(g, name, values):
 
 def make_study(path, runs=30, ok=None, events=("pilot_stretch", "main_stretch", "landing"), phases=True, kept=4,
                comparison=False, statistics=True, nan_event=None, envelopes=True, seed=0, inputs=3,
-               illustrative=True):
-    """A study of `runs` runs (the first `ok` ok, the rest failed) with the given events; returns the path."""
+               illustrative=True, choices=False):
+    """A study of `runs` runs (the first `ok` ok, the rest failed) with the given events; returns the path. With
+    `choices`, two more inputs are the categorical failure modes of two mains (/inputs/labels, nominal_values):
+    run r has main1 = no_inflation for r % 5 == 1, skip_reef for r % 5 == 2, main2 = skip_reef for r % 10 == 3,
+    and its riser peak and landing speed depend on the scenario."""
     rng = np.random.default_rng(seed)
     ok = runs if ok is None else ok
     N, P, E = runs, inputs, len(events)
@@ -55,7 +58,25 @@ def make_study(path, runs=30, ok=None, events=("pilot_stretch", "main_stretch", 
         _strings(g, "units", ["1"] * P)
         _strings(g, "distributions", ["X ~ uniform(min = 0.8, max = 1.2)"] * P)
         g.create_dataset("config_values", data=np.ones(P))
-        g.create_dataset("values", data=X.reshape(N, P))
+        if choices:
+            mode = np.zeros((N, 2))
+            r = np.arange(N)
+            mode[r % 5 == 1, 0] = 1
+            mode[r % 5 == 2, 0] = 2
+            mode[r % 10 == 3, 1] = 2
+            del g["names"], g["units"], g["distributions"], g["config_values"]
+            _strings(g, "names", [f"body[payload].param{j}" for j in range(P)]
+                     + [f"stage[descent].parachute[main{k}].failure" for k in (1, 2)])
+            _strings(g, "paths", [f"body[payload].param{j}" for j in range(P)] + ["stage[descent].parachute[main*].failure"] * 2)
+            _strings(g, "units", ["1"] * (P + 2))
+            _strings(g, "distributions", ["X ~ uniform(min = 0.8, max = 1.2)"] * P
+                     + ['X ~ categorical("none" = 0.8, "no_inflation" = 0.1, "skip_reef" = 0.1)'] * 2)
+            g.create_dataset("config_values", data=np.zeros(P + 2))
+            _strings(g, "labels", [""] * P + ['["none", "no_inflation", "skip_reef"]'] * 2)
+            g.create_dataset("nominal_values", data=np.zeros(P + 2))
+            g.create_dataset("values", data=np.column_stack([X.reshape(N, P), mode]))
+        else:
+            g.create_dataset("values", data=X.reshape(N, P))
         # Key times: a chain driven by the inputs, the last one a landing with a position.
         T = np.full((N, E), math.nan)
         pos = np.full((N, E, 3), math.nan)
@@ -79,6 +100,9 @@ def make_study(path, runs=30, ok=None, events=("pilot_stretch", "main_stretch", 
         units = ["s", "N", "s", "N", "m", "m", "m/s"]
         O = np.column_stack([np.full(N, 60.0), 5e4 * X[:, 0] if P else np.full(N, 5e4), np.full(N, 2.0), np.zeros(N),
                              400 + 50 * rng.normal(size=N), 30 * rng.normal(size=N), 8 + rng.normal(size=N)])
+        if choices:
+            O[:, 1] *= np.where(mode.max(axis=1) == 2, 3.0, 1.0)  # a skipped stage: a larger opening load
+            O[:, 6] += np.where((mode == 1).any(axis=1), 4.0, 0.0)  # a failed main: a faster landing
         O[ok:] = math.nan
         o = f.create_group("outputs")
         _strings(o, "names", names)
@@ -116,6 +140,8 @@ def make_study(path, runs=30, ok=None, events=("pilot_stretch", "main_stretch", 
                 bg = g.create_group(f"bodies/{b}")
                 bg.create_dataset("position", data=p).attrs["units"] = "m"
                 bg.create_dataset("attitude", data=a).attrs["units"] = "rad"
+                if choices:  # the velocity, for the envelopes by scenario (Figure 10b)
+                    bg.create_dataset("velocity", data=np.gradient(p, 0.1, axis=0)).attrs["units"] = "m/s"
             g.create_dataset("lines/riser/tension", data=1e3 * np.abs(np.sin(t))).attrs["units"] = "N"
         if statistics:
             s = f.create_group("statistics")

@@ -4,6 +4,7 @@ Report.SyntheticStudies)."""
 import contextlib
 import io
 import os
+import re
 import sys
 import tempfile
 import unittest
@@ -52,7 +53,8 @@ class Base(unittest.TestCase):
 class FullStudies(Base):
 
     def test_full_study_has_every_figure(self):
-        html = self.report("full", ALL, comparison=True, runs=30, ok=27)
+        html = self.report("full", ALL, absent=[10], comparison=True, runs=30, ok=27)
+        self.assertIn("disperses no choice", html)  # Figure 10: one scenario, said so
         self.assertIn("ILLUSTRATIVE", html)
         self.assertIn('class="out"', html)  # the comparison row outside its envelope is marked
         self.assertIn("first_phase", html)
@@ -71,6 +73,20 @@ class FullStudies(Base):
         rc, _, se = run([os.path.join(self.d, "csv.h5"), "-o", os.path.join(self.d, "x"), "--cargo", "nobody"])
         self.assertEqual(rc, 2)
         self.assertIn("--cargo nobody", se)
+
+    def test_failure_scenarios_split_the_landing_speed_and_peak_loads(self):
+        html = self.report("choices", ALL + [10], choices=True, runs=40, ok=38)
+        # Runs 0..37 ok: r % 5 == 1 -> main1 no_inflation (8 runs), r % 5 == 2 -> main1 skip_reef (8), r % 10 == 3
+        # -> main2 skip_reef (4, never together with the others): 8, 12 and 18 all nominal.
+        self.assertIn("all nominal (parachute[main*].failure = none)", html)
+        self.assertIn("1 × stage[descent].parachute[main*].failure = no_inflation", html)
+        self.assertIn("1 × stage[descent].parachute[main*].failure = skip_reef", html)
+        self.assertIn("fig10_scenarios.png", html)
+        self.assertIn("fig10_scenario_envelopes.png", html)
+        rows = {m[0]: int(m[1]) for m in re.findall(r"<tr><td[^>]*>([^<]*)</td><td[^>]*>(\d+)</td>", html)}
+        self.assertEqual(rows.get("1 × stage[descent].parachute[main*].failure = no_inflation"), 8)
+        self.assertEqual(rows.get("1 × stage[descent].parachute[main*].failure = skip_reef"), 12)
+        self.assertEqual(rows.get("all nominal (parachute[main*].failure = none)"), 18)
 
     def test_incomplete_study(self):
         # No /statistics (an interrupted study): the envelopes come from the kept trajectories.
