@@ -180,6 +180,9 @@ RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
         if ((ph == CanopyPhase::Inflating || ph == CanopyPhase::Reefed) && sm.stages[next].model.findParachute(pn) >= 0)
           throw SimulationError("stage switch to '" + sm.names[next] + "' at t = " + describeNumber(sim.state().t) +
                                 " s: parachute '" + pn + "' is still " + canopyPhaseName(ph) +
+                                (lm.model.parachutes[p].failure == ParachuteFailure::NoInflation
+                                     ? " (failure = \"no_inflation\": it never fills)"
+                                     : "") +
                                 ", and a canopy's filling is not carried across stages (let it finish before the switch)");
       }
       state = mapStageState(lm.model, bs, sm.stages[next].model, sm.stages[next].initial, sim.state().t);

@@ -208,9 +208,10 @@ TEST(McCli, AReplayedRunPrintsItsRowOfTheStudy) {
 }
 
 TEST(McCli, AReplayedRunReproducesItsFailureScenario) {
-  // A categorical failure mode and a bernoulli `enabled`: /inputs holds the choice's index and its labels,
-  // a canopy that never fills has no `full` key time, and --mc-run i replays run i's scenario (its labels
-  // printed, its key times to the digit).
+  // A categorical failure mode, a bernoulli `enabled` and a dispersed `delay`: /inputs holds the choice's
+  // index and its labels, a canopy that never fills has no `full` key time, the delayed event fires its
+  // drawn delay after the release, and --mc-run i replays run i's scenario (its labels printed, its key
+  // times to the digit).
   const std::string model = kSrc + "/tests/configs/mc/canopy_failure.toml";
   const std::string disp = kSrc + "/tests/configs/mc/canopy_failure.disp.toml";
   const std::string f = tempPath("fail.h5");
@@ -220,34 +221,38 @@ TEST(McCli, AReplayedRunReproducesItsFailureScenario) {
   OpenFile file(f);
   const auto inputs = h5::readDoubles(file.id(), "inputs/values");
   const auto labels = h5::readStrings(file.id(), "inputs/labels");
-  ASSERT_EQ(labels.size(), 3u);
+  ASSERT_EQ(labels.size(), 4u);
   EXPECT_EQ(labels[0], "[\"none\", \"no_inflation\", \"skip_reef\"]");
   EXPECT_EQ(labels[1], "[\"false\", \"true\"]");
   EXPECT_EQ(labels[2], "");
+  EXPECT_EQ(labels[3], "");
   const auto knames = h5::readStrings(file.id(), "keytimes/names");
   const auto ktimes = h5::readDoubles(file.id(), "keytimes/time");
   const auto column = [&](const std::string& n) {
     return static_cast<std::size_t>(std::find(knames.begin(), knames.end(), n) - knames.begin());
   };
-  const std::size_t full = column("full"), release = column("release");
+  const std::size_t full = column("full"), release = column("release"), late = column("late");
   ASSERT_LT(full, knames.size());
   ASSERT_LT(release, knames.size());
   std::set<double> modes;
   for (std::size_t i = 0; i < N; ++i) {
-    const double mode = inputs[i * 3], enabled = inputs[i * 3 + 1];
+    const double mode = inputs[i * 4], enabled = inputs[i * 4 + 1], delay = inputs[i * 4 + 3];
+    const double* kt = &ktimes[i * knames.size()];
     modes.insert(mode);
-    EXPECT_EQ(std::isnan(ktimes[i * knames.size() + full]), mode == 1.0) << "run " << i << ": no_inflation never fills";
-    EXPECT_EQ(std::isnan(ktimes[i * knames.size() + release]), enabled == 0.0) << "run " << i;
+    EXPECT_EQ(std::isnan(kt[full]), mode == 1.0) << "run " << i << ": no_inflation never fills";
+    EXPECT_EQ(std::isnan(kt[release]), enabled == 0.0) << "run " << i;
+    EXPECT_EQ(std::isnan(kt[late]), enabled == 0.0) << "run " << i << ": an after event of a disabled one never fires";
+    if (enabled == 1.0) EXPECT_NEAR(kt[late] - kt[release], delay, 1e-12) << "run " << i << ": the dispersed delay";
   }
   EXPECT_EQ(modes.size(), 3u) << "12 runs should draw each of the three modes (p >= 0.25 each)";
   const char* names[] = {"none", "no_inflation", "skip_reef"};
   for (std::size_t i = 0; i < N; ++i) {
     const CliResult r = runPpsim("run " + model + " --dispersions " + disp + " --seed 3 --mc-run " + std::to_string(i));
     ASSERT_EQ(r.code, 0) << r.err;
-    const double mode = inputs[i * 3];
+    const double mode = inputs[i * 4];
     EXPECT_NE(r.out.find("(= " + std::string(names[static_cast<int>(mode)]) + ")"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find(inputs[i * 3 + 1] == 1.0 ? "(= true)" : "(= false)"), std::string::npos) << r.out;
-    for (const std::size_t k : {full, release}) {
+    EXPECT_NE(r.out.find(inputs[i * 4 + 1] == 1.0 ? "(= true)" : "(= false)"), std::string::npos) << r.out;
+    for (const std::size_t k : {full, release, late}) {
       const double t = ktimes[i * knames.size() + k];
       const std::regex line("\\n    " + knames[k] + R"( +(\S+) s)");
       std::smatch m;

@@ -34,26 +34,22 @@ namespace {
 
 constexpr double kG = 9.80665;
 
+// A model of one body "payload" of `mass` [kg] at `height` [m] on a cartesian root, its [simulation] keys and
+// environment in `head`, more of the body's keys in `body_extra`.
+std::string payloadModel(const std::string& head, double mass, double height, const std::string& body_extra) {
+  return "[simulation]\n" + head +
+         "\n[[virtual_body]]\nname = \"payload\"\ntype = \"cartesian\"\n[[body]]\nname = \"payload\"\n" +
+         "virtual_body = \"payload\"\nmass = " + std::to_string(mass) + "\nposition = [0.0, " + std::to_string(height) +
+         ", 0.0]\n" + body_extra + "\n";
+}
+
 // A single-canopy drop: a 100 kg payload with its own drag (0.5 m²) that is the canopy's body, in air of
 // constant density; the canopy starts to inflate at 1 s (reefed to 10 m² for 3 s, then full 40 m²); `extra`
 // is added to the parachute table.
 std::string dropConfig(const std::string& extra) {
-  return R"(
-[simulation]
-end_time = 90.0
-step = 2e-3
-[environment]
-atmosphere = "constant"
-density = 1.0
-[[virtual_body]]
-name = "payload"
-type = "cartesian"
-[[body]]
-name = "payload"
-virtual_body = "payload"
-mass = 100.0
-position = [0.0, 1.0e5, 0.0]
-drag_area = 0.5
+  return payloadModel("end_time = 90.0\nstep = 2e-3\n[environment]\natmosphere = \"constant\"\ndensity = 1.0", 100.0, 1.0e5,
+                      "drag_area = 0.5") +
+         R"(
 [[event]]
 name = "full"
 trigger = "inflation_complete"
@@ -253,18 +249,7 @@ TEST(FailureConfig, ReadsTheModesAndLocatesBadValues) {
 // A payload on a line from the ground anchor is released at 1 s (event `release` cuts it); `landed`
 // follows it by 0.5 s.
 std::string releaseConfig(const std::string& release_extra) {
-  return R"(
-[simulation]
-end_time = 3.0
-step = 1e-3
-[[virtual_body]]
-name = "payload"
-type = "cartesian"
-[[body]]
-name = "payload"
-virtual_body = "payload"
-mass = 10.0
-position = [0.0, 100.0, 0.0]
+  return payloadModel("end_time = 3.0\nstep = 1e-3", 10.0, 100.0, "") + R"(
 [[line]]
 name = "hold"
 from = { ground = [0.0, 110.0, 0.0] }

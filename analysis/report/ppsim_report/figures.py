@@ -742,10 +742,14 @@ def sensitivity_outputs(s):
 
 
 def sensitivity(s, y):
-    """Spearman and PRCC of every varying input with y over the ok runs where y is finite."""
+    """Spearman and PRCC of every varying input with y over the ok runs where y is finite. A categorical of three
+    or more labels is left out: its numbers are label indices in file order, so a rank correlation with them
+    means nothing (Figure 10 splits the outputs by such choices instead)."""
     rows = s.ok & np.isfinite(y)
     X = s.inputs[rows]
-    keep = [j for j in range(X.shape[1]) if np.all(np.isfinite(X[:, j])) and np.ptp(X[:, j]) > 0] if X.size else []
+    ordered = [len(getattr(s, "input_labels", [[]] * X.shape[1])[j]) <= 2 for j in range(X.shape[1])]
+    keep = ([j for j in range(X.shape[1]) if ordered[j] and np.all(np.isfinite(X[:, j])) and np.ptp(X[:, j]) > 0]
+            if X.size else [])
     X = X[:, keep]
     yy = y[rows]
     n = yy.size
@@ -811,7 +815,9 @@ def fig_sensitivity(ctx):
                f"of an input and of the output. PRCC: inputs and output rank-transformed, the other inputs regressed "
                f"out of both by least squares, the residuals correlated; it isolates one input's monotone effect. The "
                f"shaded bands are the values not distinguishable from 0 at the 5 % level (Fisher z, "
-               f"1/√(n − 3 − k) with k inputs held): {crit}.{merged} Inputs constant over the runs are left out. Input names are shortened (the table of inputs "
+               f"1/√(n − 3 − k) with k inputs held): {crit}.{merged} Inputs constant over the runs are left out, and so are "
+               f"categorical choices of three or more labels (their numbers are label indices; Figure 10 splits by "
+               f"them). Input names are shortened (the table of inputs "
                f"gives the full paths)."
                + ("" if any_prcc else " PRCC is not defined here: it needs at least P + 3 runs for P varying inputs."))
     return [(name, caption)]
