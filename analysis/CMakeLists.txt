@@ -5,8 +5,11 @@ add_library(ppsim_analysis
   baseline.cpp
   check.cpp
   compare.cpp
+  requirements.cpp
+  sobol.cpp
   statistics.cpp
   study_statistics.cpp
+  study_tables.cpp
   study_view.cpp)
 add_library(ppsim::analysis ALIAS ppsim_analysis)
 set_target_properties(ppsim_analysis PROPERTIES EXPORT_NAME analysis)

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <boost/math/distributions/fisher_f.hpp>
+#include <boost/math/distributions/normal.hpp>
 
 #include "analysis/statistics.hpp"
 #include "core/errors.hpp"
@@ -75,8 +76,41 @@ QuantityCheck checkQuantity(const SampleSummary& base, const SampleSummary& now,
   return c;
 }
 
-CheckReport checkStudy(const StudyView& study, const Baseline& baseline) {
+double detectableShift(double se, double mean_z, double power) {
+  const boost::math::normal Z;
+  return (mean_z + boost::math::quantile(Z, power)) * se;
+}
+
+RatioBounds detectableSigmaRatio(std::size_t n_new, std::size_t n_base, double confidence, double power) {
+  const RatioBounds b = sigmaRatioBounds(n_new, n_base, confidence);
+  if (std::isnan(b.lo)) return b;
+  const boost::math::fisher_f F(static_cast<double>(n_new - 1), static_cast<double>(n_base - 1));
+  return {b.lo / std::sqrt(boost::math::quantile(F, power)), b.hi / std::sqrt(boost::math::quantile(F, 1.0 - power))};
+}
+
+Detectability findDetectability(const SampleSummary& base, const SampleSummary& now, const Tolerance& tol, double power) {
+  Detectability d;
+  d.power = power;
+  const double se = std::hypot(base.se_mean, now.se_mean);
+  d.shift = detectableShift(se, tol.mean_z, power);
+  d.ratio = detectableSigmaRatio(now.n, base.n, tol.sigma_confidence, power);
+  d.mean_underpowered = d.shift > tol.abs_mean;
+  d.sigma_underpowered = std::max((d.ratio.hi - 1.0) * base.std, (1.0 - d.ratio.lo) * base.std) > tol.abs_std;
+  // (mean_z + z_p)² (s_b²/n_b + s_a²/n) = abs_mean², solved for n; and for n_a = n_b = n.
+  const double k = tol.abs_mean / detectableShift(1.0, tol.mean_z, power);
+  const double room = k * k - base.se_mean * base.se_mean;
+  const double var_now = now.std * now.std, var_base = base.std * base.std;
+  if (var_now == 0.0)
+    d.runs_for_tolerance = room >= 0.0 ? 2.0 : std::numeric_limits<double>::infinity();
+  else
+    d.runs_for_tolerance = room > 0.0 ? std::max(2.0, std::ceil(var_now / room)) : std::numeric_limits<double>::infinity();
+  d.runs_both = k > 0.0 ? std::max(2.0, std::ceil((var_now + var_base) / (k * k))) : std::numeric_limits<double>::infinity();
+  return d;
+}
+
+CheckReport checkStudy(const StudyView& study, const Baseline& baseline, double power) {
   CheckReport rep;
+  rep.power = power;
   const auto unitText = [](const std::string& u) { return u.empty() ? std::string() : " " + u; };
   for (const BaselineEntry& e : baseline.entries) {
     CheckRow row;
@@ -101,6 +135,8 @@ CheckReport checkStudy(const StudyView& study, const Baseline& baseline) {
       row.why = row.now->n == 0 ? "no ok run reached it" : "only 1 ok run reached it";
     } else {
       row.check = checkQuantity(*row.base, *row.now, row.tolerance);
+      row.detect = findDetectability(*row.base, *row.now, row.tolerance, power);
+      if (row.detect.underpowered()) ++rep.underpowered;
       const QuantityCheck& c = row.check;
       row.verdict = c.moved() ? Verdict::Moved : Verdict::Ok;
       const std::string u = unitText(row.unit);

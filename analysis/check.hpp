@@ -59,6 +59,33 @@ struct QuantityCheck {
 // The rule above for one quantity (both samples with n >= 2).
 QuantityCheck checkQuantity(const SampleSummary& base, const SampleSummary& now, const Tolerance& tol);
 
+// --- What a check can see (its power), at the baseline's settings (mean_z, sigma_confidence) ---
+//
+//   mean:  the two-sided z test at |d|/SE > mean_z detects a true shift δ with probability `power` when
+//          δ >= (mean_z + z_power) · √(s_b²/n_b + s_a²/n_a)       (z_power = Φ⁻¹(power); the far tail neglected)
+//   σ:     under a true ratio ρ = σ_a/σ_b, (s_a/s_b)²/ρ² ~ F(n_a − 1, n_b − 1), so the upper bound √F⁻¹((1 + c)/2)
+//          is exceeded with probability `power` when ρ >= √(F⁻¹((1 + c)/2) / F⁻¹(1 − power)), and the lower one
+//          undercut when ρ <= √(F⁻¹((1 − c)/2) / F⁻¹(power)).
+// A quantity is underpowered when the shift it detects is larger than abs_mean (mean), or the σ change it
+// detects, (ρ_up − 1)·s_b or (1 − ρ_down)·s_b, is larger than abs_std (σ).
+inline constexpr double kDefaultPower = 0.9;
+
+struct Detectability {
+  double power = kDefaultPower;
+  double shift = 0.0;               // the smallest mean shift detected with `power` [unit]
+  RatioBounds ratio;                // lo: the largest σ ratio below 1 detected, hi: the smallest above 1
+  double runs_for_tolerance = 0.0;  // runs of the new study that detect a shift of abs_mean against this baseline
+                                    // (inf when the baseline's own SE is already too large)
+  double runs_both = 0.0;           // runs per study when the baseline is made again with as many
+  bool mean_underpowered = false, sigma_underpowered = false;
+  bool underpowered() const { return mean_underpowered || sigma_underpowered; }
+};
+// (mean_z + Φ⁻¹(power))·se.
+double detectableShift(double se, double mean_z, double power);
+// {ρ_down, ρ_up} above; NaN when either n < 2.
+RatioBounds detectableSigmaRatio(std::size_t n_new, std::size_t n_base, double confidence, double power);
+Detectability findDetectability(const SampleSummary& base, const SampleSummary& now, const Tolerance& tol, double power);
+
 // --- The baseline file (TOML, format in docs/compare_check.md; parser in analysis/baseline.cpp) ---
 
 struct BaselineEntry {
@@ -96,14 +123,17 @@ struct CheckRow {
   Verdict verdict = Verdict::Ok;
   std::optional<SampleSummary> base, now;
   Tolerance tolerance;
-  QuantityCheck check;  // when both are present with n >= 2
-  std::string why;      // for MOVED and MISSING: what moved, in words
+  QuantityCheck check;   // when both are present with n >= 2
+  Detectability detect;  // idem
+  std::string why;       // for MOVED and MISSING: what moved, in words
   std::string label() const { return quantityLabel(kind, name); }
 };
 
 struct CheckReport {
   std::vector<CheckRow> rows;  // the baseline's entries in file order, then the NEW quantities in study order
   std::size_t ok = 0, moved = 0, added = 0, missing = 0;
+  std::size_t underpowered = 0;  // compared quantities (ok or MOVED) whose shift of the tolerance the study cannot see
+  double power = kDefaultPower;
   bool regressed() const { return moved + missing > 0; }
 };
 
@@ -111,6 +141,6 @@ struct CheckReport {
 // value); then every key time and phase of the study that the baseline lacks (NEW, not a regression).
 // Outputs are checked only when the baseline names them. ConfigError when an output's baseline unit is
 // not the study's.
-CheckReport checkStudy(const StudyView& study, const Baseline& baseline);
+CheckReport checkStudy(const StudyView& study, const Baseline& baseline, double power = kDefaultPower);
 
 }  // namespace ppsim::analysis

@@ -1,5 +1,7 @@
 #include "analysis/study_statistics.hpp"
 
+#include "analysis/sobol.hpp"
+
 #include "core/phases.hpp"
 
 #include <algorithm>
@@ -235,6 +237,9 @@ StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstr
     h5::Handle g = h5::makeGroup(file, kStatisticsOutputs);
     for (const ColumnSummary& c : st.outputs) writeSummary(g.id(), c.name, c.unit, c.summary);
   }
+  st.requirements = evaluateStudyRequirements(file);
+  writeRequirements(file, st.requirements);
+  st.sobol_quantities = writeSobolIndices(file, bootstrap);
   writeEnvelopes(file, status, st);
   return st;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/requirements.hpp"
 #include "analysis/statistics.hpp"
 
 namespace ppsim::analysis {
@@ -21,6 +22,8 @@ struct StudyStatistics {
   std::size_t runs = 0, ok = 0, failed = 0, not_run = 0;
   std::vector<ColumnSummary> keytimes, outputs, phases;
   std::size_t envelope_runs = 0, envelope_signals = 0;
+  std::size_t sobol_quantities = 0;             // quantities with Sobol indices (saltelli sampling: /statistics/sobol)
+  std::vector<RequirementResult> requirements;  // the dispersion file's [[requirement]]s (/statistics/requirements)
 };
 
 // Reads the study in `file` and (re)writes its /statistics group.

@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include "analysis/requirements.hpp"
 #include "analysis/study_statistics.hpp"
 #include "app/commands.hpp"
 #include "app/option_checks.hpp"
@@ -73,6 +74,15 @@ void parseShard(const std::string& text, StudyOptions& opt) {
 }
 
 int mcStudy(const McArgs& a, bool quiet);
+
+// The dispersion file's [[requirement]]s name quantities of this model: bad input before any run starts.
+void checkRequirementNames(const StudyDefinition& def) {
+  std::vector<analysis::Requirement> reqs = analysis::parseRequirements(def.spec.text, def.spec.path, false);
+  std::vector<std::string> events, phases;
+  for (const Event& e : def.view.model.events) events.push_back(e.name);
+  for (const Phase& p : def.phases) phases.push_back(p.name);
+  analysis::resolveRequirements(reqs, events, phases, def.output_names);
+}
 
 // The study's per-run tables (inputs, status, outputs, key times with their body's position and velocity,
 // phases) live in memory while the statistics are computed, about twice over; measured: 0.23 kB per run for
@@ -148,6 +158,8 @@ int mcStudy(const McArgs& a, bool quiet) {
   if (a.runs < 1) throw ConfigError("--runs: expected at least 1 run, found " + std::to_string(a.runs));
   const StudyDefinition def = makeStudy(a.config, a.disp, a.seed, static_cast<std::size_t>(a.runs));
   checkRunsFitMemory(def, opt.shards);
+  checkRequirementNames(def);
+  checkSamplingRuns(def);
   analysis::StudyStatistics statistics;  // written into the file by the driver when the study is complete
   opt.finish_step = [&statistics](hid_t file) { statistics = analysis::writeStudyStatistics(file); };
   const StudyReport rep = runStudy(def, opt);
@@ -181,6 +193,9 @@ int mcStudy(const McArgs& a, bool quiet) {
     if (!rep.interrupted) {
       printTable("key times", statistics.keytimes, a.target_se);
       printTable("outputs", statistics.outputs, a.target_se);
+      if (!statistics.requirements.empty())
+        std::printf("  requirements (failed runs count as violations unless a requirement says otherwise)\n%s",
+                    analysis::formatRequirementResults(statistics.requirements, "    ").c_str());
       std::printf("  statistics over the %zu ok runs written to %s:/statistics\n", statistics.ok, a.out.c_str());
     }
   }

@@ -16,11 +16,12 @@ using namespace cfg;
 
 namespace {
 
-const std::vector<std::string> kTopKeys{"sampling", "dispersion", "correlation"};
+// [[requirement]] tables are read by analysis/requirements.cpp (the dispersion loader leaves them alone).
+const std::vector<std::string> kTopKeys{"sampling", "dispersion", "correlation", "requirement"};
 const std::vector<std::string> kSamplingKeys{"method", "nominal_run"};
 const std::vector<std::string> kCommonKeys{"path", "distribution", "relative", "unit"};
 const std::vector<std::string> kCorrelationKeys{"parameters", "matrix"};
-const std::vector<std::string> kMethods{"random", "lhs", "sobol"};
+const std::vector<std::string> kMethods{"random", "lhs", "sobol", "saltelli"};
 
 // The keys of each distribution, besides kCommonKeys; docs/dispersions.md lists them in this order.
 const std::vector<std::pair<std::string, std::vector<std::string>>>& distributionKeys() {
@@ -217,7 +218,10 @@ void readSampling(const Reader& top, const std::string& file, DispersionSpec& sp
   if (!t) return;
   const Reader r(file, *t, "sampling", kSamplingKeys);
   const std::string m = r.choice("method", "random", kMethods);
-  spec.method = m == "lhs" ? SamplingMethod::LatinHypercube : m == "sobol" ? SamplingMethod::Sobol : SamplingMethod::Random;
+  spec.method = m == "lhs"        ? SamplingMethod::LatinHypercube
+                : m == "sobol"    ? SamplingMethod::Sobol
+                : m == "saltelli" ? SamplingMethod::Saltelli
+                                  : SamplingMethod::Random;
   spec.nominal_run = r.boolean("nominal_run", true);
 }
 

@@ -33,6 +33,8 @@ const char* samplingMethodName(SamplingMethod m) {
       return "lhs";
     case SamplingMethod::Sobol:
       return "sobol";
+    case SamplingMethod::Saltelli:
+      return "saltelli";
   }
   return "?";
 }
@@ -69,13 +71,15 @@ Sampler::Sampler(SamplingMethod method, std::uint64_t seed, std::size_t rows, st
         std::swap(p[m - 1], p[std::min(r, m - 1)]);
       }
     }
-  } else if (method_ == SamplingMethod::Sobol) {
-    if (dims_ > boost::random::default_sobol_table::max_dimension)
-      throw std::invalid_argument("sobol: at most " + std::to_string(boost::random::default_sobol_table::max_dimension) +
-                                  " dimensions");
+  } else if (method_ == SamplingMethod::Sobol || method_ == SamplingMethod::Saltelli) {
+    const std::size_t sobol_dims = method_ == SamplingMethod::Saltelli ? 2 * dims_ : dims_;
+    if (sobol_dims > boost::random::default_sobol_table::max_dimension)
+      throw std::invalid_argument(std::string(samplingMethodName(method_)) + ": at most " +
+                                  std::to_string(boost::random::default_sobol_table::max_dimension) +
+                                  " dimensions of the Sobol " + "sequence (saltelli uses two per parameter)");
     std::seed_seq s = makeSeedSeq({seed_, kSobolTag});
     std::mt19937_64 g(s);
-    shift_.resize(dims_);
+    shift_.resize(sobol_dims);
     for (auto& w : shift_) w = g();
   }
 }
@@ -95,19 +99,32 @@ std::vector<double> Sampler::row(std::size_t k, std::uint64_t run) const {
         u[j] = (static_cast<double>(perm_[j][k]) + s.uniform()) / static_cast<double>(rows_);
       break;
     }
-    case SamplingMethod::Sobol: {
-      // Point k of the sequence, the all-zero point being point 0 (Boost's engine starts at point 1), so that
-      // rows 0 … 2^m − 1 are a whole (t, m, d)-net.
-      std::vector<std::uint64_t> x(dims_, 0);
-      if (k > 0) {
-        boost::random::sobol sob(dims_);
-        sob.seed(k - 1);
-        for (auto& w : x) w = static_cast<std::uint64_t>(sob());
-      }
-      for (std::size_t j = 0; j < dims_; ++j) u[j] = toUnit(x[j] ^ shift_[j]);
+    case SamplingMethod::Sobol:
+      u = sobolPoint(k);
+      break;
+    case SamplingMethod::Saltelli: {
+      const std::size_t b = k / (dims_ + 2), slot = k % (dims_ + 2);
+      const std::vector<double> ab = sobolPoint(b);  // A_b, then B_b
+      for (std::size_t j = 0; j < dims_; ++j) u[j] = ab[slot == 1 ? dims_ + j : j];
+      if (slot >= 2) u[slot - 2] = ab[dims_ + slot - 2];
       break;
     }
   }
+  return u;
+}
+
+std::vector<double> Sampler::sobolPoint(std::size_t k) const {
+  // Point k of the sequence, the all-zero point being point 0 (Boost's engine starts at point 1), so that
+  // points 0 … 2^m − 1 are a whole (t, m, d)-net.
+  const std::size_t d = shift_.size();
+  std::vector<std::uint64_t> x(d, 0);
+  if (k > 0) {
+    boost::random::sobol sob(d);
+    sob.seed(k - 1);
+    for (auto& w : x) w = static_cast<std::uint64_t>(sob());
+  }
+  std::vector<double> u(d);
+  for (std::size_t j = 0; j < d; ++j) u[j] = toUnit(x[j] ^ shift_[j]);
   return u;
 }
 

@@ -14,6 +14,11 @@
 //   integer of column j is XOR-ed with a word s_j drawn from a stream seeded by (seed, "sobol"). The shift keeps the net
 //   structure (every dyadic box of a (t, m, s)-net still holds its share of points) and makes each point uniform on (0, 1)^d, so
 //   estimates are unbiased and independent shifts (seeds) give error bars.
+// - "saltelli" (Saltelli 2010, the scheme of the Sobol indices): the rows come in blocks of d + 2. Block b takes
+//   point b of the digitally shifted Sobol sequence in 2d dimensions (as "sobol" does in d): its first d numbers are
+//   row b of the matrix A, its last d row b of B. Row (d + 2) b of the sample is A_b, row (d + 2) b + 1 is B_b, and
+//   row (d + 2) b + 2 + i is A_B^(i)_b: A_b with column i taken from B_b. N blocks are N (d + 2) rows; a row
+//   depends on its block's point alone, never on N.
 #pragma once
 #include <cstdint>
 #include <random>
@@ -22,7 +27,7 @@
 
 namespace ppsim {
 
-enum class SamplingMethod { Random, LatinHypercube, Sobol };
+enum class SamplingMethod { Random, LatinHypercube, Sobol, Saltelli };
 const char* samplingMethodName(SamplingMethod m);
 
 class RunStream {
@@ -55,7 +60,9 @@ class Sampler {
   std::uint64_t seed_;
   std::size_t rows_, dims_;
   std::vector<std::vector<std::uint32_t>> perm_;  // lhs: π_j
-  std::vector<std::uint64_t> shift_;              // sobol: s_j
+  std::vector<std::uint64_t> shift_;              // sobol: s_j (saltelli: 2d of them)
+  // The unit point k of the shifted Sobol sequence in shift_.size() dimensions.
+  std::vector<double> sobolPoint(std::size_t k) const;
 };
 
 }  // namespace ppsim

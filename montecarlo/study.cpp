@@ -46,6 +46,11 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
   // The config itself must load as written, so its own errors are reported with their positions.
   (void)loadStagedModelTable(def.config_root, config_text, config_name);
   def.spec = loadDispersionString(dispersion_text, dispersion_name, def.config_root);
+  if (def.spec.method == SamplingMethod::Saltelli && !def.spec.groups.empty())
+    throw ConfigError(dispersion_name +
+                      ": sampling.method: expected independent parameters with \"saltelli\" (Sobol indices of "
+                      "correlated inputs are not defined by its estimators), found " +
+                      std::to_string(def.spec.groups.size()) + " [[correlation]] table(s)");
   def.seed = seed;
   def.runs = runs;
   if (runs == 0) throw ConfigError("--runs: expected at least 1 run, found 0");
@@ -86,6 +91,17 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
 StudyDefinition makeStudy(const std::string& config_path, const std::string& dispersion_path, std::uint64_t seed,
                           std::size_t runs) {
   return makeStudyFromStrings(readText(config_path), config_path, readText(dispersion_path), dispersion_path, seed, runs);
+}
+
+void checkSamplingRuns(const StudyDefinition& def) {
+  if (def.spec.method != SamplingMethod::Saltelli) return;
+  const std::size_t block = def.spec.parameters.size() + 2, rows = def.sampledRows();
+  if (rows >= 2 * block && rows % block == 0) return;
+  const std::size_t lead = def.spec.nominal_run ? 1 : 0, n = std::max<std::size_t>(2, (rows + block / 2) / block);
+  throw ConfigError("--runs: expected " + std::string(lead ? "1 + " : "") +
+                    "N (P + 2) runs for saltelli sampling (N >= 2 base rows, P = " + std::to_string(block - 2) + " parameters" +
+                    (lead ? ", the nominal run first" : "") + "), e.g. " + std::to_string(lead + n * block) +
+                    " for N = " + std::to_string(n) + "; found " + std::to_string(def.runs));
 }
 
 std::vector<double> drawAllInputs(const StudyDefinition& def) {

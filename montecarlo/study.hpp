@@ -45,6 +45,10 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
                                      const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
                                      std::size_t runs);
 
+// Saltelli sampling needs N (P + 2) sampled runs, N >= 2 (the nominal run besides): ConfigError otherwise
+// naming the nearest valid --runs. Other methods take any number.
+void checkSamplingRuns(const StudyDefinition& def);
+
 // The parameter values of every run (runs × parameters, row-major), all drawn before any run starts.
 std::vector<double> drawAllInputs(const StudyDefinition& def);
 // The values of run i alone; equal to its row of drawAllInputs.

@@ -98,9 +98,9 @@ target_link_libraries(test_no_malloc PRIVATE ppsim::config GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
 
 # `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
-foreach(t compare check)
+foreach(t compare check requirements sobol)
   ppsim_add_test(test_${t} analysis/test_${t}.cpp)
-  target_link_libraries(test_${t} PRIVATE ppsim::analysis Boost::headers GTest::gmock)
+  target_link_libraries(test_${t} PRIVATE ppsim::analysis ppsim::montecarlo Boost::headers GTest::gmock)
   add_dependencies(test_${t} ppsim)
 endforeach()
 # ppsim report (analysis/report/, run with Debian's python3): its statistics helpers, synthetic studies with

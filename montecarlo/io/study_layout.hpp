@@ -97,6 +97,8 @@ inline constexpr char kStatisticsKeyTimes[] = "statistics/keytimes";  // …/<ev
 inline constexpr char kStatisticsPhases[] = "statistics/phases";
 inline constexpr char kStatisticsOutputs[] = "statistics/outputs";
 inline constexpr char kStatisticsEnvelopes[] = "statistics/envelopes";
+inline constexpr char kStatisticsRequirements[] = "statistics/requirements";  // R rows, one per [[requirement]]
+inline constexpr char kStatisticsSobol[] = "statistics/sobol";                // --sampling saltelli only
 // The attributes of /statistics.
 inline constexpr char kStatisticsOver[] = "over";
 inline constexpr char kStatisticsQuantileMethod[] = "quantile_method";
@@ -117,6 +119,39 @@ inline constexpr char kSummaryQuantileCi[] = "quantile_ci";
 // summary members above), <signal> a trajectory path such as bodies/payload/position.
 inline constexpr char kEnvelopeTime[] = "t";
 inline constexpr char kEnvelopeRuns[] = "runs";
+
+// /statistics/requirements, relative to it (docs/output.md): columns [R].
+inline constexpr char kRequirementName[] = "name";
+inline constexpr char kRequirementQuantity[] = "quantity";
+inline constexpr char kRequirementBound[] = "bound";
+inline constexpr char kRequirementMin[] = "min";
+inline constexpr char kRequirementMax[] = "max";
+inline constexpr char kRequirementProbability[] = "probability";
+inline constexpr char kRequirementConfidence[] = "confidence";
+inline constexpr char kRequirementRuns[] = "runs";
+inline constexpr char kRequirementViolations[] = "violations";
+inline constexpr char kRequirementOutside[] = "outside";
+inline constexpr char kRequirementFailed[] = "failed";
+inline constexpr char kRequirementNotReached[] = "not_reached";
+inline constexpr char kRequirementExcluded[] = "excluded";
+inline constexpr char kRequirementEstimate[] = "estimate";
+inline constexpr char kRequirementCiLow[] = "ci_low";
+inline constexpr char kRequirementCiHigh[] = "ci_high";
+inline constexpr char kRequirementUpper[] = "upper_bound";
+inline constexpr char kRequirementLower[] = "lower_bound";
+inline constexpr char kRequirementVerdict[] = "verdict";
+inline constexpr char kRequirementRunsNeeded[] = "runs_needed";
+// /statistics/sobol, relative to it: parameters [P], quantities [Q], and [Q, P] (and [Q, P, 2]) tables.
+inline constexpr char kSobolParameters[] = "parameters";
+inline constexpr char kSobolQuantities[] = "quantities";
+inline constexpr char kSobolBlocks[] = "blocks";
+inline constexpr char kSobolVariance[] = "variance";
+inline constexpr char kSobolFirst[] = "first";
+inline constexpr char kSobolFirstCi[] = "first_ci";
+inline constexpr char kSobolTotal[] = "total";
+inline constexpr char kSobolTotalCi[] = "total_ci";
+inline constexpr char kSobolBaseRows[] = "base_rows";     // attribute: N
+inline constexpr char kSobolEstimators[] = "estimators";  // attribute: the formulas
 
 // --- /comparison, relative to it (docs/compare_check.md) ---
 // Attributes.

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include <boost/math/distributions/binomial.hpp>
+#include <boost/math/distributions/fisher_f.hpp>
 
 #include "analysis/check.hpp"
 #include "core/errors.hpp"
@@ -503,4 +504,120 @@ TEST(CheckCli, ARewrittenBaselineKeepsTheEditedTolerances) {
   EXPECT_EQ(b.tolerance.abs_mean, 0.02);
   EXPECT_EQ(b.entries[0].tolerance.abs_std, 0.5);
   EXPECT_NE(b.entries[0].summary.se_mean, 0.001);  // the numbers are the new study's
+}
+
+// --- What a check can see (issue 17 §2b) ---
+
+namespace {
+
+// Φ⁻¹(p) by bisection on Φ(x) = erfc(−x/√2)/2 (independent of Boost's normal quantile).
+double normalQuantileByBisection(double p) {
+  double lo = -10.0, hi = 10.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+SampleSummary summaryOf(std::size_t n, double std) { return {n, 0.0, std, std / std::sqrt(static_cast<double>(n))}; }
+
+}  // namespace
+
+// The minimal detectable shift of the two-sided z test: (z_{1−α/2} + z_{1−β}) √(s₁²/n₁ + s₂²/n₂), with the
+// check's z-limit as z_{1−α/2}.
+TEST(CheckPower, TheDetectableShiftIsTheTwoSampleZTestsClosedForm) {
+  const SampleSummary base = summaryOf(200, 0.55), now = summaryOf(40, 0.6);
+  Tolerance tol;
+  for (double power : {0.8, 0.9, 0.95}) {
+    const Detectability d = findDetectability(base, now, tol, power);
+    const double expected = (4.0 + normalQuantileByBisection(power)) * std::sqrt(0.55 * 0.55 / 200 + 0.6 * 0.6 / 40);
+    EXPECT_NEAR(d.shift, expected, 1e-9 * expected);
+    EXPECT_TRUE(d.mean_underpowered);  // 0.5 s against the 10 ms tolerance
+  }
+  // The runs that see the tolerance: the smallest n with (4 + z_0.9)·√(s_b²/n_b + s_a²/n) <= abs_mean.
+  tol.abs_mean = 0.6;
+  const Detectability d = findDetectability(base, now, tol, 0.9);
+  const auto shiftAt = [&](double n) { return (4.0 + normalQuantileByBisection(0.9)) * std::sqrt(0.55 * 0.55 / 200 + 0.36 / n); };
+  ASSERT_TRUE(std::isfinite(d.runs_for_tolerance));
+  EXPECT_LE(shiftAt(d.runs_for_tolerance), 0.6);
+  EXPECT_GT(shiftAt(d.runs_for_tolerance - 1), 0.6);
+  EXPECT_LE((4.0 + normalQuantileByBisection(0.9)) * std::sqrt((0.55 * 0.55 + 0.36) / d.runs_both), 0.6);
+  EXPECT_GT((4.0 + normalQuantileByBisection(0.9)) * std::sqrt((0.55 * 0.55 + 0.36) / (d.runs_both - 1)), 0.6);
+  // A baseline whose own SE is already too large: no study sees the tolerance against it.
+  tol.abs_mean = 0.15;
+  EXPECT_TRUE(std::isinf(findDetectability(base, now, tol, 0.9).runs_for_tolerance));
+}
+
+// At the detectable σ ratio the F test rejects with the stated power: P(F > F_hi/ρ²) = power, with Boost's
+// F cdf (not the quantile that made ρ), and the reciprocal rule downwards.
+TEST(CheckPower, TheDetectableSigmaRatioIsTheFTestsClosedForm) {
+  for (const auto& [na, nb] : std::vector<std::pair<std::size_t, std::size_t>>{{40, 200}, {200, 200}, {10, 1000}}) {
+    const RatioBounds b = sigmaRatioBounds(na, nb, 0.999);
+    const RatioBounds rho = detectableSigmaRatio(na, nb, 0.999, 0.9);
+    const boost::math::fisher_f F(static_cast<double>(na - 1), static_cast<double>(nb - 1));
+    EXPECT_NEAR(boost::math::cdf(boost::math::complement(F, b.hi * b.hi / (rho.hi * rho.hi))), 0.9, 1e-9);
+    EXPECT_NEAR(boost::math::cdf(F, b.lo * b.lo / (rho.lo * rho.lo)), 0.9, 1e-9);
+    EXPECT_GT(rho.hi, b.hi);
+    EXPECT_LT(rho.lo, b.lo);
+  }
+}
+
+// Simulated: two studies whose true mean differs by the detectable shift (σ by the detectable ratio) are
+// flagged with the stated power, within the 10⁻⁶ binomial band.
+TEST(CheckPower, SimulatedStudiesAtTheDetectableShiftAreFlaggedAtThePower) {
+  const int reps = 2000;
+  const std::size_t n = 200;
+  Tolerance tol;
+  tol.abs_mean = tol.abs_std = 0.0;
+  const double se = 0.05 * std::sqrt(2.0 / n);
+  const double shift = detectableShift(se, tol.mean_z, 0.9);
+  const double rho = detectableSigmaRatio(n, n, tol.sigma_confidence, 0.9).hi;
+  Normal normal(99);
+  int mean_flagged = 0, sigma_flagged = 0;
+  for (int r = 0; r < reps; ++r) {
+    const SampleSummary b = summarizeSample(normal.sample(n, 2.0, 0.05));
+    mean_flagged += checkQuantity(b, summarizeSample(normal.sample(n, 2.0 + shift, 0.05)), tol).mean_significant ? 1 : 0;
+    sigma_flagged += checkQuantity(b, summarizeSample(normal.sample(n, 2.0, 0.05 * rho)), tol).sigma_significant ? 1 : 0;
+  }
+  // The z test with estimated SEs (t with 398 dof) loses a little power against the known-σ closed form.
+  EXPECT_GE(mean_flagged, binomialLower(reps, 0.88));
+  EXPECT_LE(mean_flagged, binomialUpper(reps, 0.9));
+  EXPECT_GE(sigma_flagged, binomialLower(reps, 0.9));
+  EXPECT_LE(sigma_flagged, binomialUpper(reps, 0.9));
+}
+
+// The issue's case: the mains fill 0.33 s later (0.6 σ). 40 runs pass the gate (under z = 4) but are reported
+// underpowered, and --require-power makes that exit 1; 160 runs catch the shift. (Tolerance 0.3 s: the shift
+// matters; 0.503 s = (4 + z_0.9)·0.0953 s is what 40 runs see.)
+TEST(CheckCli, AnUnderpoweredStudyIsSaidSoAndRequirePowerFailsIt) {
+  // Normal samples rescaled to a sample mean of exactly 9.5 s + shift and σ of exactly 0.55 s, so the shift is
+  // 0.33/√(0.55²/200 + 0.55²/40) = 3.46 SE with 40 runs and 5.66 SE with 160, whatever the seed.
+  const auto study = [](const std::string& name, std::uint64_t seed, std::size_t n, double shift) {
+    Normal normal(seed);
+    std::vector<double> x = normal.sample(n, 0.0, 1.0);
+    const SampleSummary raw = summarizeSample(x);
+    for (double& v : x) v = 9.5 + shift + 0.55 * (v - raw.mean) / raw.std;
+    test::SyntheticStudy s;
+    s.addEvent("main1_full", x);
+    const std::string path = tempPath(name);
+    test::writeSyntheticStudy(path, s);
+    return path;
+  };
+  const std::string baseline = tempPath("b.toml");
+  ASSERT_EQ(runPpsim("check " + study("base.h5", 1, 200, 0.0) + " --baseline " + baseline + " --write-baseline -q").code, 0);
+  test::writeText(baseline, addLine(test::slurp(baseline), "keytimes.main1_full", "abs_mean = 0.3"));
+  CliResult r = runPpsim("check " + study("s40.h5", 2, 40, 0.33) + " --baseline " + baseline);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("ok, underpowered"));
+  EXPECT_THAT(r.out, HasSubstr("+3.46"));
+  EXPECT_THAT(r.out, HasSubstr("underpowered: sees a mean shift of 0.503 s (tolerance 0.3 s); "));
+  EXPECT_THAT(r.out, HasSubstr("runs would see the tolerance against this baseline"));
+  EXPECT_THAT(r.out, HasSubstr("1 underpowered"));
+  r = runPpsim("check " + study("s40.h5", 2, 40, 0.33) + " --baseline " + baseline + " --require-power -q");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("exit 1 (--require-power)"));
+  r = runPpsim("check " + study("s160.h5", 3, 160, 0.33) + " --baseline " + baseline + " -q");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("MOVED main1_full"));
 }

@@ -31,6 +31,11 @@ struct SyntheticStudy {
   bool statistics = true;                          // false: an interrupted study
   std::size_t filler_doubles = 0;                  // a dataset of this many doubles, to make the file big
   std::string seed = "7";
+  std::string dispersion_text;  // /meta dispersion_text (its [[requirement]]s are evaluated); "" none
+  std::string sampling;         // /meta sampling ("saltelli": Sobol indices); "" none
+  bool nominal_run = false;     // /meta nominal_run
+  std::vector<std::string> inputs{"synthetic.x"};
+  std::vector<std::vector<double>> input_values;  // per input, per run (empty: run index)
 
   std::size_t runs() const { return times.empty() ? 0 : times.front().size(); }
   void addEvent(const std::string& name, const std::vector<double>& t) {
@@ -55,13 +60,18 @@ inline void writeSyntheticStudy(const std::string& path, const SyntheticStudy& s
     h5::writeStringAttribute(meta.id(), kMetaRunsText, std::to_string(N));
     h5::writeStringAttribute(meta.id(), kMetaCreated, "2000-01-01T00:00:00Z");
     h5::writeStringAttribute(meta.id(), kMetaComplete, s.statistics ? kTrue : kFalse);
+    if (!s.dispersion_text.empty()) h5::writeStringAttribute(meta.id(), kMetaDispersionText, s.dispersion_text);
+    if (!s.sampling.empty()) h5::writeStringAttribute(meta.id(), kMetaSampling, s.sampling);
+    h5::writeStringAttribute(meta.id(), kMetaNominalRun, s.nominal_run ? kTrue : kFalse);
   }
   {
     h5::makeGroup(f.id(), kInputs);
-    h5::writeStrings(f.id(), kInputNames, {"synthetic.x"});
-    std::vector<double> x(N);
-    for (std::size_t r = 0; r < N; ++r) x[r] = static_cast<double>(r);
-    h5::writeDoubles(f.id(), kInputValues, {N, 1}, x.data(), "1");
+    h5::writeStrings(f.id(), kInputNames, s.inputs);
+    const std::size_t P = s.inputs.size();
+    std::vector<double> x(N * P);
+    for (std::size_t r = 0; r < N; ++r)
+      for (std::size_t j = 0; j < P; ++j) x[r * P + j] = s.input_values.empty() ? static_cast<double>(r) : s.input_values[j][r];
+    h5::writeDoubles(f.id(), kInputValues, {N, P}, x.data(), "1");
   }
   {
     h5::makeGroup(f.id(), kStatus);
