@@ -115,7 +115,7 @@ add_test(NAME Report.SyntheticDegenerate COMMAND /usr/bin/python3 -m unittest -v
 add_test(NAME Report.InflationSigma COMMAND /usr/bin/python3 -m unittest -v test_inflation_sigma
          WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
 # test_report.sh in its three independent parts, one test each, so that they run side by side.
-foreach(part Sling Hcads BadInput)
+foreach(part Sling Hcads Sobol BadInput)
   string(TOLOWER ${part} arg)
   if(part STREQUAL "BadInput")
     set(arg bad)
@@ -124,7 +124,7 @@ foreach(part Sling Hcads BadInput)
            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_cli_${arg} ${arg})
 endforeach()
 set_tests_properties(Report.PythonStatistics Report.InflationSigma Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine.Sling
-                     Report.CommandLine.Hcads Report.CommandLine.BadInput
+                     Report.CommandLine.Hcads Report.CommandLine.Sobol Report.CommandLine.BadInput
                      PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 set_tests_properties(Report.CommandLine.Sling Report.CommandLine.Hcads PROPERTIES COST 70)
 set_tests_properties(Report.SyntheticFull Report.SyntheticDegenerate PROPERTIES COST 10)

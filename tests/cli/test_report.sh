@@ -5,14 +5,14 @@
 # analysis/report/tests/test_synthetic.py.) Each report is checked by
 # analysis/report/tests/check_report.py: report.html, every <img> a valid PNG, the expected figures shown,
 # the others explained.
-# The three parts are independent; ctest runs each as a test of its own (Report.CommandLine.Sling, .Hcads,
-# .BadInput) so that they run side by side. PART: sling, hcads, bad or all (the default).
+# The four parts are independent; ctest runs each as a test of its own (Report.CommandLine.Sling, .Hcads, .Sobol,
+# .BadInput) so that they run side by side. PART: sling, hcads, sobol, bad or all (the default).
 # Usage: test_report.sh PPSIM SOURCE_DIR WORK_DIR [PART]
 set -euo pipefail
 ppsim=$1 src=$2 work=$3 part=${4:-all}
 case "$part" in
-  sling | hcads | bad | all) ;;
-  *) echo "test_report.sh: unknown part '$part' (sling, hcads, bad, all)" >&2; exit 2 ;;
+  sling | hcads | sobol | bad | all) ;;
+  *) echo "test_report.sh: unknown part '$part' (sling, hcads, sobol, bad, all)" >&2; exit 2 ;;
 esac
 runs() { [ "$part" = all ] || [ "$part" = "$1" ]; }
 py=/usr/bin/python3
@@ -52,9 +52,42 @@ else
 fi
 grep -q "ILLUSTRATIVE, NOT MEASUREMENTS" "$work/hcads/report.html" || fail "no ILLUSTRATIVE banner"
 grep -q "event 'landing'" "$work/hcads/report.html" || fail "the landing scatter does not use the landing event"
+# Every event of the shipped drop tests is a key time of the model, and the phases the drops give are compared
+# in Figure 3: nothing is left out, so there is no such warning.
+if grep -q "not key times of this study (left out)" "$work/hcads/report.html"; then
+  fail "the report warns of left-out test-data events: $(grep -o 'left out): [^<]*' "$work/hcads/report.html")"
+fi
 fi
 
-# 3. Bad input: exit code 2 and one line on stderr, no report directory.
+# 3. A saltelli study with requirements (the bungee model, N = 16 blocks of 5 runs and the nominal run): the
+# Sobol indices beside the rank correlations (Figure 8b) and the requirements table with its verdicts.
+if runs sobol; then
+disp="$work/bungee_req.disp.toml"
+cat "$src/tests/configs/mc/bungee_saltelli.disp.toml" > "$disp"
+cat >> "$disp" <<'EOF'
+
+[[requirement]]
+name = "cord load"
+quantity = "cord.peak_tension"
+max = 1600
+probability = 0.9
+
+[[requirement]]
+quantity = "cord_taut - three_metres_down"
+within = 0.25
+EOF
+"$ppsim" mc "$src/tests/configs/mc/bungee_events.toml" --dispersions "$disp" --runs 81 --seed 1 --out "$work/sobol.h5" \
+  --threads 1 > "$work/sobol_mc.out"
+grep -q "cord load .* 0 of 81 runs violate it" "$work/sobol_mc.out" || fail "ppsim mc did not print the requirement"
+"$ppsim" report "$work/sobol.h5" -o "$work/sobol" > /dev/null
+check "$work/sobol" --expect 1,8,9
+grep -q 'src="fig8_sobol.png"' "$work/sobol/report.html" || fail "no Sobol figure beside the rank correlations"
+grep -q 'id="requirements"' "$work/sobol/report.html" || fail "no requirements section"
+grep -q "<b>NOT MET</b>" "$work/sobol/report.html" || fail "the hard bound that some runs violate is not NOT MET"
+grep -q "cord load" "$work/sobol/report.html" || fail "the named requirement is not in the report"
+fi
+
+# 4. Bad input: exit code 2 and one line on stderr, no report directory.
 if runs bad; then
 echo "not a study" > "$work/notes.txt"
 # A file of one `ppsim run` (not a study): the small bungee model of the process tests writes one in a blink.

@@ -814,6 +814,67 @@ def fig_sensitivity(ctx):
                f"1/√(n − 3 − k) with k inputs held): {crit}.{merged} Inputs constant over the runs are left out. Input names are shortened (the table of inputs "
                f"gives the full paths)."
                + ("" if any_prcc else " PRCC is not defined here: it needs at least P + 3 runs for P varying inputs."))
+    images = [(name, caption)]
+    if s.sobol is not None:
+        images += fig_sobol(ctx, [lab for lab, _, _ in outs])
+    return images
+
+
+def sobol_panels(s, labels):
+    """The /statistics/sobol rows of the quantities of Figure 8 (key times by name, the landing speed as its
+    output) that have finite indices: [(title, row)]."""
+    d = s.sobol
+    rows = []
+    for lab in labels:
+        q = lab.split(" ")[-1] if lab.startswith("landing speed ") else lab
+        for cand in (q, "output:" + q):
+            if cand in d["quantities"]:
+                i = d["quantities"].index(cand)
+                if np.isfinite(d[L.SOBOL_TOTAL][i]).any():
+                    rows.append((lab, i))
+                break
+    return rows
+
+
+def fig_sobol(ctx, labels):
+    d = ctx.s.sobol
+    panels = sobol_panels(ctx.s, labels)
+    if not panels:
+        return []
+    short = short_input_names(d["parameters"])
+    n = min(len(panels), MAX_PANELS)
+    ncols = 3 if n > 4 else min(n, 2)
+    top = min(10, len(short))
+    fig, axes = grid(n, ncols, 3.1, 0.3 + 0.26 * top, left=1.9, right=0.2, top=0.3, bottom=0.85, hspace=0.75, wspace=2.0)
+    for ax, (lab, i) in zip(axes, panels[:n]):
+        first, total = d[L.SOBOL_FIRST][i], d[L.SOBOL_TOTAL][i]
+        fci, tci = d[L.SOBOL_FIRST_CI][i], d[L.SOBOL_TOTAL_CI][i]
+        order = np.argsort(-np.nan_to_num(total, nan=-1.0))[:top]
+        y = np.arange(len(order))[::-1]
+        for off, v, ci, col in ((0.2, first, fci, "C2"), (-0.2, total, tci, "C3")):
+            vv = np.nan_to_num(v[order])
+            lo, hi = np.nan_to_num(ci[order, 0], nan=0.0), np.nan_to_num(ci[order, 1], nan=0.0)
+            err = np.vstack([np.maximum(vv - lo, 0.0), np.maximum(hi - vv, 0.0)])
+            ax.barh(y + off, vv, height=0.38, color=col, xerr=err, error_kw={"lw": 0.7, "capsize": 1.5})
+        ax.set_yticks(y)
+        ax.set_yticklabels([short[j] for j in order], fontsize=7)
+        ax.set_xlim(-0.1, 1.1)
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set_title(f"{lab}, {int(d[L.SOBOL_BLOCKS][i])} blocks; Σ S_i = {fmt(np.nansum(first), 3)}", fontsize=8)
+        ax.tick_params(axis="x", labelsize=7)
+        ax.set_xlabel("Sobol index", fontsize=7)
+        ax.grid(axis="y", visible=False)
+    handles = [plt.Rectangle((0, 0), 1, 1, color="C2", label="first order S_i (Saltelli 2010)"),
+               plt.Rectangle((0, 0), 1, 1, color="C3", label="total ST_i (Jansen)")]
+    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False)
+    name = save(fig, ctx.outdir, "fig8_sobol.png")
+    caption = (f"Variance-based sensitivity (the study is sampled with saltelli: N = {d['base_rows']} blocks of A, B and "
+               f"the P = {len(short)} mixes A_B^(i)): per quantity of Figure 8a the inputs with the largest total index. "
+               f"S_i: the share of the variance that input i explains alone; ST_i: its share with every interaction "
+               f"it takes part in (ST_i − S_i is its interactions; Σ S_i &lt; 1 means interactions). Error bars: "
+               f"{100 * d['confidence']:g} % bootstrap intervals over the blocks (blocks with a failed run or an "
+               f"unreached quantity left out). Unlike the rank correlations beside them, these do not assume a "
+               f"monotone effect (docs/dispersions.md says when each is the right tool).")
     return [(name, caption)]
 
 

@@ -30,9 +30,18 @@ def parse(argv):
     return p.parse_args(argv)
 
 
+def unknown_events(events, study):
+    """The test-data events that are neither a key time nor a phase ("phase:<name>") of the study: left out."""
+    phases = {"phase:" + p["name"] for p in study.phases}
+    return [e for e in events if e not in study.event_names and e not in phases]
+
+
 def test_source(study, args):
     if args.tests:
         td = read_tests(args.tests)
+        # The events of the file as written: add_phases adds each drop's "phase:<name>" durations, which are
+        # compared (Figure 3), not left out.
+        unknown = unknown_events(td.events(), study)
         origins = [e for j, e in enumerate(study.event_names) if study.n_ok
                    and np.all(study.key_time[study.ok, j] == 0.0)]
         td.add_phases(study.phases, origins)
@@ -41,7 +50,6 @@ def test_source(study, args):
             v = td.values(q)
             if v:
                 values[q] = v
-        unknown = [e for e in td.events() if e not in study.event_names]
         return figures.TestSource(values, td.order, td.illustrative, f"from {args.tests}", unknown), td
     c = study.comparison
     cols = (L.COMPARISON_QUANTITY, L.COMPARISON_DROP_ID, L.COMPARISON_TEST_VALUE)
@@ -108,6 +116,37 @@ def file_comparison_rows(c):
                 r.append("–")
         rows.append(r)
     return rows
+
+
+def requirement_parts(req):
+    """The /statistics/requirements table (docs/dispersions.md, "Requirements")."""
+    if not req:
+        return ["<p>The dispersion file has no [[requirement]] tables.</p>"]
+    rows = []
+    for i, name in enumerate(req[L.REQUIREMENT_NAME]):
+        col = lambda k: req[k][i] if k in req else math.nan  # noqa: E731
+        verdict = req[L.REQUIREMENT_VERDICT][i]
+        prob = col(L.REQUIREMENT_PROBABILITY)
+        needed = col(L.REQUIREMENT_RUNS_NEEDED)
+        rows.append([name, req[L.REQUIREMENT_BOUND][i],
+                     f"{int(col(L.REQUIREMENT_VIOLATIONS))} of {int(col(L.REQUIREMENT_RUNS))} "
+                     f"({int(col(L.REQUIREMENT_OUTSIDE))} outside, {int(col(L.REQUIREMENT_FAILED))} failed, "
+                     f"{int(col(L.REQUIREMENT_NOT_REACHED))} not reached)",
+                     html.num(col(L.REQUIREMENT_ESTIMATE), 3),
+                     f"{html.num(col(L.REQUIREMENT_CI_LOW), 3)} – {html.num(col(L.REQUIREMENT_CI_HIGH), 3)}",
+                     "hard bound" if not math.isfinite(prob) else f"≥ {prob:g} at {100 * col(L.REQUIREMENT_CONFIDENCE):g} %",
+                     html.num(col(L.REQUIREMENT_UPPER), 3),
+                     (f"<b>{html.esc(verdict)}</b>", "out") if verdict == "NOT MET" else verdict,
+                     (html.num(needed, 6) if math.isfinite(needed) else "never at this rate") if needed else "–"])
+    return ["<p>Per requirement of the dispersion file, over the runs it counts: failed runs, and ok runs that "
+            "did not reach its quantity, are violations unless the requirement excludes them. P(violation): the "
+            "violations over the runs; the interval: two-sided Clopper–Pearson (exact binomial) at the requirement's "
+            "confidence. Met when the one-sided upper bound at that confidence is at most 1 − probability, NOT MET "
+            "when the one-sided lower bound is above it, otherwise not enough runs (with the runs that would decide "
+            "it at the observed rate). A requirement without a probability is a hard bound: met only if no run "
+            "violates it.</p>",
+            html.table(["requirement", "bound", "violations", "P(violation)", "interval", "required P(meet)",
+                        "upper bound", "verdict", "runs needed"], rows, left=3)]
 
 
 def failure_rows(study):
@@ -203,12 +242,15 @@ def _build(s, args):
     parts.append("<h2>The study</h2>")
     parts.append(html.table(None, info, left=2))
 
+    parts.append("<h2 id=\"requirements\">Requirements</h2>")
+    parts.extend(requirement_parts(s.requirements))
+
     parts.append("<h2>Contents</h2><ul>")
     for number, fig_title, _ in figures.FIGURES:
         parts.append(f"<li><a href=\"#fig{number}\">Figure {number}: {html.esc(fig_title)}</a></li>")
     parts.append("</ul><ul><li><a href=\"#keytimes\">Key-time statistics</a></li><li><a href=\"#phases\">Phase "
                  "statistics</a></li><li><a href=\"#comparison\">Comparison with the test data</a></li>"
-                 "<li><a href=\"#failures\">Failed runs</a></li><li><a href=\"#inputs\">Dispersed inputs</a></li></ul>")
+                 "<li><a href=\"#failures\">Failed runs</a></li><li><a href=\"#requirements\">Requirements</a></li><li><a href=\"#inputs\">Dispersed inputs</a></li></ul>")
 
     parts.append("<h2>Figures</h2>")
     by_number = {m[0]: m for m in made}

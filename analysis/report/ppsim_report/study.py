@@ -151,6 +151,8 @@ class Study:
         self.kept_runs.sort()
         self.kept_ok_runs = [r for r in self.kept_runs if self.ok[r]]
         self.comparison = self._read_comparison()
+        self.requirements = self._read_columns(L.STATISTICS_REQUIREMENTS)
+        self.sobol = self._read_sobol()
         self.config = None
         if tomllib is not None and self.meta.get(L.META_CONFIG_TEXT):
             try:
@@ -189,6 +191,30 @@ class Study:
                                 else np.full((5, 2), math.nan))
             out[n] = d
         return out
+
+    def _read_columns(self, group):
+        """{column: list or array} of a group of [R] datasets (/statistics/requirements), or None."""
+        if group not in self.f:
+            return None
+        out = {}
+        for k, ds in self.f[group].items():
+            if hasattr(ds, "shape"):
+                out[k] = _strings(ds) if ds.dtype.kind in "OSU" else np.asarray(ds[()], dtype=float).reshape(-1)
+        return out
+
+    def _read_sobol(self):
+        """/statistics/sobol (saltelli sampling): parameters [P], quantities [Q], first/total [Q, P], *_ci [Q, P, 2]."""
+        if L.STATISTICS_SOBOL not in self.f:
+            return None
+        g = self.f[L.STATISTICS_SOBOL]
+        d = {"parameters": _strings(g[L.SOBOL_PARAMETERS]), "quantities": _strings(g[L.SOBOL_QUANTITIES]),
+             "base_rows": int(g.attrs.get(L.SOBOL_BASE_ROWS, 0)),
+             "confidence": float(g.attrs.get(L.STATISTICS_BOOTSTRAP_CONFIDENCE, 0.95))}
+        Q, P = len(d["quantities"]), len(d["parameters"])
+        for k in (L.SOBOL_BLOCKS, L.SOBOL_FIRST, L.SOBOL_TOTAL, L.SOBOL_FIRST_CI, L.SOBOL_TOTAL_CI):
+            shape = {L.SOBOL_BLOCKS: (Q,), L.SOBOL_FIRST: (Q, P), L.SOBOL_TOTAL: (Q, P)}.get(k, (Q, P, 2))
+            d[k] = np.asarray(g[k][()], dtype=float).reshape(shape)
+        return d
 
     def _read_comparison(self):
         if L.COMPARISON not in self.f:

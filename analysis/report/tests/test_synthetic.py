@@ -66,6 +66,8 @@ class FullStudies(Base):
         html = self.report("csv", ALL, extra=["--tests", csv, "--cargo", "canopy"])
         self.assertIn("ILLUSTRATIVE, NOT MEASUREMENTS", html)
         self.assertIn("nosuch", html)  # the unknown event is listed as left out
+        # ... and only it: the phases the drops give are compared (Figure 3), not left out.
+        self.assertIn("(left out): nosuch.</div>", html)
         self.assertIn("verdict", html)
         self.assertIn("Attitude of the cargo body 'canopy'", html)
         rc, _, se = run([os.path.join(self.d, "csv.h5"), "-o", os.path.join(self.d, "x"), "--cargo", "nobody"])
