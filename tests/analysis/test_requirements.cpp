@@ -10,6 +10,7 @@
 
 #include "analysis/requirements.hpp"
 #include "core/errors.hpp"
+#include "montecarlo/study.hpp"
 #include "tests/support/cli_run.hpp"
 #include "tests/support/synthetic_study.hpp"
 
@@ -241,4 +242,20 @@ TEST(Requirements, TheStudysStatisticsHoldThemAndCheckExitsOneWhenOneIsNotMet) {
   r = runPpsim("check " + path + " --requirements " + extra);
   EXPECT_EQ(r.code, 2) << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr("extra.toml:1:1: requirement[0].quantity: expected a key time"));
+}
+
+// The shipped requirements of the HCADS studies name quantities of the HCADS model (key times, outputs), as
+// `ppsim mc` checks a dispersion file's before it runs.
+TEST(Requirements, TheShippedHcadsRequirementsNameQuantitiesOfTheModel) {
+  const std::string src = PPSIM_SOURCE_DIR;
+  const StudyDefinition def = makeStudy(src + "/configs/hcads.toml", src + "/configs/hcads_dispersion.toml", 1, 2);
+  std::vector<Requirement> reqs = readRequirementsFile(src + "/configs/hcads_requirements.toml");
+  std::vector<std::string> events, phases;
+  for (const Event& e : def.view.model.events) events.push_back(e.name);
+  for (const Phase& p : def.phases) phases.push_back(p.name);
+  resolveRequirements(reqs, events, phases, def.output_names);
+  ASSERT_EQ(reqs.size(), 7u);
+  EXPECT_EQ(reqs[0].terms[0].kind, QuantityKind::Output);   // landing.speed
+  EXPECT_EQ(reqs[6].terms[1].kind, QuantityKind::KeyTime);  // main4_full
+  for (const Requirement& q : reqs) EXPECT_TRUE(q.probability.has_value()) << q.name;
 }
