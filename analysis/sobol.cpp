@@ -48,12 +48,6 @@ double percentile(std::vector<double>& v, double p) {
   return quantileSorted(v, p);
 }
 
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
-
 }  // namespace
 
 SobolIndices computeSobolIndices(const std::vector<double>& y, std::size_t P, const BootstrapOptions& opt) {
@@ -124,7 +118,7 @@ std::size_t writeSobolIndices(hid_t file, const BootstrapOptions& opt) {
                    col.begin() + static_cast<std::ptrdiff_t>(lead + (b + 1) * W));
       }
       BootstrapOptions o = opt;
-      o.seed = opt.seed ^ fnv1a("sobol/" + quantityLabel(kind, name));
+      o.seed = opt.seed ^ nameHash("sobol/" + quantityLabel(kind, name));
       const SobolIndices s = computeSobolIndices(y, P, o);
       labels.push_back(quantityLabel(kind, name));
       blocks.push_back(static_cast<double>(s.blocks));

@@ -142,6 +142,12 @@ Summary summarize(const std::vector<double>& x, const BootstrapOptions& opt) {
   return s;
 }
 
+std::uint64_t nameHash(const std::string& name) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : name) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
 double runsForStandardError(double std, double target) {
   if (!std::isfinite(std) || !(target > 0.0)) return kNaN;
   return std::ceil((std / target) * (std / target));

@@ -17,6 +17,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace ppsim::analysis {
@@ -58,6 +59,9 @@ struct Summary {
   std::array<double, kQuantileLevels.size()> ci_low{}, ci_high{};  // bootstrap intervals of the quantiles
 };
 Summary summarize(const std::vector<double>& x, const BootstrapOptions& opt = {});
+
+// FNV-1a of a name: a fixed, portable hash that gives each column (quantity) its own bootstrap stream.
+std::uint64_t nameHash(const std::string& name);
 
 // Runs needed for SE(mean) = target: ⌈(s/target)²⌉ (0 if s = 0, NaN if s is unknown).
 double runsForStandardError(double std, double target);

@@ -18,13 +18,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr auto kOk = static_cast<std::uint8_t>(RunCode::Ok), kFailed = static_cast<std::uint8_t>(RunCode::Failed);
 
-// FNV-1a: a fixed, portable hash that gives every column its own bootstrap stream.
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
-
 std::string safeName(std::string s) {
   std::replace(s.begin(), s.end(), '/', '_');
   return s;
@@ -81,7 +74,7 @@ std::vector<ColumnSummary> summarizeTable(hid_t file, const Table& table, const 
     for (std::size_t r = 0; r < N; ++r)
       if (status[r] == kOk) col.push_back(v[r * C + c]);
     BootstrapOptions b = bootstrap;
-    b.seed = bootstrap.seed ^ fnv1a(group + "/" + names[c]);
+    b.seed = bootstrap.seed ^ nameHash(group + "/" + names[c]);
     out[c] = {names[c], units[c], summarize(col, b)};
   }
   return out;

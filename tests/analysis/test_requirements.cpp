@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "analysis/requirements.hpp"
@@ -258,4 +259,19 @@ TEST(Requirements, TheShippedHcadsRequirementsNameQuantitiesOfTheModel) {
   EXPECT_EQ(reqs[0].terms[0].kind, QuantityKind::Output);   // landing.speed
   EXPECT_EQ(reqs[6].terms[1].kind, QuantityKind::KeyTime);  // main4_full
   for (const Requirement& q : reqs) EXPECT_TRUE(q.probability.has_value()) << q.name;
+}
+
+// `ppsim mc` checks a dispersion file's requirements against the model before any run: a name that is not a
+// key time, phase or output of it is bad input, located, and no study file is made.
+TEST(Requirements, McRefusesAnUnknownQuantityBeforeItRuns) {
+  const std::string src = PPSIM_SOURCE_DIR, disp = tempPath("req.disp.toml"), out = tempPath("req_refused.h5");
+  std::filesystem::remove(out);
+  test::writeText(disp, test::slurp(src + "/tests/configs/mc/bungee.disp.toml") +
+                            "\n[[requirement]]\nquantity = \"cord.peak_tensoin\"\nmax = 2000\n");
+  const CliResult r = runPpsim("mc " + src + "/tests/configs/mc/bungee_fast.toml --dispersions " + disp +
+                               " --runs 4 --seed 1 --out " + out + " -q");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_THAT(r.err, HasSubstr("req.disp.toml:34:1: requirement[0].quantity: expected a key time, phase (\"phase:<name>\") or "
+                               "output of the study, found \"cord.peak_tensoin\" (did you mean 'cord.peak_tension'?)"));
+  EXPECT_FALSE(std::filesystem::exists(out));
 }

@@ -754,6 +754,25 @@ def sensitivity(s, y):
     return keep, sp, pr, n
 
 
+def bar_panels(n, rows):
+    """The grid of Figure 8's panels: n panels of horizontal bars, `rows` bars deep."""
+    ncols = 3 if n > 4 else min(n, 2)
+    return grid(n, ncols, 3.1, 0.3 + 0.26 * rows, left=1.9, right=0.2, top=0.3, bottom=0.85, hspace=0.75, wspace=2.0)
+
+
+def finish_bar_panel(ax, title, xlabel):
+    ax.set_title(title, fontsize=8)
+    ax.tick_params(axis="x", labelsize=7)
+    ax.set_xlabel(xlabel, fontsize=7)
+    ax.grid(axis="y", visible=False)
+
+
+def pair_legend(fig, labels):
+    """The legend of two bar colours, C<k> with its label, below the panels."""
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c, label=lab) for c, lab in labels]
+    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False)
+
+
 def fig_sensitivity(ctx):
     s = ctx.s
     P = len(s.input_names)
@@ -775,10 +794,7 @@ def fig_sensitivity(ctx):
     if not panels:
         raise Skip(f"too few ok runs with finite key times ({s.n_ok}; 3 are needed for a rank correlation)")
     n = min(len(panels), MAX_PANELS)
-    ncols = 3 if n > 4 else min(n, 2)
-    rows_per = max(len(p[2]) for p in panels[:n])
-    fig, axes = grid(n, ncols, 3.1, 0.3 + 0.26 * rows_per, left=1.9, right=0.2, top=0.3, bottom=0.85, hspace=0.75,
-                     wspace=2.0)
+    fig, axes = bar_panels(n, max(len(p[2]) for p in panels[:n]))
     any_prcc = False
     crit_text = set()
     for ax, (lab, unit, idx, sp, pr, nn, pk) in zip(axes, panels[:n]):
@@ -797,13 +813,8 @@ def fig_sensitivity(ctx):
             if math.isfinite(c):
                 ax.axvspan(-c, c, color=col, alpha=0.07, lw=0)
         crit_text.add((nn, pk, fmt(c1, 2), fmt(c2, 2)))
-        ax.set_title(f"{lab} [{unit}], n = {nn}", fontsize=8)
-        ax.tick_params(axis="x", labelsize=7)
-        ax.set_xlabel("rank correlation", fontsize=7)
-        ax.grid(axis="y", visible=False)
-    handles = [plt.Rectangle((0, 0), 1, 1, color="C0", label="Spearman ρ"),
-               plt.Rectangle((0, 0), 1, 1, color="C1", label="PRCC (partial rank correlation)")]
-    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False)
+        finish_bar_panel(ax, f"{lab} [{unit}], n = {nn}", "rank correlation")
+    pair_legend(fig, [("C0", "Spearman ρ"), ("C1", "PRCC (partial rank correlation)")])
     name = save(fig, ctx.outdir, "fig8_sensitivity.png")
     crit = "; ".join(f"n = {a}, {b} inputs: |ρ| &lt; {c}, |PRCC| &lt; {d}" for a, b, c, d in sorted(crit_text))
     caption = (f"Input–output sensitivity: for each key time (and the landing speed) the ten inputs with the largest "
@@ -843,9 +854,8 @@ def fig_sobol(ctx, labels):
         return []
     short = short_input_names(d["parameters"])
     n = min(len(panels), MAX_PANELS)
-    ncols = 3 if n > 4 else min(n, 2)
     top = min(10, len(short))
-    fig, axes = grid(n, ncols, 3.1, 0.3 + 0.26 * top, left=1.9, right=0.2, top=0.3, bottom=0.85, hspace=0.75, wspace=2.0)
+    fig, axes = bar_panels(n, top)
     for ax, (lab, i) in zip(axes, panels[:n]):
         first, total = d[L.SOBOL_FIRST][i], d[L.SOBOL_TOTAL][i]
         fci, tci = d[L.SOBOL_FIRST_CI][i], d[L.SOBOL_TOTAL_CI][i]
@@ -860,13 +870,8 @@ def fig_sobol(ctx, labels):
         ax.set_yticklabels([short[j] for j in order], fontsize=7)
         ax.set_xlim(-0.1, 1.1)
         ax.axvline(0, color="k", lw=0.6)
-        ax.set_title(f"{lab}, {int(d[L.SOBOL_BLOCKS][i])} blocks; Σ S_i = {fmt(np.nansum(first), 3)}", fontsize=8)
-        ax.tick_params(axis="x", labelsize=7)
-        ax.set_xlabel("Sobol index", fontsize=7)
-        ax.grid(axis="y", visible=False)
-    handles = [plt.Rectangle((0, 0), 1, 1, color="C2", label="first order S_i (Saltelli 2010)"),
-               plt.Rectangle((0, 0), 1, 1, color="C3", label="total ST_i (Jansen)")]
-    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False)
+        finish_bar_panel(ax, f"{lab}, {int(d[L.SOBOL_BLOCKS][i])} blocks; Σ S_i = {fmt(np.nansum(first), 3)}", "Sobol index")
+    pair_legend(fig, [("C2", "first order S_i (Saltelli 2010)"), ("C3", "total ST_i (Jansen)")])
     name = save(fig, ctx.outdir, "fig8_sobol.png")
     caption = (f"Variance-based sensitivity (the study is sampled with saltelli: N = {d['base_rows']} blocks of A, B and "
                f"the P = {len(short)} mixes A_B^(i)): per quantity of Figure 8a the inputs with the largest total index. "
