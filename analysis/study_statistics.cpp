@@ -1,5 +1,7 @@
 #include "analysis/study_statistics.hpp"
 
+#include "analysis/sobol.hpp"
+
 #include "core/phases.hpp"
 
 #include <algorithm>
@@ -15,13 +17,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr auto kOk = static_cast<std::uint8_t>(RunCode::Ok), kFailed = static_cast<std::uint8_t>(RunCode::Failed);
-
-// FNV-1a: a fixed, portable hash that gives every column its own bootstrap stream.
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
 
 std::string safeName(std::string s) {
   std::replace(s.begin(), s.end(), '/', '_');
@@ -79,7 +74,7 @@ std::vector<ColumnSummary> summarizeTable(hid_t file, const Table& table, const 
     for (std::size_t r = 0; r < N; ++r)
       if (status[r] == kOk) col.push_back(v[r * C + c]);
     BootstrapOptions b = bootstrap;
-    b.seed = bootstrap.seed ^ fnv1a(group + "/" + names[c]);
+    b.seed = bootstrap.seed ^ nameHash(group + "/" + names[c]);
     out[c] = {names[c], units[c], summarize(col, b)};
   }
   return out;
@@ -235,6 +230,9 @@ StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstr
     h5::Handle g = h5::makeGroup(file, kStatisticsOutputs);
     for (const ColumnSummary& c : st.outputs) writeSummary(g.id(), c.name, c.unit, c.summary);
   }
+  st.requirements = evaluateStudyRequirements(file);
+  writeRequirements(file, st.requirements);
+  st.sobol_quantities = writeSobolIndices(file, bootstrap);
   writeEnvelopes(file, status, st);
   return st;
 }

@@ -106,9 +106,9 @@ target_link_libraries(test_no_malloc PRIVATE ppsim::config GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
 
 # `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
-foreach(t compare check)
+foreach(t compare check requirements sobol)
   ppsim_add_test(test_${t} analysis/test_${t}.cpp)
-  target_link_libraries(test_${t} PRIVATE ppsim::analysis Boost::headers GTest::gmock)
+  target_link_libraries(test_${t} PRIVATE ppsim::analysis ppsim::montecarlo Boost::headers GTest::gmock)
   add_dependencies(test_${t} ppsim)
 endforeach()
 # ppsim report (analysis/report/, run with Debian's python3): its statistics helpers, synthetic studies with
@@ -123,7 +123,7 @@ add_test(NAME Report.SyntheticDegenerate COMMAND /usr/bin/python3 -m unittest -v
 add_test(NAME Report.InflationSigma COMMAND /usr/bin/python3 -m unittest -v test_inflation_sigma
          WORKING_DIRECTORY ${PPSIM_REPORT_TESTS})
 # test_report.sh in its three independent parts, one test each, so that they run side by side.
-foreach(part Sling Hcads BadInput)
+foreach(part Sling Hcads Sobol BadInput)
   string(TOLOWER ${part} arg)
   if(part STREQUAL "BadInput")
     set(arg bad)
@@ -132,7 +132,7 @@ foreach(part Sling Hcads BadInput)
            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_cli_${arg} ${arg})
 endforeach()
 set_tests_properties(Report.PythonStatistics Report.InflationSigma Report.SyntheticFull Report.SyntheticDegenerate Report.CommandLine.Sling
-                     Report.CommandLine.Hcads Report.CommandLine.BadInput
+                     Report.CommandLine.Hcads Report.CommandLine.Sobol Report.CommandLine.BadInput
                      PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 set_tests_properties(Report.CommandLine.Sling Report.CommandLine.Hcads PROPERTIES COST 70)
 set_tests_properties(Report.SyntheticFull Report.SyntheticDegenerate PROPERTIES COST 10)
