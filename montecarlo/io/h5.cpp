@@ -448,7 +448,12 @@ void removeLink(hid_t loc, const std::string& path) {
 }
 
 void copyObject(hid_t src, const std::string& from, hid_t dst, const std::string& to) {
-  if (H5Ocopy(src, from.c_str(), dst, to.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) fail("copy " + from + " to " + to);
+  if (H5Ocopy(src, from.c_str(), dst, to.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+    const std::string cause = describeLastError();
+    // A source that fails its checksums is damaged input; anything else is a failure to write.
+    if (cause.find("checksum") != std::string::npos) failRead(src, "/" + from, cause);
+    fail("copy " + from + " to " + to);
+  }
 }
 
 void createTable(hid_t parent, const std::string& name, Type type, hsize_t rows, hsize_t cols, const std::string& units,

@@ -209,6 +209,8 @@ TEST(DamagedFiles, TheReportNeverCrashesOnADamagedStudy) {
       if (targets.size() < 10) targets.push_back(t);
   std::mt19937_64 rng(18);
   for (int k = 0; k < 4; ++k) targets.push_back({"random", rng() % std::filesystem::file_size(clean)});
-  flipAndRun(clean, file, {{"report", "report FILE -o " + tempPath("fz_report_dir"), false}}, targets);
+  const std::string out = ::testing::TempDir() + "/DamagedFiles_report_dir";
+  std::filesystem::remove_all(out);
+  flipAndRun(clean, file, {{"report", "report FILE -o " + out, false}}, targets);
 }
 #endif

@@ -418,14 +418,16 @@ TEST(McCli, ASecondWriterIsRefusedWhileTheFirstRuns) {
 
 namespace {
 
-// The full-disk studies: studyArgs of fewer runs, keeping every trajectory (the file grows with every batch).
+// The full-disk studies: the bungee model at its 1 ms output rate (145 kB a kept run, so a batch of
+// 0.05 s holds a small part of the file), every trajectory kept (the file grows with every batch).
 #if defined(__SANITIZE_ADDRESS__)
-constexpr int kDiskRuns = 40;
+constexpr int kDiskRuns = 24;
 #else
-constexpr int kDiskRuns = 120;
+constexpr int kDiskRuns = 80;
 #endif
 std::string keepAllArgs(const std::string& out) {
   std::vector<std::string> a = studyArgs(out, kDiskRuns);
+  *std::find(a.begin(), a.end(), kFast) = kModel;
   *(std::find(a.begin(), a.end(), "--keep-trajectories") + 1) = "all";
   return joined(a);
 }
