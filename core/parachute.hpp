@@ -125,7 +125,8 @@ struct ReefStage {
   std::optional<FillBasis> fill_basis = std::nullopt;  // that segment's basis; none: the parachute's
 };
 
-enum class CanopyPhase { Packed, Inflating, Reefed, Inflated };
+// The values are the codes of the trajectories' <parachute>.phase (docs/output.md).
+enum class CanopyPhase { Packed = 0, Inflating = 1, Reefed = 2, Inflated = 3 };
 const char* canopyPhaseName(CanopyPhase p);
 
 // The form of the inflation thrust (see above): −Ṁ_a v_r, or the paper's ṁ_A²/(ρA) along e.

@@ -41,6 +41,11 @@ void defineTrajectoryColumns(const Model& model, Trajectory& traj) {
   add("energy.kinetic", "J");
   add("energy.potential", "J");
   add("energy.work_nc", "J");
+  for (const Parachute& p : model.parachutes) {
+    add(p.name + ".drag_area", "m^2");
+    add(p.name + ".reef_stage", "1");
+    add(p.name + ".phase", "1");
+  }
 }
 
 void appendTrajectoryRow(const Model& model, const Data& data, const State& state, double work_nc, Trajectory& traj) {
@@ -63,6 +68,12 @@ void appendTrajectoryRow(const Model& model, const Data& data, const State& stat
   v.push_back(computeKineticEnergy(model, data));
   v.push_back(data.forces.potential);
   v.push_back(work_nc);
+  for (std::size_t p = 0; p < model.parachutes.size(); ++p) {
+    const CanopyInflation& inf = data.canopies[p].inflation;
+    v.push_back(inf.drag_area);
+    v.push_back(findCanopyState(model, state, static_cast<int>(p)).segment);
+    v.push_back(static_cast<double>(static_cast<int>(inf.phase)));  // the CanopyPhase code (docs/output.md)
+  }
 }
 
 Simulator::Simulator(const Model& model, const SimulationSettings& settings, const State& initial)

@@ -39,7 +39,9 @@ struct Trajectory {
 };
 
 // The columns `ppsim run` writes: t; per body position, velocity, quaternion, roll/pitch/yaw,
-// angular velocity; per line length and tension; energies. Documented in docs/output.md.
+// angular velocity; per line length and tension; energies; per parachute its drag area [m^2], reef stage
+// (the reef stages cut so far) and phase (the CanopyPhase code: 0 packed, 1 inflating, 2 reefed, 3 inflated).
+// Documented in docs/output.md.
 void defineTrajectoryColumns(const Model& model, Trajectory& traj);
 void appendTrajectoryRow(const Model& model, const Data& data, const State& state, double work_nc, Trajectory& traj);
 

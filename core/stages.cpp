@@ -111,6 +111,13 @@ LoadedModel makeOutputView(const StagedModel& sm) {
       if (v.model.findLine(l.name) < 0) v.model.lines.push_back(l);
     for (const Event& e : m.events)
       if (v.model.findEvent(e.name) < 0) v.model.events.push_back(e);
+    for (const Parachute& p : m.parachutes)
+      if (v.model.findParachute(p.name) < 0) {
+        Parachute c = p;  // its body by name in the view; its virtual body is the stage's, none here
+        c.body = v.model.findBody(m.bodies[static_cast<std::size_t>(p.body)].name);
+        c.vbody = -1;
+        v.model.parachutes.push_back(c);
+      }
   }
   return v;
 }

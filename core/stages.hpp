@@ -40,8 +40,8 @@ struct StagedModel {
   std::string path, text;
 };
 
-// For writers and summaries only (not to simulate): the first stage with the bodies, lines and events of
-// the later stages appended (each name once), the file's path and text, so a staged run's output lists
+// For writers and summaries only (not to simulate): the first stage with the bodies, lines, events and
+// parachutes of the later stages appended (each name once), the file's path and text, so a staged run's output lists
 // every part.
 LoadedModel makeOutputView(const StagedModel& sm);
 

@@ -69,6 +69,10 @@ void forEachSignal(const Model& model, const Trajectory& traj, Fn&& fn) {
         fn(std::string(kLines) + "/" + l.name + "/" + s, std::vector<hsize_t>{n}, buf, units);
   for (const char* s : {kEnergyKinetic, kEnergyPotential, kEnergyWorkNc})
     if (gather(traj, "energy.", {s}, buf, units)) fn(std::string(kEnergy) + "/" + s, std::vector<hsize_t>{n}, buf, units);
+  for (const Parachute& p : model.parachutes)
+    for (const char* s : {kParachuteDragArea, kParachuteReefStage, kParachutePhase})
+      if (gather(traj, p.name + ".", {s}, buf, units))
+        fn(std::string(kParachutes) + "/" + p.name + "/" + s, std::vector<hsize_t>{n}, buf, units);
 }
 }  // namespace
 

@@ -21,7 +21,7 @@ struct RunRecord {
 
 // Writes /meta, /status, /keytimes (one row: every [[event]] of the model, NaN if it did not fire) and
 // /trajectories/0 (per body: position, velocity, quaternion, attitude,
-// angular_velocity; per line: length, tension; energy). Atomic: the file appears whole or not at all.
+// angular_velocity; per line: length, tension; energy; per parachute: drag_area, reef_stage, phase). Atomic: the file appears whole or not at all.
 // phases: the model file's [[phase]] tables; their durations go to /phases (docs/output.md).
 void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,
                   const std::vector<Phase>& phases = {});
