@@ -40,6 +40,14 @@ struct VirtualBody {
 };
 
 // A rigid body or point mass riding on one virtual body (the map matrices H_{b,h}).
+// How `ppsim view` draws a body (docs/view.md); the dynamics never read it. Default: a canopy as its
+// canopy, a body with inertia as the uniform box of that inertia and mass, a point mass as a small sphere.
+enum class BodyShapeKind { Default, Box, Sphere };
+struct BodyShape {
+  BodyShapeKind kind = BodyShapeKind::Default;
+  Vector3d size = Vector3d::Zero();  // Box: edge lengths along the body axes [m]; Sphere: x() the radius [m]
+};
+
 struct RealBody {
   std::string name;
   int vbody = -1;
@@ -54,6 +62,7 @@ struct RealBody {
   Vector3d appear_offset = Vector3d::Zero();
   double contact_radius = 0.0;                 // radius of its contact sphere (Eq. 24) [m]; 0: none
   Vector3d contact_center = Vector3d::Zero();  // centre of that sphere in the virtual body's frame [m]
+  BodyShape shape;                             // for the view only
 };
 
 // A point fixed in a virtual body (point in that body's frame), or in the ground (vbody = -1, global point).

@@ -43,9 +43,10 @@ const std::vector<std::string> kTurbulenceKeys{"wind_speed_20ft", "airspeed",  "
 const std::vector<std::string> kInitialKeys{"velocity"};
 const std::vector<std::string> kVirtualBodyKeys{"name", "parent", "type", "attach", "mount_deg", "lock", "q", "qdot"};
 const std::vector<std::string> kBodyKeys{
-    "name",       "virtual_body", "mass",         "com",           "inertia",   "added_mass",         "added_inertia",
-    "position",   "velocity",     "attitude_deg", "body_rate_deg", "drag_area", "center_of_pressure", "aero",
-    "appears_at", "appear_offset"};
+    "name",       "virtual_body",  "mass",         "com",           "inertia",   "added_mass",         "added_inertia",
+    "position",   "velocity",      "attitude_deg", "body_rate_deg", "drag_area", "center_of_pressure", "aero",
+    "appears_at", "appear_offset", "shape"};
+const std::vector<std::string> kBodyShapeKeys{"box", "sphere"};
 const std::vector<std::string> kLineKeys{"name",    "along",  "from",         "to",    "stiffness",
                                          "damping", "length", "tension_only", "table", "breaking_strength"};
 const std::vector<std::string> kEndpointKeys{"body", "point", "ground"};
@@ -81,6 +82,7 @@ const std::vector<std::string>& configKeys() {
     add("virtual_body", kVirtualBodyKeys);
     add("body", kBodyKeys);
     add("body.aero", bodyAeroKeys());
+    add("body.shape", kBodyShapeKeys);
     add("line", kLineKeys);
     add("line.from", kEndpointKeys);
     add("line.to", kEndpointKeys);
@@ -410,6 +412,24 @@ BodyInitial readBodyInitial(const Reader& r, VgcType vtype, const std::string& v
   return bi;
 }
 
+// body.shape (for `ppsim view` only): { box = [a, b, c] } edge lengths along the body axes, or { sphere = r }.
+BodyShape readBodyShape(const std::string& file, const Reader& r) {
+  BodyShape s;
+  if (!r.has("shape")) return s;
+  const std::string expected = "a table { box = [a, b, c] } (m, edge lengths along the body axes) or { sphere = r } (m)";
+  Reader e(file, *r.table("shape", expected), r.full("shape"), kBodyShapeKeys);
+  if (e.has("box") == e.has("sphere")) e.failTable(expected, e.has("box") ? "both box and sphere" : "neither box nor sphere");
+  if (e.has("box")) {
+    s.kind = BodyShapeKind::Box;
+    s.size = e.vec3("box", std::nullopt, "m");
+    if (!(s.size.minCoeff() > 0.0)) e.fail("box", "three edge lengths > 0 [m]", "an edge length <= 0");
+  } else {
+    s.kind = BodyShapeKind::Sphere;
+    s.size.x() = e.positive("sphere", std::nullopt, "m, the radius");
+  }
+  return s;
+}
+
 // [[body]] k, with its drag or [body.aero], into m and out.initial.
 void readBody(const Reader& r, const std::string& file, const Vector3d& default_velocity, LoadedModel& out) {
   Model& m = out.model;
@@ -435,6 +455,7 @@ void readBody(const Reader& r, const std::string& file, const Vector3d& default_
   b.appear_offset = r.vec3("appear_offset", Vector3d::Zero(), "m, global, from the body it appears at");
   if (r.has("appear_offset") && b.appears_at.empty())
     r.fail("appear_offset", "appear_offset only with appears_at", "no appears_at");
+  b.shape = readBodyShape(file, r);
   readBodyAero(file, r, b, m);  // [body.aero]; it excludes drag_area and center_of_pressure
   if (r.has("drag_area") || r.has("center_of_pressure")) {
     BodyDrag d;

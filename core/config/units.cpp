@@ -54,6 +54,8 @@ const std::map<std::string, std::string> kUnits{
     {"load.force", "N"},
     {"load.torque", "N m"},
     {"body.appear_offset", "m"},
+    {"body.shape.box", "m"},
+    {"body.shape.sphere", "m"},
     {"event.time", "s"},
     {"event.delay", "s"},
     {"event.altitude", "m"},
