@@ -23,5 +23,7 @@ Command addCheckCommand(CLI::App& app);    // app/cmd_check.cpp
 Command addReportCommand(CLI::App& app);
 // `ppsim merge SHARD.h5 … -o STUDY.h5` (app/cmd_merge.cpp): the shards of a study into one study file.
 Command addMergeCommand(CLI::App& app);
+// `ppsim view FILE.h5 -o drop.html [--run N]` (app/cmd_view.cpp): one run in 3-D, a self-contained page.
+Command addViewCommand(CLI::App& app);
 
 }  // namespace ppsim::cli

@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   // In this order in --help.
   const std::vector<ppsim::cli::Command> commands{ppsim::cli::addRunCommand(app),     ppsim::cli::addMcCommand(app),
                                                   ppsim::cli::addCompareCommand(app), ppsim::cli::addCheckCommand(app),
-                                                  ppsim::cli::addReportCommand(app),  ppsim::cli::addMergeCommand(app)};
+                                                  ppsim::cli::addReportCommand(app),  ppsim::cli::addMergeCommand(app),
+                                                  ppsim::cli::addViewCommand(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

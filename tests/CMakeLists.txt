@@ -138,6 +138,20 @@ set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTH
 add_test(NAME Layers.IncludesGoDownward COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers ${PROJECT_SOURCE_DIR})
 add_test(NAME Layers.CheckCatchesViolations COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers --self-test)
 
+# `ppsim view` (analysis/view_data, view_page; app/cmd_view): the parachutes' trajectory signals, the data export,
+# the command's bad input.
+ppsim_add_test(test_view analysis/test_view.cpp)
+target_link_libraries(test_view PRIVATE ppsim::analysis GTest::gmock)
+add_dependencies(test_view ppsim)
+# The page in headless Chromium (tests/cli/test_view_browser.py; exit 77 = skipped, only where Chromium cannot
+# start). Once, in the plain build: the sanitizer build (PPSIM_SANITIZE, scripts/test's second pass) leaves it out,
+# since it tests the page and the browser, which the instrumented C++ does not change.
+if(NOT PPSIM_SANITIZE)
+  add_test(NAME View.HeadlessChromium COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_view_browser.py
+           $<TARGET_FILE:ppsim> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/view_browser)
+  set_tests_properties(View.HeadlessChromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 COST 20)
+endif()
+
 # find_package(ppsim) from the install tree: a tiny consumer built and run against it. Not in sanitizer builds:
 # the instrumented static libraries need the sanitizer runtime, which the package does not hand to a consumer.
 if(NOT PPSIM_SANITIZE)
