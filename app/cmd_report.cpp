@@ -14,7 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "analysis/check.hpp"
+#include "analysis/view_page.hpp"
 #include "app/commands.hpp"
+#include "montecarlo/io/h5.hpp"
+#include "montecarlo/io/study_layout.hpp"
 
 extern char** environ;
 
@@ -45,6 +49,33 @@ std::string findReportScript() {
   return PPSIM_REPORT_SCRIPT_DEFAULT;
 }
 
+// The 3-D view of run 0 (ppsim view, docs/view.md) beside the report, when the study kept its trajectory: its
+// file name in the report's directory, or "" (with the reason on stderr) when there is none.
+std::string writeNominalView(const ReportArgs& a) {
+  static const char* kName = "view_run0.html";
+  bool kept = false;
+  try {
+    const h5::Handle f = openStudy(a.study, StudyAccess::ReadOnly);
+    kept = h5::exists(f.id(), layout::trajectoryGroup(0) + "/" + layout::kTrajectoryTime);
+  } catch (const std::exception&) {
+    return "";  // not a study: the report says so
+  }
+  if (!kept) {
+    std::printf("  no 3-D view: the study kept no trajectory of run 0\n");
+    return "";
+  }
+  try {
+    const analysis::ViewData v = analysis::readViewData(a.study, 0);
+    const std::string page = analysis::makeViewPage(v, analysis::readThreeJs());
+    std::filesystem::create_directories(a.out);
+    analysis::writeTextAtomically((std::filesystem::path(a.out) / kName).string(), page);
+    return kName;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppsim report: warning: no 3-D view of run 0: %s\n", e.what());
+    return "";
+  }
+}
+
 int runReport(const ReportArgs& a) {
   const std::string script = findReportScript();
   const std::string python = envOr("PPSIM_REPORT_PYTHON", "/usr/bin/python3");
@@ -56,6 +87,8 @@ int runReport(const ReportArgs& a) {
     return 1;
   }
   std::vector<std::string> args{python, script, a.study, "-o", a.out};
+  const std::string view = writeNominalView(a);
+  if (!view.empty()) args.insert(args.end(), {"--view", view});
   if (!a.tests.empty()) args.insert(args.end(), {"--tests", a.tests});
   if (!a.cargo.empty()) args.insert(args.end(), {"--cargo", a.cargo});
   std::vector<char*> argv;

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The envelope report of a dispersion study of `ppsim mc` (docs/report.md); `ppsim report` runs it.
 
-Usage: /usr/bin/python3 analysis/report/make_report.py STUDY.h5 -o DIR [--tests CSV] [--cargo BODY]
+Usage: /usr/bin/python3 analysis/report/make_report.py STUDY.h5 -o DIR [--tests CSV] [--cargo BODY] [--view PAGE]
 Writes DIR/report.html and its PNG figures. Exit codes: 0 done, 2 bad input (no such file, not a study,
 bad test data), 1 an internal error.
 """

@@ -52,6 +52,10 @@ else
 fi
 grep -q "ILLUSTRATIVE, NOT MEASUREMENTS" "$work/hcads/report.html" || fail "no ILLUSTRATIVE banner"
 grep -q "event 'landing'" "$work/hcads/report.html" || fail "the landing scatter does not use the landing event"
+# Run 0 kept (the default): its 3-D view beside the report, linked from it (ppsim view, docs/view.md).
+[ -s "$work/hcads/view_run0.html" ] || fail "no view_run0.html beside the report"
+grep -q 'href="view_run0.html"' "$work/hcads/report.html" || fail "the report does not link view_run0.html"
+grep -q 'id="ppsim-manifest"' "$work/hcads/view_run0.html" || fail "view_run0.html is not a page of ppsim view"
 fi
 
 # 3. Bad input: exit code 2 and one line on stderr, no report directory.

@@ -17,7 +17,7 @@ from .errors import BadInput, Skip
 from .study import Study
 from .testdata import read_tests
 
-USAGE = "make_report.py STUDY.h5 -o DIR [--tests CSV] [--cargo BODY]"
+USAGE = "make_report.py STUDY.h5 -o DIR [--tests CSV] [--cargo BODY] [--view PAGE]"
 
 
 def parse(argv):
@@ -27,6 +27,8 @@ def parse(argv):
     p.add_argument("-o", "--out", required=True, help="the report's directory (made if missing)")
     p.add_argument("--tests", help="drop-test data, CSV drop_id,event,time_s (data/hcads/README.md)")
     p.add_argument("--cargo", help="the body whose attitude and landing point are shown (default: the heaviest)")
+    p.add_argument("--view", help="a page of `ppsim view` in DIR (its file name) to link as the 3-D view of run 0 "
+                   "(ppsim report writes it when the study kept run 0's trajectory)")
     return p.parse_args(argv)
 
 
@@ -202,6 +204,10 @@ def _build(s, args):
             ["created / finished (UTC)", f"{meta.get(L.META_CREATED, '–')} / {meta.get(L.META_FINISHED, '–')}"]]
     parts.append("<h2>The study</h2>")
     parts.append(html.table(None, info, left=2))
+    view = getattr(args, "view", None)
+    if view and os.path.isfile(os.path.join(outdir, view)):
+        parts.append(f"<p id=\"view\"><a href=\"{html.esc(view)}\">The nominal run (run 0) in 3-D</a>: bodies, canopies, "
+                     "lines coloured by tension, key times on a timeline (<code>ppsim view</code>, docs/view.md).</p>")
 
     parts.append("<h2>Contents</h2><ul>")
     for number, fig_title, _ in figures.FIGURES:
