@@ -6,8 +6,9 @@ Usage: test_view_browser.py PPSIM SOURCE_DIR WORK_DIR
 Runs the small staged model tests/configs/view/staged_canopy.toml, writes its page, and drives the page through its
 URL (#t=SECONDS, #click=keytick:NAME, #clean=1): the page writes what it did (loaded, console errors, WebGL, the
 time shown, the element clicked) into <pre id="ppsim-status">, which `chromium --dump-dom` prints. Checks: the page
-loads with no console error and WebGL; a screenshot at t = 0 and one after the release (a key time) differ in the
-scene, and neither is blank; clicking the key-time tick of the release sets the time to its key time.
+loads with no console error and WebGL; clicking the key-time tick of the release sets the time to its key time;
+playing advances the time at the speed chosen; a screenshot at t = 0 and one after the release (a key time) are
+not blank and differ around the bodies that moved (where the page says they are on the screen).
 Exit 77 (ctest SKIP_RETURN_CODE) only when Chromium cannot start; every other failure is exit 1.
 """
 import html
@@ -48,8 +49,8 @@ def chromium(browser, args, timeout=120):
                               timeout=timeout)
 
 
-def status_of(browser, url):
-    r = chromium(browser, ["--virtual-time-budget=5000", "--dump-dom", url])
+def status_of(browser, url, budget_ms=5000):
+    r = chromium(browser, [f"--virtual-time-budget={budget_ms}", "--window-size=900,700", "--dump-dom", url])
     m = re.search(r'<pre id="ppsim-status"[^>]*>(.*?)</pre>', r.stdout, re.S)
     if not m:
         fail(f"no status element in the page's DOM for {url} (chromium exit {r.returncode}): {r.stderr[-2000:]}")
@@ -107,10 +108,24 @@ def main():
         fail(f"#click=keytick:release: expected the time {release} after the click, no errors; found {s}")
     print(f"clicking the tick 'release' set t = {s['time']} (key time {release})")
 
-    # Two screenshots of the scene alone: not blank, and different where the bodies moved.
-    a = screenshot(browser, f"{url}#t=0&clean=1", os.path.join(work, "t0.png"))
-    b = screenshot(browser, f"{url}#t=1.2&clean=1", os.path.join(work, "t1.2.png"))
-    scene_rows = int(a.shape[0] * 0.6)  # the 3-D scene is the top of the page (the bar and the plot below it)
+    # Playing advances the time, at no more than the speed chosen (0.25×) over the virtual time given (3 s).
+    s = status_of(browser, f"{url}#play=1&speed=0.25", budget_ms=3000)
+    if s["errors"] or not (0.0 < s["time"] <= 0.25 * 3.0 + 1e-6):
+        fail(f"#play=1&speed=0.25: expected 0 < t <= 0.75 s after 3 s, no errors; found {s}")
+    print(f"playing at 0.25× for 3 s of virtual time reached t = {s['time']:.3f} s")
+
+    # Two screenshots of the scene alone: not blank, and different where the bodies moved (the page says where
+    # each body is on the screen: the weight at t = 0, gone at 1.2 after the release; the canopy packed at 0, open
+    # at 1.2).
+    scene = "&clean=1&size=900x460"  # the canvas at the page's top left, of that size in every run
+    a = screenshot(browser, f"{url}#t=0{scene}", os.path.join(work, "t0.png"))
+    b = screenshot(browser, f"{url}#t=1.2{scene}", os.path.join(work, "t1.2.png"))
+    at0 = status_of(browser, f"{url}#t=0{scene}")["screen"]
+    at1 = status_of(browser, f"{url}#t=1.2{scene}")["screen"]
+    if "weight" not in at0 or "weight" in at1 or "canopy" not in at1:
+        fail(f"expected the weight on screen at t = 0 only and the canopy at 1.2; found {at0} and {at1}")
+    scale = a.shape[1] / 900.0  # screenshot pixels per CSS pixel
+    scene_rows = int(460 * scale)  # the 3-D scene is the top of the page (the bar and the plot below it)
     for name, img in (("t = 0", a), ("t = 1.2", b)):
         scene = img[:scene_rows]
         not_sky = np.any(np.abs(scene - BACKGROUND) > 0.04, axis=2).mean()
@@ -123,6 +138,13 @@ def main():
         fail(f"the scenes at t = 0 and t = 1.2 are the same ({diff.mean():.4%} of the pixels differ)")
     ys, xs = np.nonzero(diff)
     print(f"the scenes differ in {diff.mean():.2%} of the pixels, within x {xs.min()}…{xs.max()}, y {ys.min()}…{ys.max()}")
+    for name, (x, y) in (("weight", at0["weight"]), ("canopy", at1["canopy"])):
+        cx, cy, r = int(round(x * scale)), int(round(y * scale)), int(round(12 * scale))
+        window = np.any(np.abs(a[max(0, cy - r):cy + r, max(0, cx - r):cx + r] -
+                               b[max(0, cy - r):cy + r, max(0, cx - r):cx + r]) > 0.04, axis=2)
+        if window.mean() < 0.02:
+            fail(f"the scenes hardly differ around the {name} at ({x:.0f}, {y:.0f}): {window.mean():.2%} of that window")
+        print(f"around the {name} at ({x:.0f}, {y:.0f}) px {window.mean():.0%} of the pixels differ")
     print("PASS")
 
 
