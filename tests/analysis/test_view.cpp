@@ -378,3 +378,27 @@ TEST(ViewSize, ASixtySecondHcadsDropAtOneHundredHertzIsUnderFiveMegabytes) {
   const double per_second = static_cast<double>(page - three.size()) / duration;
   EXPECT_LT(static_cast<double>(three.size()) + 60.0 * per_second, 5e6) << per_second << " bytes per simulated second";
 }
+
+TEST(ViewData, ALineThatBrokeIsHiddenForGood) {
+  // A 10 kg mass hangs from a ground point on a line that breaks at 50 N (its weight is 98 N): the implicit key
+  // time <line>.broke, and the line hidden from then to the end.
+  const std::string cfg = tempPath("view_break.toml");
+  std::ofstream(cfg) << "[simulation]\nend_time = 0.5\nstep = 1e-4\noutput_interval = 0.01\n"
+                        "[[virtual_body]]\nname = \"m\"\ntype = \"cartesian\"\n"
+                        "[[body]]\nname = \"mass\"\nvirtual_body = \"m\"\nmass = 10.0\nposition = [0.0, 10.0, 0.0]\n"
+                        "[[line]]\nname = \"hanger\"\nfrom = { body = \"mass\" }\nto = { ground = [0.0, 12.0, 0.0] }\n"
+                        "stiffness = 1.0e4\nlength = 1.99\nbreaking_strength = 50.0\n";
+  const std::string h5 = tempPath("view_break.h5");
+  ASSERT_EQ(runPpsim("run " + cfg + " --out " + h5 + " --quiet").code, 0);
+  const va::ViewData v = va::readViewData(h5, std::nullopt);
+  ASSERT_EQ(v.events.size(), 1u);
+  EXPECT_EQ(v.events[0].name, "hanger.broke");
+  ASSERT_EQ(v.lines.size(), 1u);
+  ASSERT_EQ(v.lines[0].hidden.size(), 1u);
+  EXPECT_DOUBLE_EQ(v.lines[0].hidden[0].first, v.events[0].time);
+  EXPECT_TRUE(std::isinf(v.lines[0].hidden[0].second));
+  // Its ends: the mass's CoM and the ground point.
+  EXPECT_EQ(v.lines[0].ends[0].a.body, 0);
+  EXPECT_EQ(v.lines[0].ends[0].b.body, -1);
+  EXPECT_EQ(v.lines[0].ends[0].b.point, ppsim::Vector3d(0.0, 12.0, 0.0));
+}
