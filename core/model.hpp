@@ -41,7 +41,8 @@ struct VirtualBody {
 
 // A rigid body or point mass riding on one virtual body (the map matrices H_{b,h}).
 // How `ppsim view` draws a body (docs/view.md); the dynamics never read it. Default: a canopy as its
-// canopy, a body with inertia as the uniform box of that inertia and mass, a point mass as a small sphere.
+// canopy, a body with inertia as the uniform box of that inertia and mass, a point mass or a deployment bag as a
+// small sphere.
 enum class BodyShapeKind { Default, Box, Sphere };
 struct BodyShape {
   BodyShapeKind kind = BodyShapeKind::Default;
