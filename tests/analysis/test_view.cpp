@@ -72,6 +72,15 @@ double expectedDragArea(double t) {
   return fill(2.0, 8.0, 0.4, 0.3, t);
 }
 
+// The view of a model file's run: `toml` written to <name>.toml, run by `ppsim run --out <name>.h5`, read back.
+va::ViewData viewOfModel(const std::string& name, const std::string& toml) {
+  const std::string cfg = tempPath(name + ".toml"), h5 = tempPath(name + ".h5");
+  std::ofstream(cfg) << toml;
+  const CliResult r = runPpsim("run " + cfg + " --out " + h5 + " --quiet");
+  EXPECT_EQ(r.code, 0) << r.err;
+  return va::readViewData(h5, std::nullopt);
+}
+
 }  // namespace
 
 TEST(ViewTrajectory, ParachuteDragAreaReefStageAndPhaseFollowTheInflationLaw) {
@@ -252,15 +261,13 @@ TEST(ViewData, RunRangesAreNamedCompactly) {
 
 TEST(ViewData, ABoxFromTheInertiaHasThatInertia) {
   // A uniform box a × b × c of mass m has I_x = m (b² + c²)/12 …; the view's default box inverts that.
-  const std::string cfg = tempPath("view_box.toml");
-  std::ofstream(cfg) << "[simulation]\nend_time = 0.02\nstep = 1e-3\noutput_interval = 0.01\n"
-                        "[[virtual_body]]\nname = \"p\"\ntype = \"cartesian\"\n"
-                        "[[virtual_body]]\nname = \"r\"\nparent = \"p\"\ntype = \"euler\"\n"
-                        "[[body]]\nname = \"crate\"\nvirtual_body = \"r\"\nmass = 12.0\n"
-                        "inertia = [[5.0, 0.0, 0.0], [0.0, 8.0, 0.0], [0.0, 0.0, 13.0]]\nposition = [0.0, 50.0, 0.0]\n";
-  const std::string h5 = tempPath("view_box.h5");
-  ASSERT_EQ(runPpsim("run " + cfg + " --out " + h5 + " --quiet").code, 0);
-  const va::ViewData v = va::readViewData(h5, std::nullopt);
+  const va::ViewData v =
+      viewOfModel("view_box",
+                  "[simulation]\nend_time = 0.02\nstep = 1e-3\noutput_interval = 0.01\n"
+                  "[[virtual_body]]\nname = \"p\"\ntype = \"cartesian\"\n"
+                  "[[virtual_body]]\nname = \"r\"\nparent = \"p\"\ntype = \"euler\"\n"
+                  "[[body]]\nname = \"crate\"\nvirtual_body = \"r\"\nmass = 12.0\n"
+                  "inertia = [[5.0, 0.0, 0.0], [0.0, 8.0, 0.0], [0.0, 0.0, 13.0]]\nposition = [0.0, 50.0, 0.0]\n");
   ASSERT_EQ(v.bodies.size(), 1u);
   ASSERT_EQ(v.bodies[0].shape, va::ViewShape::Box);
   const ppsim::Vector3d s = v.bodies[0].size;
@@ -382,15 +389,13 @@ TEST(ViewSize, ASixtySecondHcadsDropAtOneHundredHertzIsUnderFiveMegabytes) {
 TEST(ViewData, ALineThatBrokeIsHiddenForGood) {
   // A 10 kg mass hangs from a ground point on a line that breaks at 50 N (its weight is 98 N): the implicit key
   // time <line>.broke, and the line hidden from then to the end.
-  const std::string cfg = tempPath("view_break.toml");
-  std::ofstream(cfg) << "[simulation]\nend_time = 0.5\nstep = 1e-4\noutput_interval = 0.01\n"
-                        "[[virtual_body]]\nname = \"m\"\ntype = \"cartesian\"\n"
-                        "[[body]]\nname = \"mass\"\nvirtual_body = \"m\"\nmass = 10.0\nposition = [0.0, 10.0, 0.0]\n"
-                        "[[line]]\nname = \"hanger\"\nfrom = { body = \"mass\" }\nto = { ground = [0.0, 12.0, 0.0] }\n"
-                        "stiffness = 1.0e4\nlength = 1.99\nbreaking_strength = 50.0\n";
-  const std::string h5 = tempPath("view_break.h5");
-  ASSERT_EQ(runPpsim("run " + cfg + " --out " + h5 + " --quiet").code, 0);
-  const va::ViewData v = va::readViewData(h5, std::nullopt);
+  const va::ViewData v =
+      viewOfModel("view_break",
+                  "[simulation]\nend_time = 0.5\nstep = 1e-4\noutput_interval = 0.01\n"
+                  "[[virtual_body]]\nname = \"m\"\ntype = \"cartesian\"\n"
+                  "[[body]]\nname = \"mass\"\nvirtual_body = \"m\"\nmass = 10.0\nposition = [0.0, 10.0, 0.0]\n"
+                  "[[line]]\nname = \"hanger\"\nfrom = { body = \"mass\" }\nto = { ground = [0.0, 12.0, 0.0] }\n"
+                  "stiffness = 1.0e4\nlength = 1.99\nbreaking_strength = 50.0\n");
   ASSERT_EQ(v.events.size(), 1u);
   EXPECT_EQ(v.events[0].name, "hanger.broke");
   ASSERT_EQ(v.lines.size(), 1u);
