@@ -57,6 +57,10 @@ grep -q "event 'landing'" "$work/hcads/report.html" || fail "the landing scatter
 if grep -q "not key times of this study (left out)" "$work/hcads/report.html"; then
   fail "the report warns of left-out test-data events: $(grep -o 'left out): [^<]*' "$work/hcads/report.html")"
 fi
+# Run 0 kept (the default): its 3-D view beside the report, linked from it (ppsim view, docs/view.md).
+[ -s "$work/hcads/view_run0.html" ] || fail "no view_run0.html beside the report"
+grep -q 'href="view_run0.html"' "$work/hcads/report.html" || fail "the report does not link view_run0.html"
+grep -q 'id="ppsim-manifest"' "$work/hcads/view_run0.html" || fail "view_run0.html is not a page of ppsim view"
 fi
 
 # 3. A saltelli study with requirements (the bungee model, N = 16 blocks of 5 runs and the nominal run): the
