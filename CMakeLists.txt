@@ -52,6 +52,8 @@ find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Boost 1.70 REQUIRED)
 find_package(ZLIB REQUIRED)
+# Ceres Solver (Debian libceres-dev) for `ppsim calibrate`, linked by ppsim::calibrate alone.
+find_package(Ceres REQUIRED)
 # MPI (OpenMPI or another) for `mpirun -np N ppsim mc …`: on by default when CMake finds it.
 find_package(MPI COMPONENTS CXX QUIET)
 option(PPSIM_WITH_MPI "Build ppsim mc with MPI (distributed studies)" ${MPI_CXX_FOUND})
@@ -61,7 +63,7 @@ endif()
 message(STATUS "ppsim: MPI ${PPSIM_WITH_MPI}")
 
 # The layers, each linking only downward (DESIGN.md; scripts/check_layers enforces the includes):
-# core -> config -> io -> montecarlo -> analysis -> app.
+# core -> config -> io -> montecarlo -> analysis -> calibrate (analysis/calibrate) -> app.
 add_subdirectory(core)
 add_subdirectory(montecarlo)
 add_subdirectory(analysis)
@@ -70,7 +72,7 @@ add_subdirectory(app)
 # install() and export(): find_package(ppsim) in a program that embeds the simulator (tests/install/ builds one).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS ppsim_core ppsim_config ppsim_io ppsim_montecarlo ppsim_analysis EXPORT ppsimTargets
+install(TARGETS ppsim_core ppsim_config ppsim_io ppsim_montecarlo ppsim_analysis ppsim_calibrate EXPORT ppsimTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS ppsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY core montecarlo analysis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}

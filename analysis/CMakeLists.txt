@@ -11,3 +11,4 @@ add_library(ppsim_analysis
 add_library(ppsim::analysis ALIAS ppsim_analysis)
 set_target_properties(ppsim_analysis PROPERTIES EXPORT_NAME analysis)
 target_link_libraries(ppsim_analysis PUBLIC ppsim::io ppsim::config PRIVATE OpenMP::OpenMP_CXX Boost::headers)
+add_subdirectory(calibrate)

@@ -23,12 +23,11 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const std::vector<std::string> kColumns{"drop_id", "event", "time_s"};
 
-struct Field {
-  std::string text;
-  int column = 1;  // 1-based character position of the field's first character
-};
+using Field = CsvField;
 
-std::vector<Field> splitFields(const std::string& line) {
+}  // namespace
+
+std::vector<CsvField> splitCsvLine(const std::string& line) {
   std::vector<Field> out;
   std::size_t start = 0;
   while (true) {
@@ -45,6 +44,8 @@ std::vector<Field> splitFields(const std::string& line) {
   }
   return out;
 }
+
+namespace {
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -82,12 +83,14 @@ TestData parseTestCsv(const std::string& text, const std::string& path) {
       if (lower(line).find("illustrative") != std::string::npos) td.illustrative = true;
       continue;
     }
-    const std::vector<Field> fields = splitFields(line);
+    const std::vector<Field> fields = splitCsvLine(line);
     if (header_line == 0) {
       header_line = lineno;
       std::vector<bool> have(kColumns.size(), false);
       for (const Field& f : fields) {
-        const auto it = std::find(kColumns.begin(), kColumns.end(), f.text);
+        // `value` in place of `time_s`: a quantity of any sign (ppsim calibrate's scalar outputs).
+        if (f.text == "value") td.value_column = true;
+        const auto it = std::find(kColumns.begin(), kColumns.end(), f.text == "value" ? std::string("time_s") : f.text);
         if (it == kColumns.end())
           fail(path, lineno, f.column, "header", "the columns " + cfg::join(kColumns, ", ", false) + " (in any order)",
                "an unknown column " + cfg::inQuotes(f.text) + cfg::didYouMean(f.text, kColumns));
@@ -120,13 +123,14 @@ TestData parseTestCsv(const std::string& text, const std::string& path) {
           v.event = f.text;
           break;
         default: {
-          const std::string expected = "a number >= 0 [s]";
-          if (f.text.empty()) fail(path, lineno, f.column, "time_s", expected, "an empty field");
+          const char* column = td.value_column ? "value" : "time_s";
+          const std::string expected = td.value_column ? "a finite number (SI units)" : "a number >= 0 [s]";
+          if (f.text.empty()) fail(path, lineno, f.column, column, expected, "an empty field");
           char* end = nullptr;
           const double t = std::strtod(f.text.c_str(), &end);
           if (end != f.text.c_str() + f.text.size() || !std::isfinite(t))
-            fail(path, lineno, f.column, "time_s", expected, cfg::inQuotes(f.text));
-          if (t < 0.0) fail(path, lineno, f.column, "time_s", expected, cfg::num(t));
+            fail(path, lineno, f.column, column, expected, cfg::inQuotes(f.text));
+          if (t < 0.0 && !td.value_column) fail(path, lineno, f.column, column, expected, cfg::num(t));
           v.time = t;
         }
       }

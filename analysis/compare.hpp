@@ -12,6 +12,14 @@ namespace ppsim::analysis {
 
 // --- The drop-test CSV ---
 
+// One comma-separated field of a line, trimmed of blanks; column: 1-based position of its first character.
+struct CsvField {
+  std::string text;
+  int column = 1;
+};
+// The fields of one CSV line (no quoting), as every ppsim CSV reader splits them.
+std::vector<CsvField> splitCsvLine(const std::string& line);
+
 struct TestValue {
   std::string drop_id, event;
   double time = 0.0;  // s
@@ -23,10 +31,12 @@ struct TestData {
   std::vector<TestValue> values;   // file order
   std::vector<std::string> drops;  // drop ids in order of first appearance
   bool illustrative = false;       // a comment line contains "ILLUSTRATIVE" (any case)
+  bool value_column = false;       // the header names `value` (any finite number) instead of `time_s`
 };
 
 // Lines starting with '#' (after blanks) are comments, blank lines are skipped; then one header line naming
-// the columns drop_id, event, time_s (in any order, each once), then one row per (drop, event). Fields
+// the columns drop_id, event, time_s (in any order, each once; `value` may stand for time_s: then a row's
+// number may be negative, e.g. a scalar output of ppsim calibrate), then one row per (drop, event). Fields
 // are split at commas and trimmed; there is no quoting. Bad input throws ppsim::ConfigError
 // "<path>:<line>: <what>: expected <X>, found <Y>": an unknown or missing column, a row with another
 // number of fields, an empty drop_id or event, a time that is not a finite number, a (drop, event) pair

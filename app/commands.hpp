@@ -23,5 +23,7 @@ Command addCheckCommand(CLI::App& app);    // app/cmd_check.cpp
 Command addReportCommand(CLI::App& app);
 // `ppsim merge SHARD.h5 … -o STUDY.h5` (app/cmd_merge.cpp): the shards of a study into one study file.
 Command addMergeCommand(CLI::App& app);
+// `ppsim calibrate MODEL --tests T.csv --fit FIT.toml …` (app/cmd_calibrate.cpp): parameters fitted to drop tests.
+Command addCalibrateCommand(CLI::App& app);
 
 }  // namespace ppsim::cli

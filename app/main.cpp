@@ -38,9 +38,10 @@ int main(int argc, char** argv) {
                "al.)"};
   app.require_subcommand(1);
   // In this order in --help.
-  const std::vector<ppsim::cli::Command> commands{ppsim::cli::addRunCommand(app),     ppsim::cli::addMcCommand(app),
-                                                  ppsim::cli::addCompareCommand(app), ppsim::cli::addCheckCommand(app),
-                                                  ppsim::cli::addReportCommand(app),  ppsim::cli::addMergeCommand(app)};
+  const std::vector<ppsim::cli::Command> commands{ppsim::cli::addRunCommand(app),      ppsim::cli::addMcCommand(app),
+                                                  ppsim::cli::addCompareCommand(app),  ppsim::cli::addCheckCommand(app),
+                                                  ppsim::cli::addReportCommand(app),   ppsim::cli::addMergeCommand(app),
+                                                  ppsim::cli::addCalibrateCommand(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

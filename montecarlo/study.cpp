@@ -49,11 +49,16 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
   def.seed = seed;
   def.runs = runs;
   if (runs == 0) throw ConfigError("--runs: expected at least 1 run, found 0");
+  describeNominalRun(def);
+  return def;
+}
+
+void describeNominalRun(StudyDefinition& def) {
   StagedModel nominal;
   try {
     nominal = makeRunModel(def, def.spec.nominalValues(), 0);
   } catch (const ConfigError& e) {
-    throw ConfigError(dispersion_name + ": the nominal run (every parameter at its nominal value) does not load: " + e.what());
+    throw ConfigError(def.spec.path + ": the nominal run (every parameter at its nominal value) does not load: " + e.what());
   }
   def.view = makeOutputView(nominal);
   def.phases = nominal.phases;
@@ -80,7 +85,6 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
       def.output_names.push_back(e.name + ".speed");
       def.output_units.push_back("m/s");
     }
-  return def;
 }
 
 StudyDefinition makeStudy(const std::string& config_path, const std::string& dispersion_path, std::uint64_t seed,

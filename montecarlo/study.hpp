@@ -45,6 +45,11 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
                                      const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
                                      std::size_t runs);
 
+// The rest of a definition whose config (config_path, config_text, config_root) and spec are set: loads the
+// nominal model (ConfigError when it does not load) and fills view, phases and the output names. For callers
+// that make their own spec (ppsim calibrate: the fitted parameters and each drop's conditions).
+void describeNominalRun(StudyDefinition& def);
+
 // The parameter values of every run (runs × parameters, row-major), all drawn before any run starts.
 std::vector<double> drawAllInputs(const StudyDefinition& def);
 // The values of run i alone; equal to its row of drawAllInputs.

@@ -97,6 +97,11 @@ add_executable(test_no_malloc core/test_no_malloc.cpp support/alloc_counter.cpp 
 target_link_libraries(test_no_malloc PRIVATE ppsim::config GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
 
+# `ppsim calibrate` (analysis/calibrate, app/cmd_calibrate): recovery, coverage, identifiability, bounds, bad input.
+ppsim_add_test(test_calibrate analysis/test_calibrate.cpp)
+target_link_libraries(test_calibrate PRIVATE ppsim::calibrate)
+add_dependencies(test_calibrate ppsim)
+
 # `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
 foreach(t compare check)
   ppsim_add_test(test_${t} analysis/test_${t}.cpp)
