@@ -1,4 +1,4 @@
-// `ppsim report STUDY.h5 -o DIR [--tests CSV] [--cargo BODY]`: the envelope report of a dispersion study
+// `ppsim report STUDY.h5 -o DIR [--tests CSV] [--cargo BODY] [--calibration CALIB.h5]`: the envelope report of a dispersion study
 // (docs/report.md). The figures and the page are drawn by analysis/report/make_report.py, run with
 // Debian's /usr/bin/python3 (h5py, numpy, matplotlib); this command finds the script, runs it without a
 // shell and passes its exit code through (0 done, 2 bad input, 1 anything else).
@@ -23,7 +23,7 @@ namespace ppsim::cli {
 namespace {
 
 struct ReportArgs {
-  std::string study, out, tests, cargo;
+  std::string study, out, tests, cargo, calibration;
 };
 
 std::string envOr(const char* name, const std::string& fallback) {
@@ -58,6 +58,7 @@ int runReport(const ReportArgs& a) {
   std::vector<std::string> args{python, script, a.study, "-o", a.out};
   if (!a.tests.empty()) args.insert(args.end(), {"--tests", a.tests});
   if (!a.cargo.empty()) args.insert(args.end(), {"--cargo", a.cargo});
+  if (!a.calibration.empty()) args.insert(args.end(), {"--calibration", a.calibration});
   std::vector<char*> argv;
   for (std::string& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
@@ -95,6 +96,7 @@ Command addReportCommand(CLI::App& app) {
   sub->add_option("-o,--out", a->out, "The report's directory (made if missing; report.html and fig*.png are replaced)")
       ->required();
   sub->add_option("--tests", a->tests, "Drop-test data to overlay: CSV drop_id,event,time_s (data/hcads/README.md)");
+  sub->add_option("--calibration", a->calibration, "A calibration file of ppsim calibrate: adds its section (docs/calibrate.md)");
   sub->add_option("--cargo", a->cargo, "The body whose attitude and landing point are shown (default: the heaviest body)");
   sub->footer(
       "Figures: trajectories with envelopes, cargo attitude, phase durations and key times against the test data,\n"

@@ -217,7 +217,8 @@ void analyse(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const FitSpec& 
   const double smax = fit.singular_values.size() ? fit.singular_values[0] : 0.0;
   const double cut = spec.solver.identifiability_tolerance * smax;
   fit.residual_variance = m > P ? r.squaredNorm() / static_cast<double>(m - P) : kNaN;
-  const double s2 = spec.solver.covariance == CovarianceRule::Scaled ? fit.residual_variance : 1.0;
+  // With m = P no residual is left to estimate s² from: the σ's are taken as given (s² = 1).
+  const double s2 = spec.solver.covariance == CovarianceRule::Scaled && m > P ? fit.residual_variance : 1.0;
   // (Jᵀ J)⁻¹ = V Σ⁻² Vᵀ in z; in p: diag(scale) (…) diag(scale). A near-zero σ_k gives an infinite variance along v_k.
   Eigen::VectorXd scale(P);
   for (Eigen::Index j = 0; j < P; ++j) scale[j] = spec.parameters[static_cast<std::size_t>(j)].scale;
@@ -255,7 +256,7 @@ void analyse(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const FitSpec& 
     fit.null_combinations.push_back(combo + " (" + why + ")");
     for (Eigen::Index j = 0; j < P; ++j)
       if (std::abs(v[j]) >= 0.1) {
-        const bool alone = std::abs(v[j]) > 0.999;
+        const bool alone = std::abs(v[j]) > 0.99;
         fit.verdict[static_cast<std::size_t>(j)] =
             alone ? "not identified: " + why : "not identified: the data cannot separate " + combo;
       }
@@ -267,6 +268,9 @@ void analyse(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const FitSpec& 
             fit.covariance(i, j) / (fit.std_error[static_cast<std::size_t>(i)] * fit.std_error[static_cast<std::size_t>(j)]);
   for (std::size_t j = 0; j < spec.parameters.size(); ++j) {
     const FitParameter& fp = spec.parameters[j];
+    // Not in the null space, but the data pin it down worse than its own size: say so.
+    if (fit.verdict[j] == "identified" && fit.std_error[j] > fp.scale)
+      fit.verdict[j] = "identified, weakly: standard error " + cfg::num(fit.std_error[j] / fp.scale) + " × its scale";
     if (fit.verdict[j] == "identified" && (fit.value[j] <= fp.lower || fit.value[j] >= fp.upper))
       fit.verdict[j] = "identified, at a bound (" + cfg::num(fit.value[j] <= fp.lower ? fp.lower : fp.upper) +
                        "): its standard error assumes the bound is not active";

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -16,19 +17,13 @@
 #include "tests/support/cli_run.hpp"
 
 using namespace ppsim;
+using ppsim::test::slurp;
 
 namespace {
 
 const std::string kSrc = PPSIM_SOURCE_DIR;
 const std::string kContact = kSrc + "/tests/configs/calib/contact_pair.toml";
 const std::string kReefed = kSrc + "/tests/configs/calib/reefed_drop.toml";
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 std::string g17(double v) {
   char buf[40];
@@ -232,6 +227,7 @@ TEST(CalibrateContact, BoundsHoldAndAStartOutsideThemIsAnError) {
   // The true K = 6500 is above max: the fit ends on the bound, every value inside.
   std::string fit = kContactFit;
   fit.replace(fit.find("max = 1e5"), 9, "max = 6000.0");
+  fit.replace(fit.find("[solver]"), 8, "[solver]\nmax_iterations = 12");  // the optimum is on the bound: no need to polish
   const Problem s = setup(kContact, fit, conditionsCsv());
   const calib::Calibration c = run(s, testCsv(kDropIds, contactDrops(kK, kD, kN)));
   const calib::FitResult& f = c.fits[0];
@@ -383,4 +379,89 @@ TEST(CalibrateInput, BadInputIsALocatedError) {
   const std::string cond = configErrorOf(
       [&] { (void)calib::parseConditionsCsv("drop_id,path,value\nD1,body[ball_c].mass,3\n", "c.csv", model.config_root); });
   EXPECT_NE(cond.find("c.csv:2:4: path \"body[ball_c].mass\": expected"), std::string::npos) << cond;
+}
+
+// --- The command line: exit codes, nothing written on bad input, the written model and dispersion file ---
+
+namespace {
+
+using ppsim::test::runPpsim;
+using ppsim::test::tempPath;
+using ppsim::test::writeText;
+
+struct CliFiles {
+  std::string fit, tests, cond, out;
+};
+
+CliFiles contactFiles(const std::vector<std::vector<double>>& sets) {
+  CliFiles f{tempPath("fit.toml"), tempPath("tests.csv"), tempPath("cond.csv"), tempPath("calib.h5")};
+  writeText(f.fit, kContactFit);
+  std::vector<std::vector<std::pair<std::string, double>>> drops;
+  for (std::size_t d = 0; d < 3; ++d)
+    drops.push_back(simulateDrop(kContact,
+                                 {{{"contact[bump].stiffness", sets[d][0]},
+                                   {"contact[bump].damping", sets[d][1]},
+                                   {"contact[bump].exponent", sets[d][2]},
+                                   {"body[ball_b].velocity[1]", kApproach[d]}}},
+                                 kSpeeds));
+  writeText(f.tests, "# ILLUSTRATIVE: simulated drops\n" + testCsv(kDropIds, drops));
+  writeText(f.cond, conditionsCsv());
+  return f;
+}
+
+}  // namespace
+
+TEST(CalibrateCli, BadInputExitsTwoAndWritesNothing) {
+  const CliFiles f = contactFiles({{kK, kD, kN}, {kK, kD, kN}, {kK, kD, kN}});
+  const std::string base = kContact + " --tests " + f.tests + " --conditions " + f.cond + " --out " + f.out;
+  const std::string bad_fit = tempPath("bad_fit.toml");
+  writeText(bad_fit, std::string(kContactFit) + "\n[[target]]\nevent = \"splash\"\nsigma = 1.0\n");
+  const auto r1 = runPpsim("calibrate " + base + " --fit " + bad_fit);
+  EXPECT_EQ(r1.code, 2) << r1.err;
+  EXPECT_NE(r1.err.find(bad_fit + ":30:9: target[2].event: expected the name of an event"), std::string::npos) << r1.err;
+  const auto r2 = runPpsim("calibrate " + base + " --fit " + f.fit + " --write-dispersions " + tempPath("d.toml"));
+  EXPECT_EQ(r2.code, 2);
+  EXPECT_NE(r2.err.find("--write-dispersions: expected --per-drop"), std::string::npos) << r2.err;
+  const std::string nan_tests = tempPath("nan.csv");
+  writeText(nan_tests, "drop_id,event,value\nD1,a_half,NaN\n");
+  const auto r3 = runPpsim("calibrate " + kContact + " --tests " + nan_tests + " --fit " + f.fit + " --out " + f.out);
+  EXPECT_EQ(r3.code, 2);
+  EXPECT_NE(r3.err.find(nan_tests + ":2:11: value: expected a finite number"), std::string::npos) << r3.err;
+  EXPECT_FALSE(std::filesystem::exists(f.out));
+  EXPECT_FALSE(std::filesystem::exists(f.out + ".partial"));
+}
+
+TEST(CalibrateCli, TheFittedModelAndTheDispersionFileWork) {
+  // Joint: the written model holds the fitted values (and loads).
+  const CliFiles f = contactFiles({{kK, kD, kN}, {kK, kD, kN}, {kK, kD, kN}});
+  const std::string fitted = tempPath("fitted.toml");
+  const auto r = runPpsim("calibrate " + kContact + " --tests " + f.tests + " --fit " + f.fit + " --conditions " + f.cond +
+                          " --out " + f.out + " --write-model " + fitted + " --threads 2");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("ILLUSTRATIVE"), std::string::npos);
+  EXPECT_NE(r.out.find("every fit converged, every parameter identified"), std::string::npos) << r.out;
+  const StudyDefinition m = calib::loadModelDefinition(fitted);
+  EXPECT_NEAR(*m.config_root["contact"][0]["stiffness"].value<double>() / kK, 1.0, 1e-4);
+  EXPECT_NEAR(*m.config_root["contact"][0]["exponent"].value<double>() / kN, 1.0, 1e-4);
+  EXPECT_NE(slurp(fitted).find("# ILLUSTRATIVE test data"), std::string::npos);
+  // Per drop: the dispersion file runs in ppsim mc.
+  const CliFiles g = contactFiles({{4000.0, 15.0, 1.3}, {6500.0, 28.0, 1.35}, {9000.0, 40.0, 1.6}});
+  const std::string disp = tempPath("calibrated.disp.toml"), study = tempPath("study.h5");
+  const auto p = runPpsim("calibrate " + kContact + " --tests " + g.tests + " --fit " + g.fit + " --conditions " + g.cond +
+                          " --per-drop --out " + g.out + " --write-dispersions " + disp + " -q");
+  ASSERT_EQ(p.code, 0) << p.err;
+  const auto mc = runPpsim("mc " + kContact + " --dispersions " + disp + " --runs 5 --seed 2 --out " + study + " --threads 2");
+  EXPECT_EQ(mc.code, 0) << mc.out << mc.err;
+  EXPECT_TRUE(std::filesystem::exists(study));
+  // The report's calibration section: every fit, its parameters and its residuals.
+  const std::string dir = tempPath("report");
+  const auto rep = runPpsim("report " + study + " -o " + dir + " --calibration " + g.out);
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  const std::string page = slurp(dir + "/report.html");
+  EXPECT_NE(page.find("<h2 id=\"calibration\">Calibration</h2>"), std::string::npos);
+  for (const std::string& d : kDropIds)
+    EXPECT_NE(page.find("<h3>Fit " + d + " (1 drop(s)): converged</h3>"), std::string::npos) << d;
+  EXPECT_NE(page.find("contact[bump].exponent"), std::string::npos);
+  EXPECT_NE(page.find("ILLUSTRATIVE"), std::string::npos);
+  EXPECT_EQ(runPpsim("report " + study + " -o " + dir + " --calibration " + study).code, 2);  // a study is not a calibration
 }

@@ -11,13 +11,13 @@ import warnings
 
 import numpy as np
 
-from . import figures, html, stats
+from . import calibration, figures, html, stats
 from . import layout as L
 from .errors import BadInput, Skip
 from .study import Study
 from .testdata import read_tests
 
-USAGE = "make_report.py STUDY.h5 -o DIR [--tests CSV] [--cargo BODY]"
+USAGE = "make_report.py STUDY.h5 -o DIR [--tests CSV] [--cargo BODY] [--calibration CALIB.h5]"
 
 
 def parse(argv):
@@ -27,6 +27,7 @@ def parse(argv):
     p.add_argument("-o", "--out", required=True, help="the report's directory (made if missing)")
     p.add_argument("--tests", help="drop-test data, CSV drop_id,event,time_s (data/hcads/README.md)")
     p.add_argument("--cargo", help="the body whose attitude and landing point are shown (default: the heaviest)")
+    p.add_argument("--calibration", help="a calibration file of ppsim calibrate (docs/calibrate.md): its section")
     return p.parse_args(argv)
 
 
@@ -138,6 +139,7 @@ def _build(s, args):
     if os.path.exists(outdir) and not os.path.isdir(outdir):
         raise BadInput(f"-o {outdir}: expected a directory, found a file")
     tests, td = test_source(s, args)
+    calib_html = calibration.section(args.calibration) if args.calibration else None
     ctx = figures.Context(s, tests, None, outdir)
     ctx.cargo, ctx.cargo_how = figures.choose_cargo(s, args.cargo)
     try:
@@ -208,7 +210,8 @@ def _build(s, args):
         parts.append(f"<li><a href=\"#fig{number}\">Figure {number}: {html.esc(fig_title)}</a></li>")
     parts.append("</ul><ul><li><a href=\"#keytimes\">Key-time statistics</a></li><li><a href=\"#phases\">Phase "
                  "statistics</a></li><li><a href=\"#comparison\">Comparison with the test data</a></li>"
-                 "<li><a href=\"#failures\">Failed runs</a></li><li><a href=\"#inputs\">Dispersed inputs</a></li></ul>")
+                 "<li><a href=\"#failures\">Failed runs</a></li><li><a href=\"#inputs\">Dispersed inputs</a></li>"
+                 + ("<li><a href=\"#calibration\">Calibration</a></li>" if calib_html else "") + "</ul>")
 
     parts.append("<h2>Figures</h2>")
     by_number = {m[0]: m for m in made}
@@ -307,6 +310,9 @@ def _build(s, args):
                                  "mean (ok runs)", "min", "max"], irows, left=4))
     else:
         parts.append("<p>No dispersed inputs.</p>")
+
+    if calib_html:
+        parts.append(calib_html)
 
     page = html.page(title, parts)
     path = os.path.join(outdir, "report.html")
