@@ -158,6 +158,9 @@ std::string fittedModelText(const Calibration& c, const StudyDefinition& model) 
   if (c.per_drop || c.fits.size() != 1)
     throw ConfigError("--write-model: expected a joint fit (one parameter set), found --per-drop (use --write-dispersions)");
   const FitResult& fit = c.fits[0];
+  if (!c.ok())
+    throw std::runtime_error("--write-model: not written: the fit is " + fit.status +
+                             (fit.identified ? "" : ", not every parameter identified") + " (" + c.fit_path + ")");
   std::vector<std::string> lines;
   {
     std::istringstream in(model.config_text);
@@ -201,6 +204,10 @@ std::string dispersionText(const Calibration& c) {
   if (!c.per_drop || c.fits.size() < 2)
     throw ConfigError("--write-dispersions: expected --per-drop reconstructions of at least two drops, found " +
                       std::string(c.per_drop ? "one drop" : "a joint fit (add --per-drop)"));
+  for (const FitResult& f : c.fits)
+    if (f.status != "converged" || !f.identified)
+      throw std::runtime_error("--write-dispersions: not written: the reconstruction of drop " + f.name + " is " + f.status +
+                               (f.identified ? "" : ", not every parameter identified") + " (" + c.fit_path + ")");
   const std::size_t P = c.spec.parameters.size(), n = c.fits.size();
   std::vector<std::string> drop_ids;
   for (const FitResult& f : c.fits) drop_ids.push_back(f.name);
@@ -211,10 +218,6 @@ std::string dispersionText(const Calibration& c) {
      << "# parameter's lower bound is >= 0 and every reconstruction > 0, else normal (docs/calibrate.md).\n";
   if (c.illustrative)
     os << "# ILLUSTRATIVE test data, not measurements: these distributions say nothing about the real system.\n";
-  for (const FitResult& f : c.fits)
-    if (f.status != "converged" || !f.identified)
-      os << "# WARNING: the reconstruction of drop " << f.name << " is " << f.status << (f.identified ? "" : ", not identified")
-         << "\n";
   std::vector<std::vector<double>> values(P);
   std::vector<double> sd(P);
   for (std::size_t j = 0; j < P; ++j) {

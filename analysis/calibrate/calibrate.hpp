@@ -141,11 +141,13 @@ double differenceStep(const SolverSettings& s, const SimulationSettings& sim);
 // calib.h5 (docs/output.md); written to <path>.partial and renamed.
 void writeCalibration(const std::string& path, const Calibration& c, const std::string& created_utc);
 // The model text with the joint fit's values put in place of the config's numbers (comments kept), and a
-// comment naming the calibration at the top.
+// comment naming the calibration at the top. ConfigError for a per-drop calibration; runtime_error when the fit
+// did not converge or a parameter is not identified (nothing is written then).
 std::string fittedModelText(const Calibration& c, const StudyDefinition& model);
 // A dispersion file (docs/dispersions.md) from the per-drop reconstructions: per parameter the sample mean
 // and σ (n − 1), lognormal when its lower bound is >= 0 and every reconstruction > 0, normal otherwise; their
-// sample correlation as one [[correlation]]. ConfigError unless per drop with at least two drops.
+// sample correlation as one [[correlation]]. ConfigError unless per drop with at least two drops; runtime_error
+// when a reconstruction did not converge or a parameter is not identified.
 std::string dispersionText(const Calibration& c);
 
 }  // namespace ppsim::calib

@@ -106,16 +106,20 @@ std::string conditionsCsv() {
   return c;
 }
 
-std::vector<std::vector<std::pair<std::string, double>>> contactDrops(double K, double D, double n) {
+// The three drops (approach speeds kApproach) with the parameter set (K, D, n) of each.
+std::vector<std::vector<std::pair<std::string, double>>> contactDrops(const std::vector<std::vector<double>>& sets) {
   std::vector<std::vector<std::pair<std::string, double>>> out;
-  for (double v : kApproach)
+  for (std::size_t d = 0; d < kApproach.size(); ++d)
     out.push_back(simulateDrop(kContact,
-                               {{{"contact[bump].stiffness", K},
-                                 {"contact[bump].damping", D},
-                                 {"contact[bump].exponent", n},
-                                 {"body[ball_b].velocity[1]", v}}},
+                               {{{"contact[bump].stiffness", sets[d][0]},
+                                 {"contact[bump].damping", sets[d][1]},
+                                 {"contact[bump].exponent", sets[d][2]},
+                                 {"body[ball_b].velocity[1]", kApproach[d]}}},
                                kSpeeds));
   return out;
+}
+std::vector<std::vector<std::pair<std::string, double>>> contactDrops(double K, double D, double n) {
+  return contactDrops({{K, D, n}, {K, D, n}, {K, D, n}});
 }
 
 struct Problem {
@@ -246,16 +250,7 @@ TEST(CalibrateContact, BoundsHoldAndAStartOutsideThemIsAnError) {
 
 TEST(CalibrateContact, PerDropRecoversEachOfThreeParameterSets) {
   const std::vector<std::vector<double>> sets{{4000.0, 15.0, 1.3}, {6500.0, 28.0, 1.35}, {9000.0, 40.0, 1.6}};
-  std::vector<std::vector<std::pair<std::string, double>>> drops;
-  for (std::size_t d = 0; d < 3; ++d) {
-    const auto one = simulateDrop(kContact,
-                                  {{{"contact[bump].stiffness", sets[d][0]},
-                                    {"contact[bump].damping", sets[d][1]},
-                                    {"contact[bump].exponent", sets[d][2]},
-                                    {"body[ball_b].velocity[1]", kApproach[d]}}},
-                                  kSpeeds);
-    drops.push_back(one);
-  }
+  const auto drops = contactDrops(sets);
   const Problem s = setup(kContact, kContactFit, conditionsCsv());
   const calib::Calibration c = run(s, testCsv(kDropIds, drops), true);
   ASSERT_EQ(c.fits.size(), 3u);
@@ -396,14 +391,7 @@ struct CliFiles {
 CliFiles contactFiles(const std::vector<std::vector<double>>& sets) {
   CliFiles f{tempPath("fit.toml"), tempPath("tests.csv"), tempPath("cond.csv"), tempPath("calib.h5")};
   writeText(f.fit, kContactFit);
-  std::vector<std::vector<std::pair<std::string, double>>> drops;
-  for (std::size_t d = 0; d < 3; ++d)
-    drops.push_back(simulateDrop(kContact,
-                                 {{{"contact[bump].stiffness", sets[d][0]},
-                                   {"contact[bump].damping", sets[d][1]},
-                                   {"contact[bump].exponent", sets[d][2]},
-                                   {"body[ball_b].velocity[1]", kApproach[d]}}},
-                                 kSpeeds));
+  const auto drops = contactDrops(sets);
   writeText(f.tests, "# ILLUSTRATIVE: simulated drops\n" + testCsv(kDropIds, drops));
   writeText(f.cond, conditionsCsv());
   return f;
@@ -454,7 +442,8 @@ TEST(CalibrateCli, TheFittedModelAndTheDispersionFileWork) {
   EXPECT_EQ(mc.code, 0) << mc.out << mc.err;
   EXPECT_TRUE(std::filesystem::exists(study));
   // The report's calibration section: every fit, its parameters and its residuals.
-  const std::string dir = tempPath("report");
+  const std::string dir = ::testing::TempDir() + "/CalibrateCli_calibration_report";
+  std::filesystem::remove_all(dir);  // a directory: tempPath removes files only
   const auto rep = runPpsim("report " + study + " -o " + dir + " --calibration " + g.out);
   ASSERT_EQ(rep.code, 0) << rep.err;
   const std::string page = slurp(dir + "/report.html");
