@@ -32,9 +32,7 @@ std::size_t rowOf(const StudyDefinition& def, std::size_t run) { return def.spec
 
 }  // namespace
 
-StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::string& config_name,
-                                     const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
-                                     std::size_t runs) {
+StudyDefinition parseStudyModel(const std::string& config_text, const std::string& config_name) {
   StudyDefinition def;
   def.config_path = config_name;
   def.config_text = config_text;
@@ -45,6 +43,13 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
   }
   // The config itself must load as written, so its own errors are reported with their positions.
   (void)loadStagedModelTable(def.config_root, config_text, config_name);
+  return def;
+}
+
+StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::string& config_name,
+                                     const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
+                                     std::size_t runs) {
+  StudyDefinition def = parseStudyModel(config_text, config_name);
   def.spec = loadDispersionString(dispersion_text, dispersion_name, def.config_root);
   def.seed = seed;
   def.runs = runs;

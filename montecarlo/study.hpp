@@ -45,6 +45,9 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
                                      const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
                                      std::size_t runs);
 
+// A definition with only its config set (config_path, config_text, config_root), after checking that the config
+// loads as written (its errors located): ConfigError otherwise.
+StudyDefinition parseStudyModel(const std::string& config_text, const std::string& config_name);
 // The rest of a definition whose config (config_path, config_text, config_root) and spec are set: loads the
 // nominal model (ConfigError when it does not load) and fills view, phases and the output names. For callers
 // that make their own spec (ppsim calibrate: the fitted parameters and each drop's conditions).

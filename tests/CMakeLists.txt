@@ -38,6 +38,7 @@ set(PPSIM_TEST_COST_test_lines 13)
 set(PPSIM_TEST_COST_test_cli 12)
 set(PPSIM_TEST_COST_test_shards 12)
 set(PPSIM_TEST_COST_test_stages 12)
+set(PPSIM_TEST_COST_test_calibrate 12)
 
 function(ppsim_add_test name)
   add_executable(${name} ${ARGN})

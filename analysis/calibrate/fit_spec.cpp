@@ -7,8 +7,6 @@
 
 #include "analysis/calibrate/calibrate.hpp"
 #include "core/config/reader.hpp"
-#include "core/config/table.hpp"
-#include "core/stages.hpp"
 #include "core/config/units.hpp"
 #include "core/errors.hpp"
 
@@ -164,15 +162,7 @@ void readSolver(const Reader& top, const std::string& file, SolverSettings& s) {
 }  // namespace
 
 StudyDefinition loadModelDefinitionString(const std::string& text, const std::string& name) {
-  StudyDefinition def;
-  def.config_path = name;
-  def.config_text = text;
-  try {
-    def.config_root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(where(name, e.source()) + ": TOML syntax error: " + std::string(e.description()));
-  }
-  (void)loadStagedModelTable(def.config_root, text, name);  // its own errors, located
+  StudyDefinition def = parseStudyModel(text, name);
   def.spec.path = name;
   def.runs = 1;
   describeNominalRun(def);
