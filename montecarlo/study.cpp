@@ -56,9 +56,7 @@ void checkEveryChoiceLoads(const StudyDefinition& def) {
   }
 }
 
-StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::string& config_name,
-                                     const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
-                                     std::size_t runs) {
+StudyDefinition parseStudyModel(const std::string& config_text, const std::string& config_name) {
   StudyDefinition def;
   def.config_path = config_name;
   def.config_text = config_text;
@@ -69,6 +67,13 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
   }
   // The config itself must load as written, so its own errors are reported with their positions.
   (void)loadStagedModelTable(def.config_root, config_text, config_name);
+  return def;
+}
+
+StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::string& config_name,
+                                     const std::string& dispersion_text, const std::string& dispersion_name, std::uint64_t seed,
+                                     std::size_t runs) {
+  StudyDefinition def = parseStudyModel(config_text, config_name);
   def.spec = loadDispersionString(dispersion_text, dispersion_name, def.config_root);
   if (def.spec.method == SamplingMethod::Saltelli && !def.spec.groups.empty())
     throw ConfigError(dispersion_name +
@@ -78,11 +83,16 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
   def.seed = seed;
   def.runs = runs;
   if (runs == 0) throw ConfigError("--runs: expected at least 1 run, found 0");
+  describeNominalRun(def);
+  return def;
+}
+
+void describeNominalRun(StudyDefinition& def) {
   StagedModel nominal;
   try {
     nominal = makeRunModel(def, def.spec.nominalValues(), 0);
   } catch (const ConfigError& e) {
-    throw ConfigError(dispersion_name + ": the nominal run (every parameter at its nominal value) does not load: " + e.what());
+    throw ConfigError(def.spec.path + ": the nominal run (every parameter at its nominal value) does not load: " + e.what());
   }
   checkEveryChoiceLoads(def);
   def.view = makeOutputView(nominal);
@@ -110,7 +120,6 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
       def.output_names.push_back(e.name + ".speed");
       def.output_units.push_back("m/s");
     }
-  return def;
 }
 
 StudyDefinition makeStudy(const std::string& config_path, const std::string& dispersion_path, std::uint64_t seed,

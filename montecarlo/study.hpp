@@ -48,6 +48,13 @@ StudyDefinition makeStudyFromStrings(const std::string& config_text, const std::
 // Saltelli sampling needs N (P + 2) sampled runs, N >= 2 (the nominal run besides): ConfigError otherwise
 // naming the nearest valid --runs. Other methods take any number.
 void checkSamplingRuns(const StudyDefinition& def);
+// A definition with only its config set (config_path, config_text, config_root), after checking that the config
+// loads as written (its errors located): ConfigError otherwise.
+StudyDefinition parseStudyModel(const std::string& config_text, const std::string& config_name);
+// The rest of a definition whose config (config_path, config_text, config_root) and spec are set: loads the
+// nominal model (ConfigError when it does not load) and fills view, phases and the output names. For callers
+// that make their own spec (ppsim calibrate: the fitted parameters and each drop's conditions).
+void describeNominalRun(StudyDefinition& def);
 
 // The parameter values of every run (runs × parameters, row-major), all drawn before any run starts.
 std::vector<double> drawAllInputs(const StudyDefinition& def);

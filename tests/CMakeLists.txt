@@ -40,6 +40,7 @@ set(PPSIM_TEST_COST_test_lines 13)
 set(PPSIM_TEST_COST_test_cli 12)
 set(PPSIM_TEST_COST_test_shards 12)
 set(PPSIM_TEST_COST_test_stages 12)
+set(PPSIM_TEST_COST_test_calibrate 12)
 
 function(ppsim_add_test name)
   add_executable(${name} ${ARGN})
@@ -104,6 +105,11 @@ endif()
 add_executable(test_no_malloc core/test_no_malloc.cpp support/alloc_counter.cpp support/models.cpp support/builders.cpp)
 target_link_libraries(test_no_malloc PRIVATE ppsim::config GTest::gtest_main)
 gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
+
+# `ppsim calibrate` (analysis/calibrate, app/cmd_calibrate): recovery, coverage, identifiability, bounds, bad input.
+ppsim_add_test(test_calibrate analysis/test_calibrate.cpp)
+target_link_libraries(test_calibrate PRIVATE ppsim::calibrate)
+add_dependencies(test_calibrate ppsim)
 
 # `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
 foreach(t compare check requirements sobol)
