@@ -16,6 +16,7 @@
 
 #include "analysis/check.hpp"
 #include "analysis/view_page.hpp"
+#include "core/errors.hpp"
 #include "app/commands.hpp"
 #include "montecarlo/io/h5.hpp"
 #include "montecarlo/io/study_layout.hpp"
@@ -71,6 +72,8 @@ std::string writeNominalView(const ReportArgs& a) {
     analysis::writeTextAtomically((std::filesystem::path(a.out) / kName).string(), page);
     return kName;
   } catch (const std::exception& e) {
+    // A damaged study is bad input for the whole report (it would fail on the same dataset): one message.
+    if (std::string(e.what()).find(": damaged: ") != std::string::npos) throw ppsim::ConfigError(e.what());
     std::fprintf(stderr, "ppsim report: warning: no 3-D view of run 0: %s\n", e.what());
     return "";
   }
