@@ -85,6 +85,9 @@ std::string describeLastError() {
 void fail(const std::string& what) {
   const std::string why = describeLastError();
   H5Eclear2(H5E_DEFAULT);
+  // HDF5 found its own metadata damaged (a checksum or signature that does not match): bad input, exit 2.
+  if (why.find("checksum") != std::string::npos || why.find("signature") != std::string::npos)
+    throw ConfigError("HDF5: cannot " + what + " (" + why + "): the file is damaged");
   throw std::runtime_error("HDF5: cannot " + what + (why.empty() ? "" : " (" + why + ")"));
 }
 

@@ -14,7 +14,8 @@ namespace ppsim::h5 {
 // HDF5 prints its whole error stack to stderr by default (10-200 lines of "HDF5-DIAG"); ppsim turns it off
 // and puts the innermost cause into one line instead. silenceDiagnostics() turns the printing off for the
 // calling thread (HDF5's error stacks are per thread); every file-opening function here calls it, and the
-// CLI at start. fail() throws std::runtime_error("HDF5: cannot <what> (<the innermost cause>)").
+// CLI at start. fail() throws std::runtime_error("HDF5: cannot <what> (<the innermost cause>)"), or ConfigError
+// (bad input) when the cause is a checksum or signature of the file that does not match: a damaged file.
 void silenceDiagnostics();
 // The innermost entry of the calling thread's HDF5 error stack, shortened to the system's message when
 // there is one ("No such file or directory"); empty when the stack is empty.

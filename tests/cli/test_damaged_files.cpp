@@ -136,11 +136,15 @@ void flipAndRun(const std::string& clean, const std::string& file, const std::ve
       writeFlipped(bytes, t.offset, file);
       const CliResult r = runPpsim(withFile(c.args, file));
       const std::string where = c.name + " with a bit flipped at byte " + std::to_string(t.offset) + " (" + t.what + ")";
-      EXPECT_TRUE(r.code == 0 || r.code == 2) << where << ": exit " << r.code << "\n" << r.err;
+      // Data flips fail a chunk's checksum: exit 2. A random flip may land in HDF5's own metadata, where HDF5
+      // finds most damage by checksum or signature (exit 2) and the rest as a failed operation: exit 1 with one
+      // line is still a clear error (never a signal).
+      const bool clear_io_error = t.what == "random" && r.code == 1 && r.err.rfind("ppsim: error: HDF5: cannot ", 0) == 0;
+      EXPECT_TRUE(r.code == 0 || r.code == 2 || clear_io_error) << where << ": exit " << r.code << "\n" << r.err;
       EXPECT_EQ(r.err.find("internal error"), std::string::npos) << where << ": " << r.err;
       EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << where << ": " << r.err;
       if (r.code == 0 && c.same_output) EXPECT_EQ(r.out, undamaged[k].out) << where << ": succeeded with other results";
-      if (r.code == 2) {
+      if (r.code != 0) {
         EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << where << ": " << r.err;
         ++failed;
       }
