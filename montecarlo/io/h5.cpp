@@ -528,6 +528,12 @@ void createGrowingStrings(hid_t parent, const std::string& name) {
 
 void appendStrings(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
   if (values.empty()) return;
+  // Names are appended (key-time names): writeStringRows would cut a longer one, which would make it another
+  // name. Refused instead, before the table grows.
+  for (const std::string& v : values)
+    if (v.size() > kTableStringBytes)
+      throw std::runtime_error("cannot store the name \"" + v.substr(0, 40) + "…\" in " + name + ": longer than " +
+                               std::to_string(kTableStringBytes) + " bytes");
   hsize_t n = 0;
   {
     Handle d = openDataset(parent, name);
