@@ -129,6 +129,7 @@ double Dopri5::step(OdeFunction& f, double& t, Eigen::VectorXd& x, double t_max)
     if (accepted_ + rejected_ >= opt_.max_steps)
       throw SimulationError("Dopri5: more than max_steps = " + std::to_string(opt_.max_steps) + " steps " + describeStep(t, h_));
     double h = std::min(h_, opt_.h_max);
+    const double h_ctrl = h;  // the controller's step, before a cut to t_max
     bool last = false;
     // dopri5.f: stretch the step by up to 1 % to land on t_max, but not beyond h_max (to round-off).
     if (t + 1.01 * h >= t_max && t_max - t <= opt_.h_max * (1.0 + kRoundoffSlack)) {
@@ -154,6 +155,9 @@ double Dopri5::step(OdeFunction& f, double& t, Eigen::VectorXd& x, double t_max)
       const double fac = opt_.safety * std::pow(err_old_, opt_.beta) / std::pow(err, expo);
       const double fac_max = after_rejection ? 1.0 : opt_.fac_max;
       h_ = h * std::clamp(fac, opt_.fac_min, fac_max);
+      // A step cut short to land on t_max (a time trigger, an event bound) says little about the step the error
+      // allows: the controller keeps the step it had proposed (as CVODE keeps its step across a stop time).
+      if (last && h < h_ctrl) h_ = std::max(h_, h_ctrl);
       err_old_ = std::max(err, 1e-4);
       err_last_ = err;
       // Continuous extension x(t_old + θh) = r1 + θ(r2 + (1−θ)(r3 + θ(r4 + (1−θ) r5))) (dopri5.f CONTD5).

@@ -44,7 +44,8 @@ class Dopri5 final : public Integrator {
   explicit Dopri5(int dim, const Dopri5Options& options = {});
 
   // Attempts steps from (t, x) until one is accepted and advances (t, x) to its end, never beyond
-  // t_max (a step within 1 % of t_max is stretched to end on it exactly). Returns the accepted step [s].
+  // t_max (a step within 1 % of t_max is stretched to end on it exactly; a step cut short to end on t_max leaves the
+  // controller's proposal for the next step as it was, or larger). Returns the accepted step [s].
   // If (t, x) is the end of the previous accepted step, the last stage is reused (FSAL) and the
   // controller continues; otherwise (a first call, or a state changed by the caller) f is
   // re-evaluated and the step restarts from h_init or Hairer's estimate.

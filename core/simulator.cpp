@@ -115,6 +115,13 @@ Simulator::Simulator(const Model& model, const SimulationSettings& settings, con
   for (const Event& ev : model.events) pending_names_.push_back(ev.name);
   g_start_.assign(model.events.size(), std::nan(""));
   g_end_ = g_start_;
+  g_rate_ = g_start_;
+  bracket_a_ = bracket_ga_ = bracket_b_ = bracket_gb_ = g_prev_ = g_start_;
+  using EL = SimulationSettings::EventLocation;
+  event_location_ = settings.event_location != EL::Auto ? settings.event_location : on_grid_ ? EL::StepEnds : EL::RateBound;
+  if (event_location_ == EL::Sampled && settings.event_samples < 2)
+    throw std::invalid_argument("event_samples: expected at least 2 pieces per step, found " +
+                                std::to_string(settings.event_samples));
   // The discrete state, sized once: from here on every copy of it is a plain assignment.
   state_.discrete = DiscreteState(model, initial.discrete);
   applyScheduledTransitions();  // those configured at or before the initial instant are part of the initial state
@@ -210,13 +217,15 @@ void Simulator::step() {
   const bool motion = hasMotionTriggers();
   step_start_.discrete = state_.discrete;  // the vectors keep their size: no allocation
   step_start_.released = released_;
-  advance(findNextTimeTrigger());
+  double t_limit = findNextTimeTrigger();
+  if (motion && event_location_ == SimulationSettings::EventLocation::RateBound) t_limit = std::min(t_limit, findCrossingBound());
+  advance(t_limit);
   const Crossing first = motion ? locateEarliestCrossing() : Crossing{};
   if (first.event >= 0 && first.time < state_.t) {
     rewindTo(first.time);  // the rest of the step was computed without the event
     fireReadyEvents(false);
   } else {
-    fireReadyEvents(motion && first.event < 0);  // data_ holds the step's end unless the locator evaluated others
+    fireReadyEvents(motion && !locator_evaluated_);  // data_ holds the step's end unless the locator evaluated others
   }
   checkWallTime();
 }
@@ -264,6 +273,53 @@ double Simulator::findTriggerAt(int e, double t) {
   return findTriggerValue(model_, data_, scratch_, e);
 }
 
+double Simulator::findCrossingBound() const {
+  // g < 0 rising at the rate r of its secant over the last step would reach zero in −g/r. For a g of constant
+  // curvature over the step, the two crossings of an excursion above zero both lie beyond 2·(−g/r) (a concave g
+  // peaks beyond twice the time its tangent needs, and the secant of a concave g is steeper than its tangent), so a
+  // step of at most 1.5·(−g/r) holds at most one of them, which the sign change at its end shows (docs/config.md).
+  // A floor of 1 µs keeps a g that grazes zero from shrinking the steps without end.
+  constexpr double kReach = 1.5, kFloor = 1e-6;
+  double bound = std::numeric_limits<double>::infinity();
+  for (std::size_t e = 0; e < model_.events.size(); ++e) {
+    const double g = g_start_[e], r = g_rate_[e];
+    if (!(g < 0.0) || !(r > 0.0) || state_.discrete.hasFired(e)) continue;
+    bound = std::min(bound, state_.t + std::max(kReach * (-g / r), kFloor * std::max(1.0, std::abs(state_.t))));
+  }
+  return bound;
+}
+
+void Simulator::sampleTriggers() {
+  // g of every unfired motion event on the interior points a + k(b − a)/N of the step, k = 1 … N−1, one evaluation
+  // of the interpolated state per point; the first piece over which g rises through zero is kept as its bracket.
+  const std::size_t ne = model_.events.size();
+  const double a = integrator_->lastStepStart(), b = integrator_->lastStepEnd();
+  const int n = settings_.event_samples;
+  for (std::size_t e = 0; e < ne; ++e) {
+    g_prev_[e] = std::isnan(g_end_[e]) ? std::nan("") : g_start_[e];
+    bracket_a_[e] = std::nan("");
+  }
+  double t_prev = a;
+  for (int k = 1; k < n; ++k) {
+    const double t = a + (b - a) * static_cast<double>(k) / static_cast<double>(n);
+    integrator_->interpolate(t, dense_);
+    unpack(dense_, t, scratch_);
+    evaluate(model_, data_, scratch_, settings_.solver);
+    for (std::size_t e = 0; e < ne; ++e) {
+      if (std::isnan(g_end_[e]) || !std::isnan(bracket_a_[e])) continue;
+      const double g = findTriggerValue(model_, data_, scratch_, static_cast<int>(e));
+      if (g_prev_[e] < 0.0 && g >= 0.0) {
+        bracket_a_[e] = t_prev, bracket_ga_[e] = g_prev_[e], bracket_b_[e] = t, bracket_gb_[e] = g;
+      }
+      g_prev_[e] = g;
+    }
+    t_prev = t;
+  }
+  for (std::size_t e = 0; e < ne; ++e)  // the last piece, to the step's end
+    if (!std::isnan(g_end_[e]) && std::isnan(bracket_a_[e]) && g_prev_[e] < 0.0 && g_end_[e] >= 0.0)
+      bracket_a_[e] = t_prev, bracket_ga_[e] = g_prev_[e], bracket_b_[e] = b, bracket_gb_[e] = g_end_[e];
+}
+
 Simulator::Crossing Simulator::locateEarliestCrossing() {
   evaluate(model_, data_, state_, settings_.solver);  // g at the step's end needs its forces
   const std::size_t ne = model_.events.size();
@@ -272,15 +328,21 @@ Simulator::Crossing Simulator::locateEarliestCrossing() {
                     ? std::nan("")
                     : findTriggerValue(model_, data_, state_, static_cast<int>(e));
   const double a = integrator_->lastStepStart(), b = integrator_->lastStepEnd();
+  for (std::size_t e = 0; e < ne; ++e)  // RateBound's rate: the secant over this step
+    g_rate_[e] = b > a ? (g_end_[e] - g_start_[e]) / (b - a) : std::nan("");
+  const bool sampled = event_location_ == SimulationSettings::EventLocation::Sampled;
+  if (sampled) sampleTriggers();  // data_ no longer holds the step's end (fireReadyEvents re-evaluates it)
   const double tol = 1e-12 * std::max(1.0, std::abs(b));
   Crossing first;
   for (std::size_t e = 0; e < ne; ++e) {
-    if (!(g_end_[e] >= 0.0) || !(g_start_[e] < 0.0)) continue;  // a rise through zero inside the step
+    double ta = a, ga = g_start_[e], tb = b, gb = g_end_[e];
+    if (sampled) ta = bracket_a_[e], ga = bracket_ga_[e], tb = bracket_b_[e], gb = bracket_gb_[e];
+    if (!(gb >= 0.0) || !(ga < 0.0)) continue;  // a rise through zero inside the step (or the bracket)
     const int ev = static_cast<int>(e);
-    const double te =
-        g_end_[e] == 0.0 ? b : locateCrossing([&](double t) { return findTriggerAt(ev, t); }, a, g_start_[e], b, g_end_[e], tol);
+    const double te = gb == 0.0 ? tb : locateCrossing([&](double t) { return findTriggerAt(ev, t); }, ta, ga, tb, gb, tol);
     if (te < first.time) first = {ev, te};
   }
+  locator_evaluated_ = sampled || first.event >= 0;
   return first;
 }
 

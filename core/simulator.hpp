@@ -24,9 +24,19 @@ struct SimulationSettings {
   double output_interval = 0.01;   // [s], rounded to a whole number of steps
   std::string integrator = "rk4";  // "rk4" (fixed step `step`) or "dopri5" (adaptive, dense output)
   Solver solver = Solver::Articulated;
-  double rtol = 1e-8;      // dopri5: relative tolerance per step
-  double atol = 1e-10;     // dopri5: absolute tolerance per step [units of q, q̇]
-  double max_step = 0.01;  // dopri5: largest step [s]
+  double rtol = 1e-8;   // dopri5: relative tolerance per step
+  double atol = 1e-10;  // dopri5: absolute tolerance per step [units of q, q̇]
+  // dopri5: largest step [s]. None by default: the error control alone sets the step, and the outputs come from
+  // the dense output whatever the step (docs/config.md, "Integrators").
+  double max_step = std::numeric_limits<double>::infinity();
+  // How a motion trigger (altitude, line force, ...) is found inside a step (docs/config.md, "Event location"):
+  // StepEnds: a sign change of g between the step's ends (a trigger crossed twice inside one step is not seen);
+  // RateBound: also each step ends no later than where g, at the rate of its secant over the last step, would reach
+  // zero (no extra evaluation); Sampled: also g on event_samples − 1 points of the interpolant inside each step.
+  // Auto: RateBound for an adaptive integrator, StepEnds for rk4 (its fixed step is the resolution).
+  enum class EventLocation { Auto, StepEnds, RateBound, Sampled };
+  EventLocation event_location = EventLocation::Auto;
+  int event_samples = 8;  // Sampled: pieces per step (≥ 2)
 };
 
 // A table of sampled signals: one row per output time, named columns with units.
@@ -99,6 +109,11 @@ class Simulator final : public OdeFunction {
     double time = std::numeric_limits<double>::infinity();
   };
   Crossing locateEarliestCrossing();  // evaluates the step's end; g of each unfired motion event in g_end_
+  // RateBound: the earliest time at which an unfired motion trigger's g, extrapolated from state_.t at the rate of its
+  // secant over the last step, reaches zero (+inf if none is approaching zero).
+  double findCrossingBound() const;
+  // Sampled: the first rise through zero of event e's g on the interior samples of the last step (g_sample_).
+  void sampleTriggers();
   void rewindTo(double t);
   void fireReadyEvents(bool data_current);  // data_current: data_ already holds state_'s evaluation
   void fire(int e);
@@ -133,6 +148,12 @@ class Simulator final : public OdeFunction {
   } step_start_;
   // Per event: g of its trigger at the start of the step (NaN: fired, or not evaluated), and at its end.
   std::vector<double> g_start_, g_end_;
+  // Per event: the secant rate of g over the last step [1/s] (RateBound; NaN: unknown); the first interior
+  // sample bracket of a rise through zero (Sampled: time and g at both ends; NaN: none).
+  std::vector<double> g_rate_;
+  std::vector<double> bracket_a_, bracket_ga_, bracket_b_, bracket_gb_, g_prev_;
+  SimulationSettings::EventLocation event_location_ = SimulationSettings::EventLocation::StepEnds;
+  bool locator_evaluated_ = false;  // the last locateEarliestCrossing() evaluated states other than the step's end
   // The events ready at the initial instant fire in the first step (so the first trajectory row is the
   // initial state as configured); from then on at each step's end. False only before the first step.
   bool initial_events_fired_ = false;

@@ -31,8 +31,8 @@ namespace {
 // The keys each table accepts; docs/config.md lists them in this order (configKeys() lets a test check).
 const std::vector<std::string> kTopKeys{"simulation", "environment", "initial", "virtual_body", "body",  "line", "load",
                                         "parachute",  "deployment",  "contact", "event",        "stage", "phase"};
-const std::vector<std::string> kSimulationKeys{"end_time", "step", "output_interval", "integrator", "solver",
-                                               "rtol",     "atol", "max_step"};
+const std::vector<std::string> kSimulationKeys{"end_time", "step", "output_interval", "integrator",     "solver",
+                                               "rtol",     "atol", "max_step",        "event_location", "event_samples"};
 const std::vector<std::string> kEnvironmentKeys{
     "gravity", "gravity_model", "gravitational_parameter", "planet_radius", "atmosphere", "ground_altitude", "density", "wind"};
 const std::vector<std::string> kWindKeys{"constant", "profile", "shear", "gust", "turbulence"};
@@ -134,6 +134,18 @@ void readSimulation(const Reader& top, const std::string& file, SimulationSettin
   s.max_step = r.positive("max_step", s.max_step, "s");
   if (s.max_step < 1e-9)  // dopri5 fails a step below h_min = 1e-12 s; a largest step this small is a typo
     r.fail("max_step", "a largest step of at least 1e-9 s", num(s.max_step) + " s");
+  using EL = SimulationSettings::EventLocation;
+  const std::string loc = r.choice("event_location", "auto", {"auto", "rate_bound", "sampled", "step_ends"});
+  s.event_location = loc == "rate_bound"  ? EL::RateBound
+                     : loc == "sampled"   ? EL::Sampled
+                     : loc == "step_ends" ? EL::StepEnds
+                                          : EL::Auto;
+  if (r.has("event_samples") && s.event_location != EL::Sampled)
+    r.fail("event_samples", "event_samples only with event_location = \"sampled\"", "event_samples with " + inQuotes(loc));
+  const double samples = r.number("event_samples", 8.0, "an integer number of pieces per step, 2 to 1000");
+  if (samples != std::floor(samples) || samples < 2.0 || samples > 1000.0)
+    r.fail("event_samples", "an integer number of pieces per step, 2 to 1000", num(samples));
+  s.event_samples = static_cast<int>(samples);
   s.solver =
       r.choice("solver", "articulated", {"articulated", "reference"}) == "reference" ? Solver::Reference : Solver::Articulated;
 }

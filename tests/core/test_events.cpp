@@ -341,5 +341,116 @@ parachute = "main"
   EXPECT_LT(worst, 1e-9);
 }
 
+// Event location with long steps (docs/config.md, "Event location"). A 1 kg mass in zero gravity between two
+// ground anchors (y = 0 and y = 20) on two pre-stretched lines (9.5 m, 50 N/m each: always taut), started at y = 10
+// moving down at v0: y = 10 − A sin ωt with ω = 10 rad/s, A = v0/ω. An altitude trigger just above the trough
+// 10 − A is met only while sin ωt > 1 − δ: a dip of 1 % of a period, inside what dopri5 at rtol 1e-7 takes as one
+// step. Its first crossing is t1 = asin(1 − δ)/ω.
+constexpr double kOscOmega = 10.0, kOscV0 = 4.5, kOscDip = 0.01;     // rad/s, m/s, fraction of a period
+double oscillatorDelta() { return 1.0 - std::cos(kOscDip * M_PI); }  // half the dip is kOscDip·π of phase
+std::string dipOscillator(const std::string& location) {
+  const double a = kOscV0 / kOscOmega, threshold = 10.0 - a * (1.0 - oscillatorDelta());
+  std::ostringstream os;
+  os.precision(17);
+  os << R"(
+[simulation]
+end_time = 0.3
+output_interval = 0.01
+integrator = "dopri5"
+rtol = 1e-7
+atol = 1e-9
+event_location = ")"
+     << location << R"("
+
+[environment]
+gravity = [0.0, 0.0, 0.0]
+
+[initial]
+velocity = [0.0, )"
+     << -kOscV0 << R"(, 0.0]
+
+[[virtual_body]]
+name = "mass"
+type = "cartesian"
+
+[[body]]
+name = "mass"
+virtual_body = "mass"
+mass = 1.0
+position = [0.0, 10.0, 0.0]
+
+[[line]]
+name = "up"
+from = { ground = [0.0, 20.0, 0.0] }
+to = { body = "mass" }
+stiffness = 50.0
+length = 9.5
+
+[[line]]
+name = "down"
+from = { ground = [0.0, 0.0, 0.0] }
+to = { body = "mass" }
+stiffness = 50.0
+length = 9.5
+
+[[event]]
+name = "dip"
+trigger = "altitude"
+body = "mass"
+altitude = )"
+     << threshold << "\n";
+  return os.str();
+}
+
+TEST(EventLocation, ADipInsideOneStepIsMissedAtTheStepEndsAndFoundByTheRateBoundAndBySampling) {
+  const double t1 = std::asin(1.0 - oscillatorDelta()) / kOscOmega;
+  const RunOutcome ends = simulate(loadModelString(dipOscillator("step_ends")));
+  ASSERT_TRUE(ends.ok) << ends.reason;
+  // The premise: with only the step's ends looked at, the dip falls inside one step and is not seen.
+  EXPECT_EQ(find(ends.key_times, "dip"), nullptr) << "the dip was seen at a step's end: the test no longer straddles it";
+  for (const char* location : {"rate_bound", "sampled", "auto"}) {
+    const RunOutcome out = simulate(loadModelString(dipOscillator(location)));
+    ASSERT_TRUE(out.ok) << out.reason;
+    const KeyTime* dip = find(out.key_times, "dip");
+    ASSERT_NE(dip, nullptr) << location << ": the dip was missed";
+    // The located instant is as good as the interpolant: a position error of ~1e-6 m at a speed of
+    // v0 sin(π·1 %) = 0.14 m/s through the threshold.
+    EXPECT_NEAR(dip->time, t1, 2e-6) << location;
+    std::printf("[measured] %s: dip at %.9f s (exact %.9f, error %.1e s), %ld steps (step_ends: %ld)\n", location, dip->time, t1,
+                dip->time - t1, out.steps, ends.steps);
+  }
+}
+
+TEST(EventLocation, TheRateBoundCostsFewStepsOnATriggerApproachedSteadily) {
+  // The free fall's landing: g = 0.5 − y rises steadily for 4.5 s; the bound shortens the steps only near the
+  // crossing, where Newton-like steps close in on it from below.
+  std::string cfg = freeFall("dopri5", 1e-2, kFallEvents);
+  cfg.replace(cfg.find("max_step = 0.05\n"), 16, "");
+  const RunOutcome bound = simulate(loadModelString(cfg));
+  const std::string ends_cfg = std::string(cfg).insert(cfg.find("rtol"), "event_location = \"step_ends\"\n");
+  const RunOutcome ends = simulate(loadModelString(ends_cfg));
+  ASSERT_TRUE(bound.ok && ends.ok) << bound.reason << ends.reason;
+  EXPECT_NEAR(find(bound.key_times, "landing")->time, std::sqrt(2.0 * 99.5 / kG), 1e-9);
+  EXPECT_LE(bound.steps, ends.steps + 6);
+  std::printf("[measured] free fall without max_step: %ld steps with rate_bound, %ld with step_ends\n", bound.steps, ends.steps);
+}
+
+TEST(EventLocation, ConfigErrorsNameTheKey) {
+  std::string cfg = dipOscillator("sampled");
+  cfg.insert(cfg.find("[environment]"), "event_samples = 1\n");
+  try {
+    loadModelString(cfg, "osc.toml");
+    FAIL() << "event_samples = 1 was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.event_samples: expected an integer number of pieces per step, 2 to 1000"),
+              std::string::npos)
+        << e.what();
+  }
+  cfg = dipOscillator("rate_bound");
+  cfg.insert(cfg.find("[environment]"), "event_samples = 4\n");
+  EXPECT_THROW(loadModelString(cfg), ConfigError);  // only with "sampled"
+  EXPECT_THROW(loadModelString(dipOscillator("bisect")), ConfigError);
+}
+
 }  // namespace
 }  // namespace ppsim
