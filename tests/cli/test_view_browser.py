@@ -108,11 +108,14 @@ def main():
         fail(f"#click=keytick:release: expected the time {release} after the click, no errors; found {s}")
     print(f"clicking the tick 'release' set t = {s['time']} (key time {release})")
 
-    # Playing advances the time, at no more than the speed chosen (0.25×) over the virtual time given (3 s).
+    # Playing advances the time at the speed chosen (0.25×) of the page's frame clock. That clock runs on the
+    # compositor's frames, which a loaded machine spaces out beyond the virtual-time budget (3 s): so t is held to
+    # the clock time the page reports having played (played_ms), not to the budget.
     s = status_of(browser, f"{url}#play=1&speed=0.25", budget_ms=3000)
-    if s["errors"] or not (0.0 < s["time"] <= 0.25 * 3.0 + 1e-6):
-        fail(f"#play=1&speed=0.25: expected 0 < t <= 0.75 s after 3 s, no errors; found {s}")
-    print(f"playing at 0.25× for 3 s of virtual time reached t = {s['time']:.3f} s")
+    played = s.get("played_ms", 0.0) / 1000.0
+    if s["errors"] or not (0.0 < s["time"] <= 0.25 * played + 1e-6):
+        fail(f"#play=1&speed=0.25: expected 0 < t <= 0.25 x the {played:.3f} s played, no errors; found {s}")
+    print(f"playing at 0.25× for {played:.3f} s of the frame clock (budget 3 s) reached t = {s['time']:.3f} s")
 
     # Two screenshots of the scene alone: not blank, and different where the bodies moved (the page says where
     # each body is on the screen: the weight at t = 0, gone at 1.2 after the release; the canopy packed at 0, open
