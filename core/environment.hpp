@@ -177,6 +177,8 @@ class OneMinusCosineGust {
   Vector3d at(double t) const;
   // dw/dt = (π A / T) sin(2π (t − t0)/T) inside the gust, 0 outside [m/s^2].
   Vector3d rate(double t) const;
+  double start() const { return start_; }            // [s]
+  double end() const { return start_ + duration_; }  // [s]
 
  private:
   double start_, duration_;

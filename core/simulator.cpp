@@ -76,6 +76,11 @@ void appendTrajectoryRow(const Model& model, const Data& data, const State& stat
   }
 }
 
+double findLargestStep(const Model& model, const SimulationSettings& settings) {
+  if (std::isfinite(settings.max_step) || !model.wind.turbulence) return settings.max_step;
+  return model.wind.turbulence->params().sample_interval;
+}
+
 Simulator::Simulator(const Model& model, const SimulationSettings& settings, const State& initial)
     : model_(model),
       settings_(settings),
@@ -107,7 +112,7 @@ Simulator::Simulator(const Model& model, const SimulationSettings& settings, con
     Dopri5Options o;
     o.rtol = settings.rtol;
     o.atol = settings.atol;
-    o.h_max = settings.max_step;
+    o.h_max = findLargestStep(model, settings);
     integrator_ = std::make_unique<Dopri5>(dim, o);
   }
   // Every event fires at most once: its key time's slot and name are made here, so a firing allocates nothing.
@@ -243,6 +248,14 @@ double Simulator::findNextTimeTrigger() const {
       t = std::min(t, findTriggerTime(model_, state_, static_cast<int>(e)));
   for (std::size_t p = 0; p < model_.parachutes.size(); ++p)
     t = std::min(t, findScheduledTransitionTime(model_, state_, static_cast<int>(p)));
+  if (!on_grid_) {
+    // A gust shorter than the step could fall between its stages unseen: the adaptive step ends where each gust
+    // starts and where it ends, so the error control judges the steps across it.
+    const double after = state_.t + 1e-12 * std::max(1.0, std::abs(state_.t));
+    for (const OneMinusCosineGust& g : model_.wind.gusts)
+      for (double tg : {g.start(), g.end()})
+        if (tg > after) t = std::min(t, tg);
+  }
   return t;
 }
 

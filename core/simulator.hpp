@@ -39,6 +39,11 @@ struct SimulationSettings {
   int event_samples = 8;  // Sampled: pieces per step (≥ 2)
 };
 
+// dopri5's largest step [s]: settings.max_step where the config sets it; else, in a model with Dryden turbulence,
+// the turbulence's sample interval (a step longer than it would step over the series' detail, which no error
+// estimate sees between the stages); else none (+inf).
+double findLargestStep(const Model& model, const SimulationSettings& settings);
+
 // A table of sampled signals: one row per output time, named columns with units.
 struct Trajectory {
   std::vector<std::string> names, units;
@@ -101,7 +106,7 @@ class Simulator final : public OdeFunction {
 
  private:
   // The step's pieces, in the order step() runs them.
-  double findNextTimeTrigger() const;  // +inf if none is left
+  double findNextTimeTrigger() const;  // +inf if none is left; an adaptive step also ends where a gust starts or ends
   bool hasMotionTriggers() const;      // an unfired event with a motion trigger
   void advance(double t_trigger);
   struct Crossing {

@@ -2,6 +2,7 @@
 // the key times a run reports. Models come from config strings, so the [[event]] loader is exercised too.
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -450,6 +451,71 @@ TEST(EventLocation, ConfigErrorsNameTheKey) {
   cfg.insert(cfg.find("[environment]"), "event_samples = 4\n");
   EXPECT_THROW(loadModelString(cfg), ConfigError);  // only with "sampled"
   EXPECT_THROW(loadModelString(dipOscillator("bisect")), ConfigError);
+}
+
+// A gust shorter than dopri5's step in a steady descent (0.68 s: the drag's stability limit) must not fall between
+// the stages unseen: the step ends where it starts and where it ends (findNextTimeTrigger). Held to the same descent
+// with steps of at most 5 ms.
+std::string gustDescent(const std::string& extra) {
+  return R"(
+[simulation]
+end_time = 60.0
+output_interval = 1.0
+integrator = "dopri5"
+rtol = 1e-8
+)" + extra +
+         R"(
+
+[environment.wind]
+gust = [{ start = 40.3, duration = 0.15, amplitude = [6.0, 0.0, 0.0] }]
+
+[[virtual_body]]
+name = "payload"
+type = "cartesian"
+
+[[body]]
+name = "payload"
+virtual_body = "payload"
+mass = 10.0
+position = [0.0, 600.0, 0.0]
+drag_area = 10.0
+)";
+}
+
+TEST(LongSteps, AGustShorterThanTheStepIsNotSteppedOver) {
+  const RunOutcome out = simulate(loadModelString(gustDescent("")));
+  const RunOutcome ref = simulate(loadModelString(gustDescent("max_step = 0.005")));
+  ASSERT_TRUE(out.ok && ref.ok) << out.reason << ref.reason;
+  const auto x = [](const RunOutcome& r) {
+    const Trajectory& t = r.trajectory;
+    return t.at(t.rows() - 1, static_cast<std::size_t>(t.column("payload.x")));
+  };
+  // The gust carries the payload downwind by about A·T/2 = 0.45 m, less the drag's lag.
+  EXPECT_GT(x(ref), 0.1);
+  EXPECT_NEAR(x(out), x(ref), 1e-5 * x(ref));
+  EXPECT_LT(out.steps, ref.steps / 10);
+  std::printf("[measured] gust drift %.9f m in %ld steps (max_step 5 ms: %.9f m in %ld steps)\n", x(out), out.steps, x(ref),
+              ref.steps);
+}
+
+TEST(LongSteps, TurbulenceCapsTheStepAtItsSampleIntervalUnlessMaxStepIsSet) {
+  const std::string turb = R"(
+[environment.wind.turbulence]
+wind_speed_20ft = 5.0
+airspeed = 4.0
+reference_height = 100.0
+sample_interval = 0.02
+)";
+  std::string cfg = gustDescent("");
+  cfg.insert(cfg.find("[[virtual_body]]"), turb);
+  const LoadedModel lm = loadModelString(cfg);
+  EXPECT_EQ(findLargestStep(lm.model, lm.settings), 0.02);
+  std::string capped = gustDescent("max_step = 0.5");
+  capped.insert(capped.find("[[virtual_body]]"), turb);
+  const LoadedModel lc = loadModelString(capped);
+  EXPECT_EQ(findLargestStep(lc.model, lc.settings), 0.5);
+  const LoadedModel plain = loadModelString(gustDescent(""));
+  EXPECT_EQ(findLargestStep(plain.model, plain.settings), std::numeric_limits<double>::infinity());
 }
 
 }  // namespace
