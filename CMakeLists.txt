@@ -62,6 +62,16 @@ find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Boost 1.70 REQUIRED)
 find_package(ZLIB REQUIRED)
+# SUNDIALS CVODE (Debian libsundials-dev) for integrator = "cvode" (core/cvode.cpp). Found by its libraries: the
+# Debian package's SUNDIALSConfig.cmake names targets of every optional module (PETSc, hypre) it was built with.
+find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h)
+foreach(lib sundials_cvode sundials_nvecserial sundials_sunlinsoldense sundials_sunmatrixdense)
+  find_library(SUNDIALS_${lib}_LIBRARY ${lib})
+  if(NOT SUNDIALS_${lib}_LIBRARY OR NOT SUNDIALS_INCLUDE_DIR)
+    message(FATAL_ERROR "SUNDIALS ${lib} not found (Debian: libsundials-dev; scripts/setup installs it)")
+  endif()
+  list(APPEND SUNDIALS_LIBRARIES ${SUNDIALS_${lib}_LIBRARY})
+endforeach()
 # Ceres Solver (Debian libceres-dev) for `ppsim calibrate`, linked by ppsim::calibrate alone.
 find_package(Ceres REQUIRED)
 # MPI (OpenMPI or another) for `mpirun -np N ppsim mc …`: on by default when CMake finds it.

@@ -33,8 +33,9 @@ void printRunSummary(const StagedModel& sm, const LoadedModel& lm, const RunOutc
   if (sm.stages.size() > 1) std::printf("  %zu stages; the first: ", sm.stages.size());
   std::printf("  %d virtual bodies (%d coordinates), %zu bodies, %zu lines; ", sm.stages[0].model.numVirtualBodies(),
               sm.stages[0].model.nq(), sm.stages[0].model.bodies.size(), sm.stages[0].model.lines.size());
-  if (lm.settings.integrator == "dopri5")
-    std::printf("dopri5, rtol = %g, atol = %g, max step %g s\n", lm.settings.rtol, lm.settings.atol, lm.settings.max_step);
+  if (lm.settings.integrator != "rk4")
+    std::printf("%s, rtol = %g, atol = %g, max step %g s\n", lm.settings.integrator.c_str(), lm.settings.rtol, lm.settings.atol,
+                lm.settings.max_step);
   else
     std::printf("%s, h = %g s\n", lm.settings.integrator.c_str(), lm.settings.step);
   std::printf("  simulated %.6g s in %ld steps (%ld rejected), wall time %.3f s\n", res.end_time, rec.steps, res.rejected,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/adaptive.hpp"
 #include "core/deployment.hpp"
 #include "core/dopri5.hpp"
 #include "core/errors.hpp"
@@ -79,7 +80,7 @@ void appendTrajectoryRow(const Model& model, const Data& data, const State& stat
 Simulator::Simulator(const Model& model, const SimulationSettings& settings, const State& initial)
     : model_(model),
       settings_(settings),
-      on_grid_(settings.integrator != "dopri5"),
+      on_grid_(!isAdaptiveIntegrator(settings.integrator)),
       data_(model),
       state_(initial),
       scratch_(initial),
@@ -104,11 +105,7 @@ Simulator::Simulator(const Model& model, const SimulationSettings& settings, con
   if (on_grid_) {
     integrator_ = makeIntegrator(settings.integrator, dim, settings.step);
   } else {
-    Dopri5Options o;
-    o.rtol = settings.rtol;
-    o.atol = settings.atol;
-    o.h_max = settings.max_step;
-    integrator_ = std::make_unique<Dopri5>(dim, o);
+    integrator_ = makeAdaptiveIntegrator(settings, dim);
   }
   // Every event fires at most once: its key time's slot and name are made here, so a firing allocates nothing.
   key_times_.reserve(model.events.size());

@@ -54,7 +54,7 @@ function(ppsim_add_test name)
 endfunction()
 
 # One executable per test file, in folders that mirror the layers (DESIGN.md).
-foreach(t aero apparent_mass body_aero case_b closed_form conservation contact deployment dopri5 dynamics environment events hcads
+foreach(t aero apparent_mass body_aero case_b closed_form conservation contact cvode deployment dopri5 dynamics environment events hcads
           inflation_thrust integrator kinematics_fd lines newton_euler parachute stages validation)
   ppsim_add_test(test_${t} core/test_${t}.cpp)
 endforeach()

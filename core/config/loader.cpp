@@ -51,7 +51,7 @@ const std::vector<std::string> kLineKeys{"name",    "along",  "from",         "t
                                          "damping", "length", "tension_only", "table", "breaking_strength"};
 const std::vector<std::string> kEndpointKeys{"body", "point", "ground"};
 const std::vector<std::string> kLoadKeys{"name", "body", "point", "force", "torque", "frame"};
-const std::vector<std::string> kIntegrators{"rk4", "dopri5"};
+const std::vector<std::string> kIntegrators{"rk4", "dopri5", "cvode"};
 
 }  // namespace
 
@@ -124,10 +124,10 @@ void readSimulation(const Reader& top, const std::string& file, SimulationSettin
     r.fail("output_interval", "an interval of at least one step (simulation.step = " + num(s.step) + " s)",
            num(s.output_interval));
   s.integrator = r.choice("integrator", "rk4", kIntegrators);
-  if (s.integrator != "dopri5")
+  if (s.integrator == "rk4")
     for (const char* key : {"rtol", "atol", "max_step"})
       if (r.has(key))
-        r.fail(key, std::string(key) + " only with integrator = \"dopri5\"",
+        r.fail(key, std::string(key) + " only with an adaptive integrator (\"dopri5\" or \"cvode\")",
                std::string(key) + " with " + inQuotes(s.integrator));
   s.rtol = r.positive("rtol", s.rtol, "1, relative error per step");
   s.atol = r.positive("atol", s.atol, "units of q and q̇, absolute error per step");
