@@ -6,3 +6,7 @@ add_executable(bench_rhs bench_rhs.cpp
   ${PROJECT_SOURCE_DIR}/tests/support/models.cpp
   ${PROJECT_SOURCE_DIR}/tests/support/builders.cpp)
 target_link_libraries(bench_rhs PRIVATE ppsim::core benchmark::benchmark)
+
+# Where the steps of a staged drop go, and the stiffest modes of its RHS (bench/README.md, "Stiff phases").
+add_executable(hcads_steps hcads_steps.cpp)
+target_link_libraries(hcads_steps PRIVATE ppsim::config)
