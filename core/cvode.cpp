@@ -25,7 +25,7 @@ void check(bool ok, const char* what) {
 }  // namespace
 
 Cvode::Cvode(int dim, const CvodeOptions& options)
-    : opt_(options), dim_(dim), x_buf_(dim), dx_buf_(dim), x_old_(dim), x_new_(dim), start_gap_(dim) {
+    : opt_(options), dim_(dim), lu_(dim), x_buf_(dim), dx_buf_(dim), x_old_(dim), x_new_(dim), start_gap_(dim) {
   if (dim < 1) throw std::invalid_argument("Cvode: expected dim >= 1, found " + std::to_string(dim));
   if (!(opt_.rtol > 0.0)) throw std::invalid_argument("Cvode: expected rtol > 0");
   if (!(opt_.atol > 0.0)) throw std::invalid_argument("Cvode: expected atol > 0");
@@ -50,7 +50,18 @@ Cvode::Cvode(int dim, const CvodeOptions& options)
   if (std::isfinite(opt_.h_max)) check(CVodeSetMaxStep(mem_, opt_.h_max) == CV_SUCCESS, "set the largest step");
   check(CVodeSetMaxNumSteps(mem_, -1) == CV_SUCCESS, "lift the step limit");  // one step per call: no limit
   A_ = SUNDenseMatrix(dim, dim, ctx_);
-  ls_ = SUNLinSol_Dense(y_, A_, ctx_);
+  if (opt_.eigen_lu) {
+    ls_ = SUNLinSolNewEmpty(ctx_);
+    if (ls_) {
+      ls_->content = this;
+      ls_->ops->gettype = [](SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; };
+      ls_->ops->getid = [](SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; };
+      ls_->ops->setup = &Cvode::setupLu;
+      ls_->ops->solve = &Cvode::solveLu;
+    }
+  } else {
+    ls_ = SUNLinSol_Dense(y_, A_, ctx_);
+  }
   check(A_ && ls_, "allocate the dense linear solver");
   // No Jacobian function: CVODE's difference quotients (cvLsDenseDQJac), one evaluation of f per column.
   check(CVodeSetLinearSolver(mem_, ls_, A_) == CV_SUCCESS, "attach the linear solver");
@@ -59,7 +70,11 @@ Cvode::Cvode(int dim, const CvodeOptions& options)
 
 Cvode::~Cvode() {
   CVodeFree(&mem_);
-  SUNLinSolFree(ls_);
+  if (opt_.eigen_lu) {
+    if (ls_) SUNLinSolFreeEmpty(ls_);
+  } else {
+    SUNLinSolFree(ls_);
+  }
   SUNMatDestroy(A_);
   for (N_Vector v : {y_, dky_, ewt_, ele_}) N_VDestroy(v);
   SUNContext_Free(&ctx_);
@@ -78,6 +93,20 @@ int Cvode::rhs(double t, N_Vector y, N_Vector ydot, void* user) {
   if (!self.dx_buf_.allFinite()) return 1;  // recoverable: CVODE retries with a smaller step
   view(ydot, self.dim_) = self.dx_buf_;
   return 0;
+}
+
+int Cvode::setupLu(SUNLinearSolver ls, SUNMatrix A) {
+  auto& self = *static_cast<Cvode*>(ls->content);
+  const int n = self.dim_;
+  self.lu_.compute(Eigen::Map<const Eigen::MatrixXd>(SUNDenseMatrix_Data(A), n, n));  // column-major, like Eigen
+  // A zero pivot: recoverable, CVODE retries with a smaller step (as SUNDIALS' own dense LU reports it).
+  return (self.lu_.matrixLU().diagonal().array() == 0.0).any() ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
+}
+
+int Cvode::solveLu(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, double) {
+  auto& self = *static_cast<Cvode*>(ls->content);
+  view(x, self.dim_) = self.lu_.solve(view(b, self.dim_));
+  return SUNLS_SUCCESS;
 }
 
 void Cvode::onError(int code, const char* module, const char* function, char* msg, void* user) {

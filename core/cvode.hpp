@@ -32,6 +32,9 @@ struct CvodeOptions {
   // 73°, 52°), so a lightly damped stiff mode (an eigenvalue near the imaginary axis) makes a high-order step
   // unstable; the detection lowers the order instead of cutting the step.
   bool stability_limit_detection = true;
+  // The Newton systems (I − γJ) δ = r: Eigen's PartialPivLU (vectorised) instead of SUNDIALS' dense LU, whose
+  // generic kernels took 43 % of a HCADS run (bench/README.md, "Stiff phases"). Same method (LU, partial pivoting).
+  bool eigen_lu = true;
 };
 
 class Cvode final : public Integrator {
@@ -65,6 +68,8 @@ class Cvode final : public Integrator {
 
  private:
   static int rhs(double t, _generic_N_Vector* y, _generic_N_Vector* ydot, void* self);
+  static int setupLu(_generic_SUNLinearSolver* ls, _generic_SUNMatrix* A);
+  static int solveLu(_generic_SUNLinearSolver* ls, _generic_SUNMatrix* A, _generic_N_Vector* x, _generic_N_Vector* b, double tol);
   static void onError(int code, const char* module, const char* function, char* msg, void* self);
   void fail(int flag, double t) const;
   void collectStats();  // adds CVODE's counters to the totals (before CVodeReInit resets them)
@@ -77,6 +82,7 @@ class Cvode final : public Integrator {
   _generic_SUNMatrix* A_ = nullptr;
   _generic_SUNLinearSolver* ls_ = nullptr;
   OdeFunction* f_ = nullptr;                   // during step()
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu_;    // eigen_lu: the factors of the last Newton matrix
   Eigen::VectorXd x_buf_, dx_buf_;             // f's argument and result (OdeFunction takes Eigen vectors)
   Eigen::VectorXd x_old_, x_new_, start_gap_;  // the ends of the last step; x(t_old) − polynomial(t_old)
   std::exception_ptr error_;                   // thrown by f inside CVODE

@@ -107,8 +107,11 @@ TEST(Cvode, GlobalErrorFallsWithTheTolerance) {
     Cvode cv(2, tolerances(tol[i], tol[i] * 1e-3));
     Eigen::VectorXd x = Eigen::Vector2d::Zero();
     double t = 0.0;
-    while (t < 3.0) cv.step(f, t, x, 3.0);
-    err[i] = std::abs(x[0] - StiffSpring::exact(3.0)[0]);
+    err[i] = 0.0;
+    while (t < 3.0) {
+      cv.step(f, t, x, 3.0);
+      err[i] = std::max(err[i], std::abs(x[0] - StiffSpring::exact(t)[0]));
+    }
   }
   EXPECT_LT(err[1], err[0] / 100.0);  // 1000× tighter tolerance: at least 100× smaller error
 }
