@@ -299,3 +299,23 @@ TEST(CvodeInSimulator, ConfigSelectsItAndNamesTheChoices) {
   bad.integrator = "rk4";
   EXPECT_THROW((void)makeAdaptiveIntegrator(bad, 2), std::invalid_argument);
 }
+
+TEST(CvodeInSimulator, EventsAreLocatedAsWithDopri5) {
+  // The bungee model (a cord going taut, a depth reached, …): every key time located on CVODE's interpolant
+  // agrees with dopri5's at tight tolerances (both far below 1e-7 s from the exact instants here).
+  LoadedModel lm = loadModelFile(std::string(PPSIM_SOURCE_DIR) + "/tests/configs/mc/bungee_events.toml");
+  ASSERT_EQ(lm.settings.integrator, "dopri5");
+  Simulator a(lm.model, lm.settings, lm.initial_state);
+  a.run(nullptr);
+  lm.settings.integrator = "cvode";
+  lm.settings.rtol = 1e-11;
+  lm.settings.atol = 1e-13;
+  Simulator b(lm.model, lm.settings, lm.initial_state);
+  b.run(nullptr);
+  ASSERT_GE(a.keyTimes().size(), 2u);
+  ASSERT_EQ(b.keyTimes().size(), a.keyTimes().size());
+  for (std::size_t k = 0; k < a.keyTimes().size(); ++k) {
+    EXPECT_EQ(b.keyTimes()[k].name, a.keyTimes()[k].name);
+    EXPECT_NEAR(b.keyTimes()[k].time, a.keyTimes()[k].time, 1e-7) << a.keyTimes()[k].name;
+  }
+}
