@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/adaptive.hpp"
 #include "core/deployment.hpp"
 #include "core/dopri5.hpp"
 #include "core/errors.hpp"
@@ -84,7 +85,7 @@ double findLargestStep(const Model& model, const SimulationSettings& settings) {
 Simulator::Simulator(const Model& model, const SimulationSettings& settings, const State& initial)
     : model_(model),
       settings_(settings),
-      on_grid_(settings.integrator != "dopri5"),
+      on_grid_(!isAdaptiveIntegrator(settings.integrator)),
       data_(model),
       state_(initial),
       scratch_(initial),
@@ -109,11 +110,9 @@ Simulator::Simulator(const Model& model, const SimulationSettings& settings, con
   if (on_grid_) {
     integrator_ = makeIntegrator(settings.integrator, dim, settings.step);
   } else {
-    Dopri5Options o;
-    o.rtol = settings.rtol;
-    o.atol = settings.atol;
-    o.h_max = findLargestStep(model, settings);
-    integrator_ = std::make_unique<Dopri5>(dim, o);
+    SimulationSettings adaptive = settings;
+    adaptive.max_step = findLargestStep(model, settings);  // the config's, or the turbulence's sample interval
+    integrator_ = makeAdaptiveIntegrator(adaptive, dim);
   }
   // Every event fires at most once: its key time's slot and name are made here, so a firing allocates nothing.
   key_times_.reserve(model.events.size());
