@@ -37,8 +37,10 @@ void printRunSummary(const StagedModel& sm, const LoadedModel& lm, const RunOutc
     std::printf("dopri5, rtol = %g, atol = %g, max step %g s\n", lm.settings.rtol, lm.settings.atol, lm.settings.max_step);
   else
     std::printf("%s, h = %g s\n", lm.settings.integrator.c_str(), lm.settings.step);
-  std::printf("  simulated %.6g s in %ld steps (%ld rejected), wall time %.3f s\n", res.end_time, rec.steps, res.rejected,
-              rec.wall_time);
+  std::printf(
+      "  simulated %.6g s in %ld steps (%ld rejected), %ld right-hand sides (+ %ld evaluations for events and "
+      "output), wall time %.3f s\n",
+      res.end_time, rec.steps, res.rejected, res.rhs_evaluations, res.other_evaluations, rec.wall_time);
   const Trajectory& traj = res.trajectory;
   if (!lm.model.events.empty()) {
     std::printf("  %-24s %12s   %s\n", "key time", "t [s]", "position [m] / velocity [m/s] of its body");
@@ -187,6 +189,8 @@ int replayCommand(const std::string& config, const std::string& disp, std::uint6
       res.key_times = r.key_times;
       res.end_time = r.end_time;
       res.steps = r.steps;
+      res.rhs_evaluations = r.rhs_evaluations;
+      res.other_evaluations = r.other_evaluations;
       printRunSummary(makeRunModel(def, values, i), r.model, res, rec);
     }
     if (!out_h5.empty()) std::printf("  wrote %s\n", out_h5.c_str());

@@ -12,7 +12,7 @@ RunOutcome simulate(const LoadedModel& lm, const RunLimits& limits) {
   Simulator sim(lm.model, lm.settings, lm.initial_state);
   sim.setWallTimeLimit(limits.wall_time);
   try {
-    sim.run(limits.record_trajectory ? &out.trajectory : nullptr);
+    sim.run(limits.record_trajectory ? &out.trajectory : nullptr, limits.trajectory_samples);
   } catch (const SimulationError& e) {
     out.ok = false;
     out.reason = e.what();
@@ -21,6 +21,8 @@ RunOutcome simulate(const LoadedModel& lm, const RunLimits& limits) {
   out.end_time = sim.state().t;
   out.steps = sim.acceptedSteps();
   out.rejected = sim.rejectedSteps();
+  out.rhs_evaluations = sim.rhsEvaluations();
+  out.other_evaluations = sim.otherEvaluations();
   out.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -14,6 +14,7 @@ namespace ppsim {
 struct RunLimits {
   double wall_time = std::numeric_limits<double>::infinity();  // [s]: past it the run fails ("wall-time limit")
   bool record_trajectory = true;
+  bool trajectory_samples = true;  // false: the trajectory's first and last instants only (Simulator::run)
 };
 
 struct RunOutcome {
@@ -23,6 +24,9 @@ struct RunOutcome {
   std::vector<KeyTime> key_times;  // in the order they fired
   double end_time = 0.0;           // simulated time reached [s]
   long steps = 0, rejected = 0;
+  // Evaluations of the model (Simulator::rhsEvaluations, otherEvaluations): the integrator's right-hand
+  // sides, and those of event location and output sampling.
+  long rhs_evaluations = 0, other_evaluations = 0;
   double wall_time = 0.0;  // [s]
 };
 

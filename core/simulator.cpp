@@ -181,6 +181,7 @@ void Simulator::checkDivergence(double t, const Eigen::VectorXd& x) const {
 
 void Simulator::derivative(double t, const Eigen::VectorXd& x, Eigen::VectorXd& dxdt) {
   unpack(x, t, scratch_);
+  ++rhs_evaluations_;
   try {
     evaluate(model_, data_, scratch_, settings_.solver);
   } catch (const SimulationError&) {
@@ -260,6 +261,7 @@ void Simulator::advance(double t_trigger) {
 double Simulator::findTriggerAt(int e, double t) {
   integrator_->interpolate(t, dense_);
   unpack(dense_, t, scratch_);
+  ++other_evaluations_;
   evaluate(model_, data_, scratch_, settings_.solver);
   return findTriggerValue(model_, data_, scratch_, e);
 }
@@ -381,6 +383,7 @@ void Simulator::setWallTimeLimit(double seconds) {
 }
 
 const Data& Simulator::evaluateNow() {
+  ++other_evaluations_;
   evaluate(model_, data_, state_, settings_.solver);
   return data_;
 }
@@ -390,12 +393,26 @@ double Simulator::totalEnergy() {
   return computeKineticEnergy(model_, data_) + data_.forces.potential;
 }
 
-void Simulator::run(Trajectory* traj) {
+void Simulator::run(Trajectory* traj, bool samples) {
+  // A row needs the kinematics, the body properties and the forces (tensions, energies, drag areas), not the
+  // accelerations: a sample skips the rest of evaluate() (the inertias and the solve).
+  const auto evaluateRow = [&](const State& s) {
+    ++other_evaluations_;
+    computeKinematics_BaseToTip(model_, data_, s);
+    updateBodyProperties(model_, data_, s);
+    computeForces(model_, data_, s);
+  };
   if (traj) {
     if (traj->names.empty()) defineTrajectoryColumns(model_, *traj);
-    evaluateNow();
+    // Room for the rows to the end time (an `end` event may stop it sooner), up to 8 MB, so that appending
+    // does not reallocate and copy.
+    const double expected = samples ? (settings_.end_time - state_.t) / settings_.output_interval + 3.0 : 2.0;
+    const double values = std::min(expected * static_cast<double>(traj->names.size()), double{1 << 20});
+    traj->values.reserve(traj->values.size() + static_cast<std::size_t>(values));
+    evaluateRow(state_);
     appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
   }
+  Trajectory* const rows = samples ? traj : nullptr;  // null: the first and last instants only
   double last_out = state_.t;
   if (!on_grid_) {
     // Samples at t0 + k·output_interval from the interpolant of each accepted step, and the last instant.
@@ -403,7 +420,7 @@ void Simulator::run(Trajectory* traj) {
     long next = 1;
     while (!ended_ && state_.t < settings_.end_time) {
       step();
-      if (!traj) continue;
+      if (!rows) continue;
       for (double ts = t0_ + static_cast<double>(next) * dt; ts <= state_.t + 1e-9 * dt;
            ts = t0_ + static_cast<double>(++next) * dt) {
         const double tc = std::min(ts, state_.t);
@@ -414,8 +431,8 @@ void Simulator::run(Trajectory* traj) {
         // fired at the (located) end, e.g. a line that broke, does not reach back to earlier samples.
         const bool inside = tc < state_.t;
         if (inside) scratch_.discrete = step_start_.discrete;
-        evaluate(model_, data_, scratch_, settings_.solver);
-        appendTrajectoryRow(model_, data_, scratch_, dense_[workIndex()] - (inside ? step_start_.released : released_), *traj);
+        evaluateRow(scratch_);
+        appendTrajectoryRow(model_, data_, scratch_, dense_[workIndex()] - (inside ? step_start_.released : released_), *rows);
         scratch_.discrete = state_.discrete;
         last_out = ts;
       }
@@ -427,15 +444,15 @@ void Simulator::run(Trajectory* traj) {
       const long before = grid_index_;
       step();
       const bool on_grid = std::abs(state_.t - (t0_ + static_cast<double>(grid_index_) * h)) <= 1e-9 * h;
-      if (traj && on_grid && grid_index_ != before && grid_index_ % every == 0) {
-        evaluateNow();
-        appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
+      if (rows && on_grid && grid_index_ != before && grid_index_ % every == 0) {
+        evaluateRow(state_);
+        appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *rows);
         last_out = state_.t;
       }
     }
   }
   if (traj && last_out < state_.t - 1e-12 * std::max(1.0, std::abs(state_.t))) {
-    evaluateNow();
+    evaluateRow(state_);
     appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
   }
 }

@@ -68,8 +68,9 @@ class Simulator final : public OdeFunction {
   // Does nothing once an event ended the run (ended()). Throws SimulationError (with body, coordinate and time) if the state
   // stops being finite or a singularity is met.
   void step();
-  // Runs to settings.end_time, recording every output_interval (and the first and last instants).
-  void run(Trajectory* traj);
+  // Runs to settings.end_time, recording every output_interval and the first and last instants (samples
+  // false: the first and last instants only). A row's evaluation counts in otherEvaluations().
+  void run(Trajectory* traj, bool samples = true);
 
   const State& state() const { return state_; }
   // W_nc: the integrated work of the non-conservative forces, less the elastic energy the lines held when
@@ -81,6 +82,11 @@ class Simulator final : public OdeFunction {
   double totalEnergy();  // E_kin + E_pot of the current state [J]
   long acceptedSteps() const;
   long rejectedSteps() const;  // always 0 for rk4
+  // What the run cost in evaluations of the model (docs/output.md, /status/rhs_evaluations): the right-hand
+  // sides the integrator asked for (derivative()), and the other evaluations this class counts: the event
+  // locator's on the interpolant (findTriggerAt), the output samples and evaluateNow().
+  long rhsEvaluations() const { return rhs_evaluations_; }
+  long otherEvaluations() const { return other_evaluations_; }
   // A run that takes longer than this (wall clock, checked every few steps) fails with SimulationError.
   void setWallTimeLimit(double seconds);
   // The events that fired so far, in order (filled by the events of the model; empty without any).
@@ -142,6 +148,7 @@ class Simulator final : public OdeFunction {
   double wall_limit_ = std::numeric_limits<double>::infinity();
   std::chrono::steady_clock::time_point wall_start_;
   long steps_since_clock_ = 0;
+  long rhs_evaluations_ = 0, other_evaluations_ = 0;  // rhsEvaluations(), otherEvaluations()
 };
 
 }  // namespace ppsim

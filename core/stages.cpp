@@ -68,8 +68,12 @@ State mapStageState(const Model& from, const std::vector<BodyState>& from_states
 namespace {
 
 // Appends the rows of `part` to `all`, matching columns by name (new names are added, missing ones NaN).
-void appendTrajectory(Trajectory& all, const Trajectory& part) {
+void appendTrajectory(Trajectory& all, Trajectory& part) {  // part is consumed
   if (part.rows() == 0) return;
+  if (all.names.empty()) {  // the first stage: its columns as they are, without a copy
+    all = std::move(part);
+    return;
+  }
   std::vector<std::size_t> map(part.names.size());
   for (std::size_t c = 0; c < part.names.size(); ++c) {
     int k = all.column(part.names[c]);
@@ -159,17 +163,19 @@ RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
     Trajectory part;
     bool failed = false;
     try {
-      sim.run(limits.record_trajectory ? &part : nullptr);
+      sim.run(limits.record_trajectory ? &part : nullptr, limits.trajectory_samples);
     } catch (const SimulationError& e) {
       out.ok = false;
       out.reason = "stage '" + sm.names[k] + "': " + e.what();
       failed = true;
     }
-    if (limits.record_trajectory) appendTrajectory(out.trajectory, part);
+    if (limits.record_trajectory) appendTrajectory(out.trajectory, part);  // consumes part
     out.key_times.insert(out.key_times.end(), sim.keyTimes().begin(), sim.keyTimes().end());
     out.end_time = sim.state().t;
     out.steps += sim.acceptedSteps();
     out.rejected += sim.rejectedSteps();
+    out.rhs_evaluations += sim.rhsEvaluations();
+    out.other_evaluations += sim.otherEvaluations();
     if (failed || !sim.ended() || sim.keyTimes().empty()) break;
     collectBrokenLines(lm.model, sim.state(), broken);
     const Event& last = lm.model.events[static_cast<std::size_t>(lm.model.findEvent(sim.keyTimes().back().name))];

@@ -100,6 +100,12 @@ std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
   const std::vector<std::string> reasons = h5::readStrings(f, layout::kStatusReason);
   const std::vector<double> wall = h5::readDoubles(f, layout::kStatusWallTime), end = h5::readDoubles(f, layout::kStatusEndTime);
   const std::vector<std::int64_t> steps = h5::readI64(f, layout::kStatusSteps);
+  // The evaluation counts (absent from a shard of a ppsim without them: 0).
+  const auto readCount = [&](const char* table) {
+    return h5::exists(f, table) ? h5::readI64(f, table) : std::vector<std::int64_t>(N, 0);
+  };
+  const std::vector<std::int64_t> rhs = readCount(layout::kStatusRhsEvaluations),
+                                  other = readCount(layout::kStatusOtherEvaluations);
   const std::vector<std::string> names = h5::readStrings(f, layout::kKeyTimeNames);
   std::vector<hsize_t> dims;
   const std::vector<double> outputs = h5::readDoubles(f, layout::kOutputValues, &dims);
@@ -124,6 +130,8 @@ std::vector<RunResult> readRuns(const Shard& s, const StudyDefinition& def) {
     r.wall_time = wall[i];
     r.end_time = end[i];
     r.steps = static_cast<long>(steps[i]);
+    r.rhs_evaluations = static_cast<long>(rhs[i]);
+    r.other_evaluations = static_cast<long>(other[i]);
     r.stream = runStreamId(def, i);
     r.outputs.assign(outputs.begin() + static_cast<std::ptrdiff_t>(i * M),
                      outputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * M));

@@ -40,6 +40,8 @@ void putRun(Writer& w, const RunResult& r) {
   w.put<double>(r.wall_time);
   w.put<double>(r.end_time);
   w.put<std::int64_t>(r.steps);
+  w.put<std::int64_t>(r.rhs_evaluations);
+  w.put<std::int64_t>(r.other_evaluations);
   w.put<std::uint64_t>(r.stream);
   w.put<std::uint64_t>(r.key_times.size());
   for (const KeyTime& k : r.key_times) {
@@ -73,6 +75,8 @@ RunResult getRun(Reader& r) {
   out.wall_time = r.get<double>();
   out.end_time = r.get<double>();
   out.steps = static_cast<long>(r.get<std::int64_t>());
+  out.rhs_evaluations = static_cast<long>(r.get<std::int64_t>());
+  out.other_evaluations = static_cast<long>(r.get<std::int64_t>());
   out.stream = r.get<std::uint64_t>();
   const auto nk = r.get<std::uint64_t>();
   for (std::uint64_t k = 0; k < nk; ++k) {

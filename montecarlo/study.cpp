@@ -235,6 +235,7 @@ Trajectory downsample(const Trajectory& traj, double dt) {
     if (traj.names[c].size() > 3 && traj.names[c].compare(traj.names[c].size() - 3, 3, ".qw") == 0)
       quat_w.push_back(static_cast<int>(c));
   const double t0 = traj.at(0, 0), tl = traj.at(n - 1, 0);
+  out.values.reserve(static_cast<std::size_t>(std::min((tl - t0) / dt + 2.0, 1e7)) * m);
   std::size_t r = 0;
   for (long k = 0;; ++k) {
     const double t = t0 + static_cast<double>(k) * dt;
@@ -242,6 +243,11 @@ Trajectory downsample(const Trajectory& traj, double dt) {
     while (r + 1 < n - 1 && traj.at(r + 1, 0) <= t) ++r;
     const std::size_t r1 = std::min(r + 1, n - 1);
     const double ta = traj.at(r, 0), tb = traj.at(r1, 0);
+    if (ta == t) {  // on a simulated sample (the default rate): the row as it is
+      const auto row = traj.values.begin() + static_cast<std::ptrdiff_t>(r * m);
+      out.values.insert(out.values.end(), row, row + static_cast<std::ptrdiff_t>(m));
+      continue;
+    }
     const double f = tb > ta ? std::clamp((t - ta) / (tb - ta), 0.0, 1.0) : 0.0;
     const std::size_t base = out.values.size();
     out.values.push_back(t);
@@ -277,11 +283,16 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
     RunLimits limits;
     limits.wall_time = opt.wall_limit;
     limits.record_trajectory = true;
+    // A trajectory that is not kept serves the outputs alone: they need the samples only for the lines' peak
+    // tensions, and otherwise the last instant (computeOutputs).
+    limits.trajectory_samples = opt.keep_trajectory || opt.full_trajectory || !def.view.model.lines.empty();
     RunOutcome o = simulateStaged(sm, limits);
     res.ok = o.ok;
     res.reason = o.reason;
     res.end_time = o.end_time;
     res.steps = o.steps;
+    res.rhs_evaluations = o.rhs_evaluations;
+    res.other_evaluations = o.other_evaluations;
     for (const KeyTime& kt : o.key_times) {
       bool seen = false;
       for (const KeyTime& e : res.key_times) seen = seen || e.name == kt.name;

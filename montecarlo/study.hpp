@@ -84,6 +84,7 @@ struct RunResult {
                        // "simulated-time limit: …" (a model with an `end` event that reached end_time first)
   double wall_time = 0.0, end_time = std::numeric_limits<double>::quiet_NaN();
   long steps = 0;
+  long rhs_evaluations = 0, other_evaluations = 0;  // RunOutcome's (core/run.hpp)
   std::uint64_t stream = 0;
   std::vector<KeyTime> key_times;  // the first firing of each event name, in firing order (with its body's state)
   std::vector<double> outputs;     // def.output_names.size() values; NaN where not available

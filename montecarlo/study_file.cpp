@@ -131,6 +131,19 @@ void writeInputs(hid_t f, const StudyDefinition& def, const std::vector<double>&
   h5::writeDoubles(f, kInputNominalValues, {P}, nominal.data(), kPerColumnUnits);
 }
 
+// /status/rhs_evaluations and other_evaluations (docs/output.md), with what they count.
+void createEvaluationTables(hid_t f, hsize_t N) {
+  using namespace layout;
+  h5::createTable(f, kStatusRhsEvaluations, h5::Type::I64, N, 0, "1");
+  h5::createTable(f, kStatusOtherEvaluations, h5::Type::I64, N, 0, "1");
+  h5::Handle r = h5::openDataset(f, kStatusRhsEvaluations);
+  h5::writeStringAttribute(r.id(), kMeaning, "evaluations of the model's right-hand side the integrator made (all stages)");
+  h5::Handle o = h5::openDataset(f, kStatusOtherEvaluations);
+  h5::writeStringAttribute(o.id(), kMeaning,
+                           "other evaluations of the model: event location on the interpolant and output samples; "
+                           "0 for a run written by a ppsim without the count");
+}
+
 void createStatus(hid_t f, const StudyDefinition& def) {
   using namespace layout;
   const hsize_t N = def.runs;
@@ -144,6 +157,7 @@ void createStatus(hid_t f, const StudyDefinition& def) {
   h5::createTable(f, kStatusWallTime, h5::Type::F64, N, 0, "s");
   h5::createTable(f, kStatusEndTime, h5::Type::F64, N, 0, "s");
   h5::createTable(f, kStatusSteps, h5::Type::I64, N, 0, "1");
+  createEvaluationTables(f, N);
   h5::createTable(f, kStatusStream, h5::Type::U64, N, 0, "1");
   std::vector<std::int64_t> index(N);
   std::iota(index.begin(), index.end(), 0);
@@ -294,6 +308,8 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
     h5::writeU64Attribute(meta.id(), layout::kMetaThreads, static_cast<std::uint64_t>(settings.threads));
     h5::writeU64Attribute(meta.id(), layout::kMetaRanks, static_cast<std::uint64_t>(settings.ranks));
   }
+  // A study begun by a ppsim without the evaluation counts gets their tables (its earlier runs read 0).
+  if (!h5::exists(f, layout::kStatusRhsEvaluations)) createEvaluationTables(f, def.runs);
   sf->keytime_names_ = h5::readStrings(f, layout::kKeyTimeNames);
   sf->flush();
   return sf;
@@ -362,7 +378,7 @@ void StudyFile::writeBatch(std::vector<RunResult>& batch) {
   for (const auto& [a, b] : stretches(batch)) {
     const hsize_t row0 = batch[a].index, n = b - a + 1;
     std::vector<double> outputs, times, pos, vel, wall, end;
-    std::vector<std::int64_t> steps;
+    std::vector<std::int64_t> steps, rhs, other;
     std::vector<std::string> reasons;
     for (std::size_t k = a; k <= b; ++k) {
       const RunResult& r = batch[k];
@@ -384,6 +400,8 @@ void StudyFile::writeBatch(std::vector<RunResult>& batch) {
       wall.push_back(r.wall_time);
       end.push_back(r.end_time);
       steps.push_back(r.steps);
+      rhs.push_back(r.rhs_evaluations);
+      other.push_back(r.other_evaluations);
       reasons.push_back(r.reason);
     }
     h5::writeRows(f, layout::kOutputValues, h5::Type::F64, row0, n, outputs.data());
@@ -395,6 +413,8 @@ void StudyFile::writeBatch(std::vector<RunResult>& batch) {
     h5::writeRows(f, layout::kStatusWallTime, h5::Type::F64, row0, n, wall.data());
     h5::writeRows(f, layout::kStatusEndTime, h5::Type::F64, row0, n, end.data());
     h5::writeRows(f, layout::kStatusSteps, h5::Type::I64, row0, n, steps.data());
+    h5::writeRows(f, layout::kStatusRhsEvaluations, h5::Type::I64, row0, n, rhs.data());
+    h5::writeRows(f, layout::kStatusOtherEvaluations, h5::Type::I64, row0, n, other.data());
     h5::writeStringRows(f, layout::kStatusReason, row0, reasons);
   }
   flush();  // the data is on disk before any run is marked done

@@ -580,6 +580,8 @@ void writeStringRows(hid_t parent, const std::string& name, hsize_t row0, const 
 }
 
 namespace {
+// The level HDF5's own deflate filter writes with (writeCompressedDoubles), and the one the packed chunks
+// declare; the packed chunks themselves are deflated with zlib's run-length strategy (packCompressedDoubles).
 constexpr int kDeflateLevel = 4;
 std::vector<hsize_t> trajectoryChunk(const std::vector<hsize_t>& dims) {
   std::vector<hsize_t> chunk = dims;
@@ -652,7 +654,24 @@ PackedDataset packCompressedDoubles(const std::string& path, const std::vector<h
   for (std::size_t k = 1; k < dims.size(); ++k) row *= dims[k];
   const hsize_t chunk_rows = p.chunk[0], chunk_elems = chunk_rows * row;
   std::vector<double> block(chunk_elems);
-  std::vector<unsigned char> shuffled(chunk_elems * 8);
+  std::vector<unsigned char> shuffled(chunk_elems * 8), z;
+  // Deflate with the run-length strategy (Z_RLE: matches at distance 1 only, then Huffman codes): the
+  // shuffled byte planes of smooth signals are runs of equal bytes (signs, exponents, a constant column) and
+  // near-random low mantissa bytes, on which LZ77's match search spends most of its time for nothing.
+  // Measured on the kept trajectories of configs/examples/single_canopy_descent.toml: packing 1.6x faster than
+  // level 4 (the previous packing), files 14 % larger (bench/README.md, "Outputs and the single-canopy case").
+  // Any inflate reads it: HDF5's deflate filter and h5py see an ordinary deflate stream.
+  // One stream per thread, reset for each chunk: its state (some 270 kB) is made once, not per dataset.
+  struct Deflater {
+    z_stream s{};
+    bool ok = deflateInit2(&s, 1, Z_DEFLATED, 15, 8, Z_RLE) == Z_OK;
+    ~Deflater() {
+      if (ok) deflateEnd(&s);
+    }
+  };
+  thread_local Deflater deflater;
+  if (!deflater.ok) throw std::runtime_error("zlib: cannot start deflate for " + path);
+  z_stream& zs = deflater.s;
   for (hsize_t r0 = 0; r0 < dims[0]; r0 += chunk_rows) {
     // An edge chunk is stored whole: the rows past the end are zero.
     const hsize_t n = std::min(chunk_rows, dims[0] - r0) * row;
@@ -662,16 +681,19 @@ PackedDataset packCompressedDoubles(const std::string& path, const std::vector<h
     const auto* bytes = reinterpret_cast<const unsigned char*>(block.data());
     for (hsize_t i = 0; i < chunk_elems; ++i)
       for (hsize_t j = 0; j < 8; ++j) shuffled[j * chunk_elems + i] = bytes[i * 8 + j];
-    uLongf size = compressBound(static_cast<uLong>(shuffled.size()));
-    std::vector<unsigned char> z(size);
-    if (compress2(z.data(), &size, shuffled.data(), static_cast<uLong>(shuffled.size()), kDeflateLevel) != Z_OK)
-      throw std::runtime_error("zlib: cannot compress a chunk of " + path);
+    z.resize(deflateBound(&zs, static_cast<uLong>(shuffled.size())));
+    if (deflateReset(&zs) != Z_OK) throw std::runtime_error("zlib: cannot compress a chunk of " + path);
+    zs.next_in = shuffled.data();
+    zs.avail_in = static_cast<uInt>(shuffled.size());
+    zs.next_out = z.data();
+    zs.avail_out = static_cast<uInt>(z.size());
+    if (deflate(&zs, Z_FINISH) != Z_STREAM_END) throw std::runtime_error("zlib: cannot compress a chunk of " + path);
+    const std::size_t size = zs.total_out;
     std::vector<hsize_t> off(dims.size(), 0);
     off[0] = r0;
     p.offsets.push_back(off);
     if (size < shuffled.size()) {
-      z.resize(size);
-      p.chunks.push_back(std::move(z));
+      p.chunks.emplace_back(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(size));
       p.masks.push_back(0);
     } else {  // deflate skipped for this chunk (filter 1 of the pipeline): as HDF5 does with an optional filter
       p.chunks.push_back(shuffled);

@@ -42,6 +42,8 @@ const std::vector<Name>& allNames() {
       N(kStatusWallTime),
       N(kStatusEndTime),
       N(kStatusSteps),
+      N(kStatusRhsEvaluations),
+      N(kStatusOtherEvaluations),
       N(kStatusStream),
       N(kStatusIndex),
       N(kRunStatus),

@@ -47,6 +47,9 @@ inline constexpr char kStatusReason[] = "status/reason";
 inline constexpr char kStatusWallTime[] = "status/wall_time";
 inline constexpr char kStatusEndTime[] = "status/end_time";
 inline constexpr char kStatusSteps[] = "status/steps";
+// Evaluations of the model: the integrator's right-hand sides, and the rest (event location, output samples).
+inline constexpr char kStatusRhsEvaluations[] = "status/rhs_evaluations";
+inline constexpr char kStatusOtherEvaluations[] = "status/other_evaluations";
 inline constexpr char kStatusStream[] = "status/stream";
 inline constexpr char kStatusIndex[] = "status/index";
 inline constexpr char kRunStatus[] = "status/status";  // `ppsim run` only: ["ok"] or ["failed: <reason>"]

@@ -77,6 +77,33 @@ TEST(Study, NominalRunMatchesTheBungeeClosedForm) {
   RecordProperty("final_y_error_m", std::to_string(out("jumper.final_y") - (100.0 - L + v1 * dt - 0.5 * g * dt * dt)));
 }
 
+TEST(Downsample, CopiesRowsOnTheGridAndInterpolatesBetween) {
+  // Samples every 0.1 s (values that linear interpolation cannot reproduce exactly in general, a unit
+  // quaternion rotating about y) and an off-grid last instant: at 0.1 s the rows come out as they are, bit for
+  // bit; at 0.05 s the midpoints of neighbouring rows, quaternions renormalised; the off-grid last row is left out.
+  Trajectory tr;
+  tr.names = {"t", "b.qw", "b.qx", "b.qy", "b.qz", "b.x"};
+  tr.units = {"s", "1", "1", "1", "1", "m"};
+  for (int k = 0; k <= 10; ++k) {
+    const double t = k < 10 ? 0.1 * k : 0.93, a = 0.7 * t;
+    tr.values.insert(tr.values.end(), {t, std::cos(a), 0.0, std::sin(a), 0.0, std::exp(t)});
+  }
+  const Trajectory same = downsample(tr, 0.1);
+  ASSERT_EQ(same.rows(), 10u);
+  for (std::size_t r = 0; r < 10; ++r)
+    for (std::size_t c = 0; c < tr.names.size(); ++c) EXPECT_EQ(same.at(r, c), tr.at(r, c)) << r << " " << c;
+  const Trajectory half = downsample(tr, 0.05);
+  ASSERT_EQ(half.rows(), 19u);  // 0 … 0.9 s
+  for (std::size_t r = 1; r < 18; r += 2) {
+    const std::size_t a = r / 2, b = a + 1;
+    EXPECT_NEAR(half.at(r, 5), 0.5 * (tr.at(a, 5) + tr.at(b, 5)), 1e-13);
+    const double w = 0.5 * (tr.at(a, 1) + tr.at(b, 1)), y = 0.5 * (tr.at(a, 3) + tr.at(b, 3)), norm = std::hypot(w, y);
+    EXPECT_NEAR(half.at(r, 1), w / norm, 1e-13);
+    EXPECT_NEAR(half.at(r, 3), y / norm, 1e-13);
+    EXPECT_NEAR(std::hypot(half.at(r, 1), half.at(r, 3)), 1.0, 1e-15);
+  }
+}
+
 TEST(Study, OneThreadEqualsTwoThreadsBitwise) {
   const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 42, 48);
   const std::string a = tmp("1.h5"), b = tmp("2.h5");

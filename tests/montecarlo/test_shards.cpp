@@ -102,6 +102,8 @@ TEST(RunCodec, ARealRunRoundTripsBitForBit) {
     EXPECT_TRUE(sameBits(b.wall_time, r.wall_time));
     EXPECT_TRUE(sameBits(b.end_time, r.end_time));
     EXPECT_EQ(b.steps, r.steps);
+    EXPECT_EQ(b.rhs_evaluations, r.rhs_evaluations);
+    EXPECT_EQ(b.other_evaluations, r.other_evaluations);
     EXPECT_EQ(b.stream, r.stream);
     ASSERT_EQ(b.outputs.size(), r.outputs.size());
     for (std::size_t k = 0; k < r.outputs.size(); ++k) EXPECT_TRUE(sameBits(b.outputs[k], r.outputs[k])) << k;
@@ -362,6 +364,53 @@ TEST(Merge, AMissingShardIsRefusedOrMergedIncompleteAndResumeCompletesIt) {
   OpenFile f(out);
   h5::Handle meta = h5::openGroup(f.id(), "meta");
   EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "false");
+}
+
+TEST(Status, EvaluationCountsAreWrittenPlausibleAndSurviveMergeAndResume) {
+  // dopri5 (FSAL: 6 new right-hand sides per attempted step, 7 on the first) and three located events.
+  const StudyDefinition def = makeStudy(kMc + "bungee_events.toml", kMc + "vertical.disp.toml", 8, 9);
+  const std::string single = tmp("single.h5"), merged = tmp("merged.h5");
+  (void)runStudy(def, options(single));
+  {
+    OpenFile f(single);
+    for (const char* table : {"status/rhs_evaluations", "status/other_evaluations"}) {
+      ASSERT_TRUE(h5::exists(f.id(), table)) << table;
+      h5::Handle d = h5::openDataset(f.id(), table);
+      EXPECT_EQ(h5::readStringAttribute(d.id(), "units"), "1");
+    }
+    const std::vector<std::int64_t> steps = h5::readI64(f.id(), "status/steps"),
+                                    rhs = h5::readI64(f.id(), "status/rhs_evaluations"),
+                                    other = h5::readI64(f.id(), "status/other_evaluations");
+    const std::vector<std::uint8_t> code = h5::readU8(f.id(), "status/code");
+    for (std::size_t i = 0; i < def.runs; ++i) {
+      ASSERT_EQ(code[i], 1) << i;
+      EXPECT_GT(steps[i], 10) << i;
+      EXPECT_GE(rhs[i], 6 * steps[i]) << i;        // every accepted step made 6 new ones (rejected ones as many)
+      EXPECT_LE(rhs[i], 6 * steps[i] + 200) << i;  // … and not many more: restarts at events, a few rejections
+      // The output samples (every 1 ms of 1.5 s) and the event locator's iterations.
+      EXPECT_GE(other[i], 1500) << i;
+    }
+    // As the run itself counts them (run 3 keeps its trajectory in the study).
+    RunOptions ro;
+    ro.keep_trajectory = true;
+    const RunResult r = executeRun(def, 3, drawRunInputs(def, 3), ro);
+    EXPECT_EQ(r.rhs_evaluations, rhs[3]);
+    EXPECT_EQ(r.other_evaluations, other[3]);
+  }
+  // Merged from shards, and resumed after a merge that lacked a shard: the same counts (sameStudies compares
+  // every dataset but the wall times).
+  const std::vector<std::string> parts = runShards(def, 3, "e");
+  MergeOptions m = mergeOptions({parts[0], parts[1]}, merged);
+  m.allow_incomplete = true;
+  (void)mergeShards(m);
+  StudyOptions resume = options(merged);
+  resume.resume = true;
+  EXPECT_EQ(runStudy(def, resume).ran, 3u);
+  EXPECT_TRUE(test::sameStudies(single, merged, test::isWallTime));
+  {
+    OpenFile a(single), b(merged);
+    EXPECT_EQ(h5::readI64(a.id(), "status/rhs_evaluations"), h5::readI64(b.id(), "status/rhs_evaluations"));
+  }
 }
 
 TEST(Merge, RunsAreDescribedAsStretches) {
