@@ -413,6 +413,23 @@ TEST(Status, EvaluationCountsAreWrittenPlausibleAndSurviveMergeAndResume) {
   }
 }
 
+TEST(Status, AnUnkeptRunOfAModelWithoutLinesSamplesOnlyItsEndsForTheSameOutputs) {
+  // issue 15's single canopy: no lines, so its outputs (t_end, the final position and speed, the impact
+  // speed) need the last instant only.
+  const std::string ex = std::string(PPSIM_SOURCE_DIR) + "/configs/examples/";
+  const StudyDefinition def = makeStudy(ex + "single_canopy_descent.toml", ex + "single_canopy_descent.disp.toml", 3, 4);
+  RunOptions kept;
+  kept.keep_trajectory = true;
+  const RunResult a = executeRun(def, 2, drawRunInputs(def, 2), kept),
+                  b = executeRun(def, 2, drawRunInputs(def, 2), RunOptions{});
+  ASSERT_TRUE(a.ok && b.ok) << a.reason << b.reason;
+  ASSERT_EQ(a.outputs.size(), b.outputs.size());
+  for (std::size_t k = 0; k < a.outputs.size(); ++k) EXPECT_TRUE(sameBits(a.outputs[k], b.outputs[k])) << def.output_names[k];
+  EXPECT_EQ(a.rhs_evaluations, b.rhs_evaluations);  // the integration is the same
+  EXPECT_GT(a.other_evaluations, 1400);             // 148 s sampled every 0.1 s
+  EXPECT_LT(b.other_evaluations, 20);               // the two ends and the impact's location
+}
+
 TEST(Merge, RunsAreDescribedAsStretches) {
   EXPECT_EQ(describeRuns({}), "");
   EXPECT_EQ(describeRuns({3}), "3");

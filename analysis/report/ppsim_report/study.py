@@ -57,7 +57,7 @@ def _verify_readable(f, path):
 
     try:
         f.visititems(visit)
-    except OSError as e:
+    except (OSError, RuntimeError) as e:  # h5py's visit raises RuntimeError for a header failing its checksum
         bad.append(("", e))
     if bad:
         name, e = bad[0]
