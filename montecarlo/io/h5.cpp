@@ -659,7 +659,7 @@ PackedDataset packCompressedDoubles(const std::string& path, const std::vector<h
   // shuffled byte planes of smooth signals are runs of equal bytes (signs, exponents, a constant column) and
   // near-random low mantissa bytes, on which LZ77's match search spends most of its time for nothing.
   // Measured on the kept trajectories of configs/examples/single_canopy_descent.toml: packing 1.6x faster than
-  // level 4 (the previous packing), files 14 % larger (bench/README.md, "Outputs and the single-canopy case").
+  // level 4 (the previous packing), files 16 % larger (bench/README.md, "Outputs and the single-canopy case").
   // Any inflate reads it: HDF5's deflate filter and h5py see an ordinary deflate stream.
   // One stream per thread, reset for each chunk: its state (some 270 kB) is made once, not per dataset.
   struct Deflater {
