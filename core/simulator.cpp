@@ -319,6 +319,7 @@ void Simulator::sampleTriggers() {
     integrator_->interpolate(t, dense_);
     unpack(dense_, t, scratch_);
     evaluate(model_, data_, scratch_, settings_.solver);
+    ++other_evaluations_;
     for (std::size_t e = 0; e < ne; ++e) {
       if (std::isnan(g_end_[e]) || !std::isnan(bracket_a_[e])) continue;
       const double g = findTriggerValue(model_, data_, scratch_, static_cast<int>(e));
@@ -336,6 +337,7 @@ void Simulator::sampleTriggers() {
 
 Simulator::Crossing Simulator::locateEarliestCrossing() {
   evaluate(model_, data_, state_, settings_.solver);  // g at the step's end needs its forces
+  ++other_evaluations_;
   const std::size_t ne = model_.events.size();
   for (std::size_t e = 0; e < ne; ++e)
     g_end_[e] = state_.discrete.hasFired(e) || isTimeTrigger(model_, model_.events[e])
@@ -376,7 +378,10 @@ void Simulator::fireReadyEvents(bool data_current) {
   std::fill(g_start_.begin(), g_start_.end(), std::nan(""));
   for (bool again = true; again && !ended_;) {
     again = false;
-    if (hasMotionTriggers() && !data_current) evaluate(model_, data_, state_, settings_.solver);
+    if (hasMotionTriggers() && !data_current) {
+      evaluate(model_, data_, state_, settings_.solver);
+      ++other_evaluations_;
+    }
     data_current = false;  // a firing changes the state's forces
     for (std::size_t e = 0; e < ne && !ended_; ++e) {
       if (state_.discrete.hasFired(e)) continue;
@@ -403,6 +408,7 @@ void Simulator::fire(int e) {
   KeyTime kt{std::move(pending_names_[static_cast<std::size_t>(e)]), state_.t, -1, Vector3d::Constant(std::nan("")),
              Vector3d::Constant(std::nan(""))};
   evaluate(model_, data_, state_, settings_.solver);  // the state at the instant, for the record and the actions
+  ++other_evaluations_;
   if (ev.body >= 0) {
     const RealBody& b = model_.bodies[static_cast<std::size_t>(ev.body)];
     const PointKinematics pk = findPointKinematics(data_, b.vbody, b.com);

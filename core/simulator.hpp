@@ -98,8 +98,8 @@ class Simulator final : public OdeFunction {
   long acceptedSteps() const;
   long rejectedSteps() const;  // always 0 for rk4
   // What the run cost in evaluations of the model (docs/output.md, /status/rhs_evaluations): the right-hand
-  // sides the integrator asked for (derivative()), and the other evaluations this class counts: the event
-  // locator's on the interpolant (findTriggerAt), the output samples and evaluateNow().
+  // sides the integrator asked for (derivative()), and every other evaluation this class makes: the event functions
+  // at the step's end, on the interpolant and at a firing, the output samples and evaluateNow().
   long rhsEvaluations() const { return rhs_evaluations_; }
   long otherEvaluations() const { return other_evaluations_; }
   // A run that takes longer than this (wall clock, checked every few steps) fails with SimulationError.

@@ -426,8 +426,10 @@ TEST(Status, AnUnkeptRunOfAModelWithoutLinesSamplesOnlyItsEndsForTheSameOutputs)
   ASSERT_EQ(a.outputs.size(), b.outputs.size());
   for (std::size_t k = 0; k < a.outputs.size(); ++k) EXPECT_TRUE(sameBits(a.outputs[k], b.outputs[k])) << def.output_names[k];
   EXPECT_EQ(a.rhs_evaluations, b.rhs_evaluations);  // the integration is the same
-  EXPECT_GT(a.other_evaluations, 1400);             // 148 s sampled every 0.1 s
-  EXPECT_LT(b.other_evaluations, 20);               // the two ends and the impact's location
+  // Both evaluate the impact's event function at every step's end (and locate it); the kept run also samples
+  // 148 s every 0.1 s, the unkept one only the two ends.
+  EXPECT_GT(a.other_evaluations - b.other_evaluations, 1400);
+  EXPECT_LT(b.other_evaluations, b.steps + 30);
 }
 
 TEST(Merge, RunsAreDescribedAsStretches) {
