@@ -22,7 +22,7 @@ struct SimulationSettings {
   double end_time = 1.0;           // [s]
   double step = 1e-4;              // [s]
   double output_interval = 0.01;   // [s], rounded to a whole number of steps
-  std::string integrator = "rk4";  // "rk4" (fixed step `step`) or "dopri5" (adaptive, dense output)
+  std::string integrator = "rk4";  // "rk4" (fixed step `step`), "dopri5" or "cvode" (adaptive, dense output)
   Solver solver = Solver::Articulated;
   double rtol = 1e-8;   // dopri5: relative tolerance per step
   double atol = 1e-10;  // dopri5: absolute tolerance per step [units of q, q̇]

@@ -393,7 +393,7 @@ bool Calibration::ok() const {
 
 double differenceStep(const SolverSettings& s, const SimulationSettings& sim) {
   if (s.difference_step > 0.0) return s.difference_step;
-  const double noise = sim.integrator == "dopri5" ? sim.rtol : 1e-12;
+  const double noise = sim.integrator != "rk4" ? sim.rtol : 1e-12;  // an adaptive integrator (dopri5, cvode): its tolerance
   return std::clamp(std::cbrt(noise), 1e-6, 1e-2);
 }
 
