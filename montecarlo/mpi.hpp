@@ -26,7 +26,7 @@ class Session {
   Session& operator=(const Session&) = delete;
 
  private:
-  bool initialised_ = false;
+  [[maybe_unused]] bool initialised_ = false;  // read only in the MPI build
 };
 
 // The rank of this process and the size of MPI_COMM_WORLD (0 and 1 without a Session).
