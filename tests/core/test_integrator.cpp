@@ -10,6 +10,7 @@
 #include "core/errors.hpp"
 #include "core/integrator.hpp"
 #include "core/simulator.hpp"
+#include "tests/support/chain_vs_rk4.hpp"
 #include "tests/support/models.hpp"
 
 using namespace ppsim;
@@ -101,30 +102,13 @@ SimulationSettings adaptive(double end_time) {
 TEST(Dopri5InSimulator, AgreesWithRk4AtThePapersStep) {
   // The same chain (two-sided lines) by RK4 at h = 1e-4 and by DOPRI5 at tight tolerance: both errors
   // are far below 1e-7 here, so the trajectories must agree to that.
-  Model m = test::makeCableChain(3);
-  for (auto& l : m.lines) l.tension_only = false;
-  State s0 = test::makeRandomState(m, 4);
-  s0.t = 0.0;
-  s0.qd *= 0.25;
-  SimulationSettings rk;
-  rk.end_time = 1.0;
-  rk.output_interval = 0.05;
-  Trajectory a, b;
-  Simulator ra(m, rk, s0), rb(m, adaptive(1.0), s0);
-  ra.run(&a);
-  rb.run(&b);
-  ASSERT_EQ(a.rows(), 21u);
-  ASSERT_EQ(b.rows(), a.rows());  // dense output lands on the same grid
-  double worst = 0.0;
-  for (std::size_t r = 0; r < a.rows(); ++r) {
-    EXPECT_NEAR(b.at(r, 0), a.at(r, 0), 1e-12);
-    for (std::size_t c = 1; c < a.names.size(); ++c)
-      if (a.units[c] == "m") worst = std::max(worst, std::abs(a.at(r, c) - b.at(r, c)));
-  }
-  EXPECT_LT(worst, 1e-7);
-  EXPECT_LT(rb.acceptedSteps(), ra.acceptedSteps() / 5);  // the point of adaptivity: far fewer steps
-  std::cout << "[ dopri5 vs rk4 ] max position difference " << worst << " m; steps " << rb.acceptedSteps() << " (+"
-            << rb.rejectedSteps() << " rejected) vs " << ra.acceptedSteps() << "\n";
+  const test::ChainAgainstRk4 r = test::runChainAgainstRk4(adaptive(1.0));
+  ASSERT_EQ(r.rk4_rows, 21u);
+  ASSERT_EQ(r.rows, r.rk4_rows);  // dense output lands on the same grid
+  EXPECT_LT(r.worst_position, 1e-7);
+  EXPECT_LT(r.steps, r.rk4_steps / 5);  // the point of adaptivity: far fewer steps
+  std::cout << "[ dopri5 vs rk4 ] max position difference " << r.worst_position << " m; steps " << r.steps << " (+" << r.rejected
+            << " rejected) vs " << r.rk4_steps << "\n";
 }
 
 TEST(Dopri5InSimulator, ConfigSelectsItAndRejectsTolerancesForRk4) {
