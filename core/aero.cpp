@@ -48,7 +48,7 @@ void addRateDamping(double cmq, double clp, const Vector3d& e, const Vector3d& w
 
 double findAirDensity(const Model& model, const Vector3d& p, double t) {
   try {
-    return model.atmosphere.at(model.atmosphere.findAltitude(p.y())).density;
+    return model.atmosphere.densityAt(model.atmosphere.findAltitude(p.y()));
   } catch (const std::out_of_range& e) {
     std::ostringstream os;
     os << "at t = " << t << " s a body is at height " << p.y() << " m, outside the atmosphere model: " << e.what();

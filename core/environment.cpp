@@ -97,7 +97,14 @@ double lowerGammaRegularized(int n, double x) {
 double findGeopotentialAltitude(double altitude) { return us1976::kR0 * altitude / (us1976::kR0 + altitude); }
 double findGeometricAltitude(double geopotential) { return us1976::kR0 * geopotential / (us1976::kR0 - geopotential); }
 
-AtmosphereState findUs1976(double altitude) {
+namespace {
+
+// Molecular-scale temperature T_M [K] and pressure [Pa] at a geometric altitude (Eqs. 23, 33a, 33b).
+struct Us1976Point {
+  double t_m, pressure;
+};
+
+Us1976Point findUs1976Point(double altitude) {
   if (!(altitude >= us1976::kMinAltitude && altitude <= us1976::kMaxAltitude))
     throw std::out_of_range(
         formatRangeError("US Standard Atmosphere 1976", altitude, us1976::kMinAltitude, us1976::kMaxAltitude));
@@ -107,14 +114,24 @@ AtmosphereState findUs1976(double altitude) {
   const Us1976Bases& b = us1976Bases();
   const double dh = h - us1976::kLayerBase[layer];
   const double lapse = us1976::kLapseRate[layer];
-  const double t_m = b.temperature[layer] + lapse * dh;  // Eq. (23)
+  return {b.temperature[layer] + lapse * dh, us1976LayerPressure(b.pressure[layer], b.temperature[layer], lapse, dh)};
+}
+
+double us1976Density(const Us1976Point& p) { return p.pressure * us1976::kM0 / (us1976::kRstar * p.t_m); }  // Eq. (42)
+
+}  // namespace
+
+AtmosphereState findUs1976(double altitude) {
+  const Us1976Point p = findUs1976Point(altitude);
   AtmosphereState s;
-  s.pressure = us1976LayerPressure(b.pressure[layer], b.temperature[layer], lapse, dh);
-  s.density = s.pressure * us1976::kM0 / (us1976::kRstar * t_m);                      // Eq. (42)
-  s.speed_of_sound = std::sqrt(us1976::kGamma * us1976::kRstar * t_m / us1976::kM0);  // Eq. (50)
-  s.temperature = t_m * findMolecularWeightRatio(altitude);                           // T = T_M M/M0
+  s.pressure = p.pressure;
+  s.density = us1976Density(p);
+  s.speed_of_sound = std::sqrt(us1976::kGamma * us1976::kRstar * p.t_m / us1976::kM0);  // Eq. (50)
+  s.temperature = p.t_m * findMolecularWeightRatio(altitude);                           // T = T_M M/M0
   return s;
 }
+
+double findUs1976Density(double altitude) { return us1976Density(findUs1976Point(altitude)); }
 
 AtmosphereState findMarsGlenn(double altitude) {
   if (!(altitude >= mars_glenn::kMinAltitude && altitude <= mars_glenn::kMaxAltitude))
@@ -128,6 +145,18 @@ AtmosphereState findMarsGlenn(double altitude) {
   s.density = p_kpa / (0.1921 * (t_c + 273.1));
   s.speed_of_sound = std::sqrt(mars_glenn::kGamma * mars_glenn::kGasConstant * s.temperature);
   return s;
+}
+
+double Atmosphere::densityAt(double altitude) const {
+  switch (kind) {
+    case Kind::Us1976:
+      return findUs1976Density(altitude);
+    case Kind::Mars:
+      return findMarsGlenn(altitude).density;
+    case Kind::Constant:
+      return constant.density;
+  }
+  return constant.density;
 }
 
 AtmosphereState Atmosphere::at(double altitude) const {

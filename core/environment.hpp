@@ -57,6 +57,9 @@ double findGeometricAltitude(double geopotential);
 // most 4.2e-4 relative, at 86 km); p, ρ and a depend on T_M alone. Throws std::out_of_range outside
 // the range, naming the altitude and the range.
 AtmosphereState findUs1976(double altitude);
+// Its density alone [kg/m^3], the same number as findUs1976(altitude).density without the temperature and
+// speed of sound (the drag forces' only need, on every evaluation).
+double findUs1976Density(double altitude);
 
 // Mars, the NASA Glenn Research Center "Mars Atmosphere Model - Metric Units"
 // (grc.nasa.gov/www/k-12/airplane/atmosmrm.html; curve fits to Mars Global Surveyor measurements):
@@ -83,6 +86,8 @@ struct Atmosphere {
 
   // The state at `altitude` [m above the datum]. Throws std::out_of_range outside the model's range.
   AtmosphereState at(double altitude) const;
+  // at(altitude).density, computed alone.
+  double densityAt(double altitude) const;
   // altitude = ground_altitude + y, y = height above the ground (global Y) [m].
   double findAltitude(double y) const { return ground_altitude + y; }
 };

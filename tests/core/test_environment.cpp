@@ -273,6 +273,21 @@ TEST(Atmosphere, DispatchesOnKindAndAddsTheGroundAltitude) {
   EXPECT_LE(relErr(def.constant.speed_of_sound, findUs1976(0.0).speed_of_sound), kTableTol);
 }
 
+// The drag forces' density-only path is the full state's density, to the bit, for every kind and across
+// every US76 layer (bases, inside, the ends of the range), and has the same range error.
+TEST(Atmosphere, DensityAloneIsTheStatesDensity) {
+  for (double z = us1976::kMinAltitude; z <= us1976::kMaxAltitude; z += 137.0)
+    ASSERT_EQ(findUs1976Density(z), findUs1976(z).density) << "z = " << z;
+  for (double z : {us1976::kMinAltitude, 0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, us1976::kMaxAltitude})
+    EXPECT_EQ(findUs1976Density(z), findUs1976(z).density) << "z = " << z;
+  EXPECT_THROW(findUs1976Density(us1976::kMaxAltitude + 1.0), std::out_of_range);
+  Atmosphere atm;
+  for (Atmosphere::Kind k : {Atmosphere::Kind::Us1976, Atmosphere::Kind::Mars, Atmosphere::Kind::Constant}) {
+    atm.kind = k;
+    for (double z : {0.0, 1750.0, 30000.0}) EXPECT_EQ(atm.densityAt(z), atm.at(z).density);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------------
 // Gravity
 // ---------------------------------------------------------------------------------------------------
