@@ -89,13 +89,8 @@ void printRunSummary(const StagedModel& sm, const LoadedModel& lm, const RunOutc
         std::printf(" %12.5g", traj.at(last, static_cast<std::size_t>(traj.column(b.name + c))));
       std::printf("\n");
     }
-    for (const Line& l : lm.model.lines) {
-      const auto col = static_cast<std::size_t>(traj.column(l.name + ".tension"));
-      double peak = 0.0, tpeak = 0.0;
-      for (std::size_t r = 0; r < traj.rows(); ++r)
-        if (traj.at(r, col) > peak) peak = traj.at(r, col), tpeak = traj.at(r, 0);
-      std::printf("  line %-15s peak tension %12.5g N at t = %.4f s (sampled)\n", l.name.c_str(), peak, tpeak);
-    }
+    for (const LinePeak& p : res.line_peaks)
+      std::printf("  line %-15s peak tension %12.5g N at t = %.4f s (sampled)\n", p.name.c_str(), p.tension, p.time);
   }
 }
 
@@ -117,7 +112,12 @@ int runCommand(const std::string& config, const std::string& out_h5, const std::
   checkCanWrite(out_h5, "--out");
   checkCanWrite(out_csv, "--csv");
   const LoadedModel lm = makeOutputView(sm);
-  const RunOutcome res = simulateStaged(sm);
+  // Without a file to write, the rows between the first and last instants are not stored (the summary needs
+  // the last instant and the lines' peaks, which the run tracks over the same samples).
+  RunLimits limits;
+  limits.trajectory_samples = !out_h5.empty() || !out_csv.empty();
+  limits.line_peaks = true;
+  const RunOutcome res = simulateStaged(sm, limits);
   const Trajectory& traj = res.trajectory;
   RunRecord rec;
   int rc = 0;
@@ -193,6 +193,7 @@ int replayCommand(const std::string& config, const std::string& disp, std::uint6
       res.steps = r.steps;
       res.rhs_evaluations = r.rhs_evaluations;
       res.other_evaluations = r.other_evaluations;
+      res.line_peaks = r.line_peaks;
       printRunSummary(makeRunModel(def, values, i), r.model, res, rec);
     }
     if (!out_h5.empty()) std::printf("  wrote %s\n", out_h5.c_str());

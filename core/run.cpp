@@ -1,10 +1,21 @@
 #include "core/run.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "core/errors.hpp"
 
 namespace ppsim {
+
+void mergeLinePeaks(const std::vector<LinePeak>& stage, std::vector<LinePeak>& all) {
+  for (const LinePeak& p : stage) {
+    auto it = std::find_if(all.begin(), all.end(), [&](const LinePeak& a) { return a.name == p.name; });
+    if (it == all.end())
+      all.push_back(p);
+    else if (p.tension > it->tension)
+      *it = p;
+  }
+}
 
 RunOutcome simulate(const LoadedModel& lm, const RunLimits& limits) {
   RunOutcome out;
@@ -12,7 +23,8 @@ RunOutcome simulate(const LoadedModel& lm, const RunLimits& limits) {
   Simulator sim(lm.model, lm.settings, lm.initial_state);
   sim.setWallTimeLimit(limits.wall_time);
   try {
-    sim.run(limits.record_trajectory ? &out.trajectory : nullptr, limits.trajectory_samples);
+    sim.run(limits.record_trajectory ? &out.trajectory : nullptr, limits.trajectory_samples,
+            limits.line_peaks ? &out.line_peaks : nullptr);
   } catch (const SimulationError& e) {
     out.ok = false;
     out.reason = e.what();

@@ -15,14 +15,20 @@ struct RunLimits {
   double wall_time = std::numeric_limits<double>::infinity();  // [s]: past it the run fails ("wall-time limit")
   bool record_trajectory = true;
   bool trajectory_samples = true;  // false: the trajectory's first and last instants only (Simulator::run)
+  bool line_peaks = false;         // track RunOutcome::line_peaks (at the instants of the samples, stored or not)
 };
+
+// Each line's peak over the samples of every stage, by name in the order the lines first appear; the first
+// sample that reached the largest tension (stages in time order).
+void mergeLinePeaks(const std::vector<LinePeak>& stage, std::vector<LinePeak>& all);
 
 struct RunOutcome {
   bool ok = true;
-  std::string reason;              // why the run failed (empty when ok)
-  Trajectory trajectory;           // rows up to the failure when it failed
-  std::vector<KeyTime> key_times;  // in the order they fired
-  double end_time = 0.0;           // simulated time reached [s]
+  std::string reason;                // why the run failed (empty when ok)
+  Trajectory trajectory;             // rows up to the failure when it failed
+  std::vector<KeyTime> key_times;    // in the order they fired
+  std::vector<LinePeak> line_peaks;  // with RunLimits::line_peaks (empty for a model without lines)
+  double end_time = 0.0;             // simulated time reached [s]
   long steps = 0, rejected = 0;
   // Evaluations of the model (Simulator::rhsEvaluations, otherEvaluations): the integrator's right-hand
   // sides, and those of event location and output sampling.

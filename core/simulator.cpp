@@ -473,7 +473,12 @@ double Simulator::totalEnergy() {
   return computeKineticEnergy(model_, data_) + data_.forces.potential;
 }
 
-void Simulator::run(Trajectory* traj, bool samples) {
+void Simulator::run(Trajectory* traj, bool samples, std::vector<LinePeak>* peaks) {
+  if (peaks) {
+    peaks->assign(model_.lines.size(), LinePeak{});
+    for (std::size_t l = 0; l < model_.lines.size(); ++l) (*peaks)[l].name = model_.lines[l].name;
+    if (peaks->empty()) peaks = nullptr;  // no line: nothing to sample for
+  }
   // A row needs the kinematics, the body properties and the forces (tensions, energies, drag areas), not the
   // accelerations: a sample skips the rest of evaluate() (the inertias and the solve).
   const auto evaluateRow = [&](const State& s) {
@@ -481,6 +486,10 @@ void Simulator::run(Trajectory* traj, bool samples) {
     computeKinematics_BaseToTip(model_, data_, s);
     updateBodyProperties(model_, data_, s);
     computeForces(model_, data_, s);
+    if (peaks)
+      for (std::size_t l = 0; l < peaks->size(); ++l)
+        if (data_.forces.line_tension[l] > (*peaks)[l].tension)
+          (*peaks)[l] = {model_.lines[l].name, data_.forces.line_tension[l], s.t};
   };
   if (traj) {
     if (traj->names.empty()) defineTrajectoryColumns(model_, *traj);
@@ -489,10 +498,18 @@ void Simulator::run(Trajectory* traj, bool samples) {
     const double expected = samples ? (settings_.end_time - state_.t) / settings_.output_interval + 3.0 : 2.0;
     const double values = std::min(expected * static_cast<double>(traj->names.size()), double{1 << 20});
     traj->values.reserve(traj->values.size() + static_cast<std::size_t>(values));
-    evaluateRow(state_);
-    appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
   }
-  Trajectory* const rows = samples ? traj : nullptr;  // null: the first and last instants only
+  if (traj || peaks) evaluateRow(state_);
+  if (traj) appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
+  // Where the samples' rows go: the trajectory; without samples but with peaks, a one-row buffer (the latest
+  // sample: the last instant's row when the last sample is it, as with samples); null: no samples.
+  Trajectory latest;
+  Trajectory* const rows = samples ? traj : (peaks && traj ? &latest : nullptr);
+  const bool sampling = samples ? traj != nullptr : peaks != nullptr;  // the instants of the rows, stored or not
+  const auto addRow = [&](const State& s, double work_nc) {
+    if (rows == &latest) latest.values.clear();
+    appendTrajectoryRow(model_, data_, s, work_nc, *rows);
+  };
   double last_out = state_.t;
   if (!on_grid_) {
     // Samples at t0 + k·output_interval from the interpolant of each accepted step, and the last instant.
@@ -500,7 +517,7 @@ void Simulator::run(Trajectory* traj, bool samples) {
     long next = 1;
     while (!ended_ && state_.t < settings_.end_time) {
       step();
-      if (!rows) continue;
+      if (!sampling) continue;
       for (double ts = t0_ + static_cast<double>(next) * dt; ts <= state_.t + 1e-9 * dt;
            ts = t0_ + static_cast<double>(++next) * dt) {
         const double tc = std::min(ts, state_.t);
@@ -512,7 +529,7 @@ void Simulator::run(Trajectory* traj, bool samples) {
         const bool inside = tc < state_.t;
         if (inside) scratch_.discrete = step_start_.discrete;
         evaluateRow(scratch_);
-        appendTrajectoryRow(model_, data_, scratch_, dense_[workIndex()] - (inside ? step_start_.released : released_), *rows);
+        if (rows) addRow(scratch_, dense_[workIndex()] - (inside ? step_start_.released : released_));
         scratch_.discrete = state_.discrete;
         last_out = ts;
       }
@@ -524,16 +541,19 @@ void Simulator::run(Trajectory* traj, bool samples) {
       const long before = grid_index_;
       step();
       const bool on_grid = std::abs(state_.t - (t0_ + static_cast<double>(grid_index_) * h)) <= 1e-9 * h;
-      if (rows && on_grid && grid_index_ != before && grid_index_ % every == 0) {
+      if (sampling && on_grid && grid_index_ != before && grid_index_ % every == 0) {
         evaluateRow(state_);
-        appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *rows);
+        if (rows) addRow(state_, nonconservativeWork());
         last_out = state_.t;
       }
     }
   }
-  if (traj && last_out < state_.t - 1e-12 * std::max(1.0, std::abs(state_.t))) {
+  // The last instant: a row unless the last sample was it (then that sample's row, stored or in `latest`).
+  if ((traj || sampling) && last_out < state_.t - 1e-12 * std::max(1.0, std::abs(state_.t))) {
     evaluateRow(state_);
-    appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
+    if (traj) appendTrajectoryRow(model_, data_, state_, nonconservativeWork(), *traj);
+  } else if (traj && rows == &latest && !latest.values.empty()) {
+    traj->values.insert(traj->values.end(), latest.values.begin(), latest.values.end());
   }
 }
 

@@ -60,6 +60,15 @@ struct Trajectory {
 void defineTrajectoryColumns(const Model& model, Trajectory& traj);
 void appendTrajectoryRow(const Model& model, const Data& data, const State& state, double work_nc, Trajectory& traj);
 
+// A line's largest tension over a run's output samples (the rows `run` records, first and last instants
+// included) and the first sample that reached it: a study's peak_tension outputs, tracked while the run goes
+// so that a run whose trajectory is not kept stores no rows. tension −1 and time NaN until a sample sees one.
+struct LinePeak {
+  std::string name;
+  double tension = -1.0;                                   // [N]
+  double time = std::numeric_limits<double>::quiet_NaN();  // [s]
+};
+
 // An event that fired: its name (from the config) and the instant, located inside the step [s].
 // For an event whose trigger names a body, that body's mass-centre position and velocity at the instant
 // (landing: the impact velocity and position); NaN otherwise.
@@ -84,8 +93,10 @@ class Simulator final : public OdeFunction {
   // stops being finite or a singularity is met.
   void step();
   // Runs to settings.end_time, recording every output_interval and the first and last instants (samples
-  // false: the first and last instants only). A row's evaluation counts in otherEvaluations().
-  void run(Trajectory* traj, bool samples = true);
+  // false: the first and last instants only). A row's evaluation counts in otherEvaluations(). peaks (one
+  // per line of the model, in its order; resized here): each line's LinePeak over the same instants as the
+  // rows with samples, whether or not they are stored; with a model without lines it costs nothing.
+  void run(Trajectory* traj, bool samples = true, std::vector<LinePeak>* peaks = nullptr);
 
   const State& state() const { return state_; }
   // W_nc: the integrated work of the non-conservative forces, less the elastic energy the lines held when

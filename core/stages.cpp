@@ -161,15 +161,17 @@ RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
     const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     sim.setWallTimeLimit(limits.wall_time - used);
     Trajectory part;
+    std::vector<LinePeak> peaks;
     bool failed = false;
     try {
-      sim.run(limits.record_trajectory ? &part : nullptr, limits.trajectory_samples);
+      sim.run(limits.record_trajectory ? &part : nullptr, limits.trajectory_samples, limits.line_peaks ? &peaks : nullptr);
     } catch (const SimulationError& e) {
       out.ok = false;
       out.reason = "stage '" + sm.names[k] + "': " + e.what();
       failed = true;
     }
     if (limits.record_trajectory) appendTrajectory(out.trajectory, part);  // consumes part
+    mergeLinePeaks(peaks, out.line_peaks);
     out.key_times.insert(out.key_times.end(), sim.keyTimes().begin(), sim.keyTimes().end());
     out.end_time = sim.state().t;
     out.steps += sim.acceptedSteps();

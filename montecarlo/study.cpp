@@ -178,8 +178,8 @@ StagedModel makeRunModel(const StudyDefinition& def, const std::vector<double>& 
   return loadStagedModelTable(root, def.config_text, def.config_path + " (run " + std::to_string(run) + ")");
 }
 
-std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory& traj, const std::vector<KeyTime>& key_times,
-                                   double end_time) {
+std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory& traj, const std::vector<LinePeak>& peaks,
+                                   const std::vector<KeyTime>& key_times, double end_time) {
   std::vector<double> out(def.output_names.size(), kNaN);
   out[0] = end_time;
   const std::size_t n = traj.rows();
@@ -197,13 +197,8 @@ std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory&
     }
     if (n == 0) continue;
     if (what == "peak_tension" || what == "peak_tension_time") {
-      const int col = traj.column(part + ".tension");
-      if (col < 0) continue;
-      double peak = -1.0, tpeak = kNaN;
-      for (std::size_t r = 0; r < n; ++r)
-        if (traj.at(r, static_cast<std::size_t>(col)) > peak)
-          peak = traj.at(r, static_cast<std::size_t>(col)), tpeak = traj.at(r, 0);
-      out[k] = what == "peak_tension" ? peak : tpeak;
+      for (const LinePeak& p : peaks)
+        if (p.name == part) out[k] = what == "peak_tension" ? p.tension : p.time;
     } else if (what == "final_speed") {
       double s2 = 0.0;
       for (const char* c : {".vx", ".vy", ".vz"}) {
@@ -283,9 +278,10 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
     RunLimits limits;
     limits.wall_time = opt.wall_limit;
     limits.record_trajectory = true;
-    // A trajectory that is not kept serves the outputs alone: they need the samples only for the lines' peak
-    // tensions, and otherwise the last instant (computeOutputs).
-    limits.trajectory_samples = opt.keep_trajectory || opt.full_trajectory || !def.view.model.lines.empty();
+    // A trajectory that is not kept serves the outputs alone: its last instant, and the lines' peak tensions
+    // over the samples, which the run tracks without storing its rows (computeOutputs).
+    limits.trajectory_samples = opt.keep_trajectory || opt.full_trajectory;
+    limits.line_peaks = true;
     RunOutcome o = simulateStaged(sm, limits);
     res.ok = o.ok;
     res.reason = o.reason;
@@ -317,7 +313,8 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
         res.reason = os.str();
       }
     }
-    res.outputs = computeOutputs(def, o.trajectory, res.key_times, o.end_time);
+    res.outputs = computeOutputs(def, o.trajectory, o.line_peaks, res.key_times, o.end_time);
+    res.line_peaks = std::move(o.line_peaks);
     if (opt.full_trajectory) {
       res.trajectory = std::move(o.trajectory);
       res.has_trajectory = true;

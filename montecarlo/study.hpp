@@ -86,8 +86,9 @@ struct RunResult {
   long steps = 0;
   long rhs_evaluations = 0, other_evaluations = 0;  // RunOutcome's (core/run.hpp)
   std::uint64_t stream = 0;
-  std::vector<KeyTime> key_times;  // the first firing of each event name, in firing order (with its body's state)
-  std::vector<double> outputs;     // def.output_names.size() values; NaN where not available
+  std::vector<KeyTime> key_times;    // the first firing of each event name, in firing order (with its body's state)
+  std::vector<double> outputs;       // def.output_names.size() values; NaN where not available
+  std::vector<LinePeak> line_peaks;  // RunOutcome's (for `ppsim run --mc-run`'s summary; not written)
   bool has_trajectory = false;
   Trajectory trajectory;                  // as simulated, with full_trajectory
   std::vector<h5::PackedDataset> packed;  // when kept: downsampled to the trajectory interval, compressed by the worker
@@ -99,9 +100,10 @@ struct RunResult {
 // why it failed.
 RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vector<double>& values, const RunOptions& opt);
 
-// The scalar outputs of a run (as executeRun computes them).
-std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory& traj, const std::vector<KeyTime>& key_times,
-                                   double end_time);
+// The scalar outputs of a run (as executeRun computes them): final values from the trajectory's last row,
+// peak tensions from the run's line peaks (RunOutcome::line_peaks), speeds from the key times.
+std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory& traj, const std::vector<LinePeak>& peaks,
+                                   const std::vector<KeyTime>& key_times, double end_time);
 // Samples at t0 + k·dt by linear interpolation between rows (quaternions renormalised), up to the last row.
 Trajectory downsample(const Trajectory& traj, double dt);
 

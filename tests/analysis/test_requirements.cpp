@@ -30,9 +30,11 @@ constexpr auto kOk = static_cast<std::uint8_t>(RunCode::Ok), kFailed = static_ca
 // P(X <= k) for X ~ Binomial(n, p), summed term by term in logs (independent of Boost's incomplete beta).
 double binomialCdf(std::size_t k, std::size_t n, double p) {
   double sum = 0.0;
-  for (std::size_t i = 0; i <= k; ++i) {
+  const auto N = static_cast<double>(n);
+  for (std::size_t j = 0; j <= k; ++j) {
+    const auto i = static_cast<double>(j);
     const double log_term =
-        std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) + i * std::log(p) + (n - i) * std::log1p(-p);
+        std::lgamma(N + 1.0) - std::lgamma(i + 1.0) - std::lgamma(N - i + 1.0) + i * std::log(p) + (N - i) * std::log1p(-p);
     sum += std::exp(log_term);
   }
   return sum;
@@ -61,9 +63,9 @@ TEST(ClopperPearson, TheBoundsInvertTheBinomialTail) {
       if (k > 0) {
         const double L = clopperPearsonLower(k, n, c);
         EXPECT_NEAR(1.0 - binomialCdf(k - 1, n, L), 1.0 - c, 1e-9) << k << " of " << n << " at " << c;
-        EXPECT_LT(L, static_cast<double>(k) / n);
+        EXPECT_LT(L, static_cast<double>(k) / static_cast<double>(n));
       }
-      EXPECT_GT(U, static_cast<double>(k) / n);
+      EXPECT_GT(U, static_cast<double>(k) / static_cast<double>(n));
     }
   }
   // The edges: no violation, 1 − (1 − c)^(1/n) (closed form); all violations, 1 and (1 − c)^(1/n).
@@ -97,7 +99,7 @@ TEST(Requirements, ManyViolationsAreNotMetAndTheRunsNeededDecideIt) {
   ASSERT_EQ(r.verdict, RequirementVerdict::NotEnoughRuns);
   const auto n = static_cast<std::size_t>(r.runs_needed);
   ASSERT_GT(n, 10u);
-  const auto k_at = [](std::size_t m) { return static_cast<std::size_t>(std::llround(0.2 * m)); };
+  const auto k_at = [](std::size_t m) { return static_cast<std::size_t>(std::llround(0.2 * static_cast<double>(m))); };
   EXPECT_GT(clopperPearsonLower(k_at(n), n, 0.95), 0.1);
   EXPECT_EQ(run(q, n, k_at(n)).verdict, RequirementVerdict::NotMet);
   // The two-sided interval at 95 %: the one-sided bounds at 97.5 %.

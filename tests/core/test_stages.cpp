@@ -198,6 +198,41 @@ TEST(Stages, AStagedRunReportsEveryStagesKeyTimesAndTheUnionOfColumns) {
   EXPECT_FALSE(std::isnan(tr.at(tr.rows() - 1, static_cast<std::size_t>(my))));
 }
 
+// A study run whose trajectory is not kept tracks the lines' peak tensions at the instants of the samples
+// without storing the rows: the same numbers, to the bit, as the scan of the stored samples (first sample
+// of the largest tension), with rk4 on its grid and dopri5 on its interpolant.
+TEST(Stages, LinePeaksTrackedWithoutRowsAreTheScanOfTheStoredSamples) {
+  std::string dopri5 = kStaged;
+  dopri5.replace(dopri5.find("step = 1e-4"), 11, "integrator = \"dopri5\"\nrtol = 1e-8");
+  for (const std::string& text : {std::string(kStaged), dopri5}) {
+    const StagedModel sm = loadStagedModelString(text, "staged.toml");
+    RunLimits rows, bare;
+    rows.line_peaks = bare.line_peaks = true;
+    bare.trajectory_samples = false;
+    const RunOutcome a = simulateStaged(sm, rows), b = simulateStaged(sm, bare);
+    ASSERT_TRUE(a.ok && b.ok) << a.reason << b.reason;
+    ASSERT_EQ(a.line_peaks.size(), 2u);
+    EXPECT_LE(b.trajectory.rows(), 4u);  // the first and last instants of each stage
+    EXPECT_GT(a.trajectory.rows(), 40u);
+    for (std::size_t l = 0; l < 2; ++l) {
+      const LinePeak& p = a.line_peaks[l];
+      const int col = a.trajectory.column(p.name + ".tension");
+      ASSERT_GE(col, 0) << p.name;
+      double peak = -1.0, at = std::nan("");
+      for (std::size_t r = 0; r < a.trajectory.rows(); ++r)
+        if (a.trajectory.at(r, static_cast<std::size_t>(col)) > peak)
+          peak = a.trajectory.at(r, static_cast<std::size_t>(col)), at = a.trajectory.at(r, 0);
+      EXPECT_GT(peak, 0.0) << p.name;  // the premise: a taut line, whose peak is not the initial sample
+      EXPECT_EQ(p.tension, peak) << p.name;
+      EXPECT_EQ(p.time, at) << p.name;
+      EXPECT_EQ(b.line_peaks[l].name, p.name);
+      EXPECT_EQ(b.line_peaks[l].tension, p.tension) << p.name;
+      EXPECT_EQ(b.line_peaks[l].time, p.time) << p.name;
+    }
+    EXPECT_EQ(a.key_times.back().time, b.key_times.back().time);
+  }
+}
+
 TEST(Stages, BadStageReferencesAreConfigErrors) {
   std::string bad = kStaged;
   bad.replace(bad.find("next_stage = \"free\""), 19, "next_stage = \"fre\"");

@@ -73,6 +73,15 @@ TEST(Study, NominalRunMatchesTheBungeeClosedForm) {
   EXPECT_NEAR(out("jumper.final_y"), 100.0 - L + v1 * dt - 0.5 * g * dt * dt, 1e-6);
   EXPECT_NEAR(out("jumper.final_speed"), std::abs(v1 - g * dt), 1e-6);
   EXPECT_EQ(out("t_end"), 1.5);
+  // A kept run (its samples stored) has the same outputs to the bit: the peaks tracked without rows are the
+  // scan of the rows.
+  RunOptions kept;
+  kept.keep_trajectory = true;
+  const RunResult rk = executeRun(def, 0, drawRunInputs(def, 0), kept);
+  ASSERT_EQ(rk.outputs.size(), r.outputs.size());
+  for (std::size_t c = 0; c < r.outputs.size(); ++c)
+    EXPECT_TRUE(rk.outputs[c] == r.outputs[c] || (std::isnan(rk.outputs[c]) && std::isnan(r.outputs[c]))) << def.output_names[c];
+  EXPECT_EQ(rk.other_evaluations, r.other_evaluations);
   RecordProperty("peak_tension_error_N", std::to_string(out("cord.peak_tension") - peak));
   RecordProperty("final_y_error_m", std::to_string(out("jumper.final_y") - (100.0 - L + v1 * dt - 0.5 * g * dt * dt)));
 }
