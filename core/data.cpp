@@ -13,8 +13,6 @@ KinematicsData::KinematicsData(int n)
       eta(n, Vector3d::Zero()),
       r_a(n, Vector3d::Zero()),
       r_h(n, Vector3d::Zero()),
-      HO(n, Matrix3d::Zero()),
-      Hh(n, Matrix3d::Zero()),
       S(n, Matrix63d::Zero()),
       S_J(n, Matrix63d::Zero()),
       c(n, Vector6d::Zero()),

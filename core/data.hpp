@@ -20,13 +20,14 @@ constexpr bool isAngularColumn(VgcType t, int c) { return t == VgcType::Euler ||
 struct KinematicsData {
   std::vector<Matrix3d> R;           // H_{0,i}
   std::vector<Vector3d> p, v, w;     // origin position [m], velocity [m/s], ω [rad/s]
-  std::vector<Vector3d> sigma, eta;  // ω̇ = βq̈ + σ, v̇ = αq̈ + η at q̈ = 0 [rad/s^2], [m/s^2]
+  std::vector<Vector3d> sigma, eta;  // ω̇ = βq̈ + σ, v̇ = αq̈ + η at q̈ = 0 [rad/s^2], [m/s^2] (computeOriginKinematics)
   std::vector<Vector3d> r_a, r_h;    // R_p a_i and R_i h(q_i), global [m]
-  std::vector<Matrix3d> HO, Hh;      // H^Ω, H^h (child frame), locked columns zeroed
   std::vector<Matrix63d> S;          // motion subspace at the child origin, global (angular on top)
+                                     // (computeOriginKinematics)
   std::vector<Matrix63d> S_J;        // the same at the joint point p_i − r_h: [R H^Ω; R H^h]; each column
                                      // is purely angular or purely linear (Table 2)
   std::vector<Vector6d> c;           // velocity-product acceleration of i relative to its parent's motion
+                                     // (computeOriginKinematics)
   std::vector<Vector6d> c_J;         // the same at the joint point
   std::vector<double> cos_singular;  // cos γ (cable), cos ϑ (euler), 1 (cartesian): zero at the
                                      // coordinate singularity
@@ -64,7 +65,7 @@ struct DynamicsData {
   std::vector<Matrix3d> Dinv;  // (S_Jᵀ Ia S_J)⁻¹
   std::vector<Vector3d> u;     // τ − S_Jᵀ pa
   std::vector<Vector6d> A_J;   // spatial acceleration at J_i
-  std::vector<Vector6d> A;     // spatial acceleration (ω̇, v̇ of origin)
+  std::vector<Vector6d> A;     // spatial acceleration (ω̇, v̇ of origin), by computeInverseDynamics
   std::vector<Matrix6d> M_J;   // rigid + apparent inertia of the bodies on i, about J_i = p_i − r_h
   std::vector<Vector6d> bias;  // their velocity-product inertia wrench, about the origin
   Eigen::VectorXd qdd;         // result, dim 3n

@@ -57,17 +57,7 @@ inline void setShiftedWrench(Vector6d& out, const Vector6d& w, const Vector3d& r
   out[4] = fy;
   out[5] = fz;
 }
-// out = (ω̇, a + ω̇ × r) for m = (ω̇, a): a motion at the parent point seen at the child point.
-inline void setShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r) {
-  const double wx = m[0], wy = m[1], wz = m[2];
-  out[0] = wx;
-  out[1] = wy;
-  out[2] = wz;
-  out[3] = m[3] + wy * r.z() - wz * r.y();
-  out[4] = m[4] + wz * r.x() - wx * r.z();
-  out[5] = m[5] + wx * r.y() - wy * r.x();
-}
-// out += (ω̇, a + ω̇ × r).
+// out += (ω̇, a + ω̇ × r) for m = (ω̇, a): a motion at the parent point seen at the child point.
 inline void addShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r) {
   const double wx = m[0], wy = m[1], wz = m[2];
   out[0] += wx;
@@ -357,7 +347,6 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     a.noalias() += k.S_J[i] * qdd;          // Table 7.1 pass 3: a_i = a'_i + S_i q̈_i
     dy.A_J[i] = a;
     dy.qdd.segment<3>(3 * i) = qdd;
-    setShiftedMotion(dy.A[i], a, k.r_h[i]);
   }
   for (int i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c)
@@ -394,6 +383,7 @@ void evaluate(const Model& model, Data& data, const State& state, Solver solver)
 }
 
 Eigen::VectorXd computeInverseDynamics(const Model& model, Data& data, const Eigen::VectorXd& qdd) {
+  computeOriginKinematics(model, data);
   const auto& k = data.kin;
   auto& dy = data.dyn;
   const int n = model.numVirtualBodies();

@@ -142,41 +142,27 @@ inline RelativeMotion findRelativeMotion(VgcType type, const Matrix3d& R, const 
   return m;
 }
 
-// The motion subspace at the joint point, S_J = [R H^Ω; R H^h], and at the origin, S = [1, 0; −S(r_h), 1] S_J
-// (KANE.md, "The fast path"), column by column from the sparsity of Table 2; a locked column is zero in H^Ω and
-// H^h, hence in S and S_J.
-inline void computeMotionSubspace(const VirtualBody& vb, const Matrix3d& R, const JointTerms& jt, const Vector3d& rh,
-                                  Matrix63d& SJ, Matrix63d& S) {
+// The motion subspace at the joint point, S_J = [R H^Ω; R H^h], column by column from the sparsity of Table 2; a
+// locked column is zero in H^Ω and H^h, hence in S_J.
+inline void computeMotionSubspace(const VirtualBody& vb, const Matrix3d& R, const JointTerms& jt, Matrix63d& SJ) {
   switch (vb.type) {
-    case VgcType::Cable: {  // H^Ω = [e_x, 0, sin γ e_y + cos γ e_z], H^h = [0, e_y, 0]
-      const Vector3d w2 = R.col(1) * jt.HO(1, 2) + R.col(2) * jt.HO(2, 2);
+    case VgcType::Cable:  // H^Ω = [e_x, 0, sin γ e_y + cos γ e_z], H^h = [0, e_y, 0]
       SJ.setZero();
       SJ.col(0).head<3>() = R.col(0);
       SJ.col(1).tail<3>() = R.col(1);
-      SJ.col(2).head<3>() = w2;
-      S.col(0).head<3>() = R.col(0);
-      S.col(0).tail<3>() = R.col(0).cross(rh);
-      S.col(1) = SJ.col(1);
-      S.col(2).head<3>() = w2;
-      S.col(2).tail<3>() = w2.cross(rh);
+      SJ.col(2).head<3>() = R.col(1) * jt.HO(1, 2) + R.col(2) * jt.HO(2, 2);
       break;
-    }
-    case VgcType::Euler:  // h = 0: S = S_J
+    case VgcType::Euler:  // h = 0
       SJ.topRows<3>().noalias() = R * jt.HO;
       SJ.bottomRows<3>().setZero();
-      S = SJ;
       break;
-    case VgcType::Cartesian:  // H^Ω = 0, H^h = I: S = S_J
+    case VgcType::Cartesian:  // H^Ω = 0, H^h = I
       SJ.topRows<3>().setZero();
       SJ.bottomRows<3>() = R;
-      S = SJ;
       break;
   }
   for (int c = 0; c < 3; ++c)
-    if (vb.locked[c]) {
-      SJ.col(c).setZero();
-      S.col(c).setZero();
-    }
+    if (vb.locked[c]) SJ.col(c).setZero();
 }
 
 }  // namespace
@@ -200,8 +186,6 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     const Vector3d& pp = root ? zero : k.p[par];
     const Vector3d& vp = root ? zero : k.v[par];
     const Vector3d& wp = root ? zero : k.w[par];
-    const Vector3d& sp = root ? zero : k.sigma[par];
-    const Vector3d& ep = root ? zero : k.eta[par];
 
     Matrix3d& R = k.R[i];
     R.noalias() = Rp * jt.RJ;
@@ -226,29 +210,45 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
 
     k.r_a[i] = ra;
     k.r_h[i] = rh;
-    k.HO[i] = jt.HO;
-    k.Hh[i] = jt.Hh;
     k.p[i] = pp + ra + rh;
     k.w[i] = w;
     k.v[i] = v;
-    // Eqs. (2), (4), KANE.md's σ, η recursions regrouped around c = (c_ω, c_v), the part due to the motion
-    // relative to the parent: σ_i = σ_p + c_ω, η_i = η_p + σ_p × (r_a + r_h) + c_v, where
+    // KANE.md's σ, η recursions (Eqs. 2, 4) regrouped around c = (c_ω, c_v), the part due to the motion relative
+    // to the parent, here at the joint point:
     //   c_ω = ω_p × (R H^Ω q̇) + R (dH^Ω/dt) q̇,
-    //   c_v = ω_p × (ω_p × r_a) + ω × (ω × r_h) + 2 ω × (R H^h q̇)   at the joint point (c_J),
-    //   c_v + c_ω × r_h                                             at the origin (c).
-    const Vector3d c_w = wp.cross(rel.w) + rel.dw;
-    const Vector3d c_v = offset ? Vector3d(cJ_v + c_w.cross(rh)) : cJ_v;
-    k.sigma[i] = sp + c_w;
-    k.eta[i] = ep + sp.cross(ra + rh) + c_v;
+    //   c_v = ω_p × (ω_p × r_a) + ω × (ω × r_h) + 2 ω × (R H^h q̇).
+    // The origin's c, σ, η and S follow in computeOriginKinematics.
+    k.c_J[i].head<3>() = wp.cross(rel.w) + rel.dw;
+    k.c_J[i].tail<3>() = cJ_v;
+    computeMotionSubspace(vb, R, jt, k.S_J[i]);
+  }
+}
+
+void computeOriginKinematics(const Model& model, Data& data) {
+  auto& k = data.kin;
+  for (int i = 0; i < model.numVirtualBodies(); ++i) {
+    const int par = model.vbodies[i].parent;
+    const Vector3d& rh = k.r_h[i];
+    // S = [1, 0; −S(r_h), 1] S_J (KANE.md, "The fast path"); a locked column stays zero.
+    k.S[i].topRows<3>() = k.S_J[i].topRows<3>();
+    for (int c = 0; c < 3; ++c) k.S[i].col(c).tail<3>() = k.S_J[i].col(c).tail<3>() + k.S_J[i].col(c).head<3>().cross(rh);
+    // c at the origin: c_v + c_ω × r_h;  σ_i = σ_p + c_ω, η_i = η_p + σ_p × (r_a + r_h) + c_v (Eqs. 2, 4).
+    const Vector3d c_w = k.c_J[i].head<3>();
+    const Vector3d c_v = k.c_J[i].tail<3>() + c_w.cross(rh);
     k.c[i].head<3>() = c_w;
     k.c[i].tail<3>() = c_v;
-    k.c_J[i].head<3>() = c_w;
-    k.c_J[i].tail<3>() = cJ_v;
-    computeMotionSubspace(vb, R, jt, rh, k.S_J[i], k.S[i]);
+    if (par < 0) {
+      k.sigma[i] = c_w;
+      k.eta[i] = c_v;
+    } else {
+      k.sigma[i] = k.sigma[par] + c_w;
+      k.eta[i] = k.eta[par] + k.sigma[par].cross(k.r_a[i] + rh) + c_v;
+    }
   }
 }
 
 void computePartials_BaseToTip(const Model& model, Data& data) {
+  computeOriginKinematics(model, data);
   const auto& k = data.kin;
   auto& pd = data.partials;
   const int n = model.numVirtualBodies();
@@ -261,9 +261,9 @@ void computePartials_BaseToTip(const Model& model, Data& data) {
       pd.beta[i].middleCols<3>(3 * j) = pd.beta[par].middleCols<3>(3 * j);
       pd.alpha[i].middleCols<3>(3 * j) = pd.alpha[par].middleCols<3>(3 * j) - Sr * pd.beta[par].middleCols<3>(3 * j);
     }
-    const Matrix3d RHO = k.R[i] * k.HO[i];
+    const Matrix3d RHO = k.S_J[i].topRows<3>();  // R_i H^Ω; R_i H^h is S_J's bottom rows
     pd.beta[i].middleCols<3>(3 * i) = RHO;
-    pd.alpha[i].middleCols<3>(3 * i) = k.R[i] * k.Hh[i] - skew(k.r_h[i]) * RHO;
+    pd.alpha[i].middleCols<3>(3 * i) = k.S_J[i].bottomRows<3>() - skew(k.r_h[i]) * RHO;
   }
 }
 

@@ -14,11 +14,17 @@ struct JointTerms {
 };
 JointTerms computeJointTerms(const VirtualBody& vb, const Vector3d& q, const Vector3d& qd);
 
-// Fills data.kin: R, p, v, ω, σ, η, S, c for every virtual body (base to tip).
+// Fills data.kin: R, p, v, ω, r_a, r_h, S_J, c_J and the singular cosines for every virtual body (base to tip):
+// what the fast path reads.
 void computeKinematics_BaseToTip(const Model& model, Data& data, const State& state);
 
-// Fills data.partials: α_i, β_i (Eqs. 1, 3), 3 × 3n each, non-zero only in ancestor columns.
-// Needs computeKinematics_BaseToTip first.
+// Fills data.kin's quantities at each virtual body's origin from those at its joint point: S, c and σ, η
+// (Eqs. 2, 4 at q̈ = 0). Only the reference path, inverse dynamics and tests read them, so the fast path does
+// not compute them. Needs computeKinematics_BaseToTip first.
+void computeOriginKinematics(const Model& model, Data& data);
+
+// Fills data.partials: α_i, β_i (Eqs. 1, 3), 3 × 3n each, non-zero only in ancestor columns, and, first,
+// computeOriginKinematics. Needs computeKinematics_BaseToTip first.
 void computePartials_BaseToTip(const Model& model, Data& data);
 
 // Position, velocity and velocity-product acceleration of a point fixed in virtual body i
