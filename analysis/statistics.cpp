@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 
 namespace ppsim::analysis {
 
@@ -37,12 +38,14 @@ std::vector<double> finiteSorted(const std::vector<double>& x) {
 
 }  // namespace
 
-Moments computeMoments(const std::vector<double>& x) {
+Moments computeMoments(const std::vector<double>& x) { return computeMoments(x.data(), x.size()); }
+
+Moments computeMoments(const double* x, std::size_t size) {
   Moments m;
   double sum = 0.0;
   m.min = std::numeric_limits<double>::infinity();
   m.max = -m.min;
-  for (double e : x)
+  for (const double e : std::span(x, size))
     if (std::isfinite(e)) {
       ++m.n;
       sum += e;
@@ -52,7 +55,7 @@ Moments computeMoments(const std::vector<double>& x) {
   if (m.n == 0) return {0, kNaN, kNaN, kNaN, kNaN, kNaN};
   m.mean = sum / static_cast<double>(m.n);
   double s2 = 0.0, s4 = 0.0;
-  for (double e : x)
+  for (const double e : std::span(x, size))
     if (std::isfinite(e)) {
       const double d = e - m.mean, d2 = d * d;
       s2 += d2;
@@ -153,6 +156,50 @@ double runsForStandardError(double std, double target) {
   return std::ceil((std / target) * (std / target));
 }
 
+void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t L, double* out) {
+  if (n == 0) {
+    std::fill(out, out + L, kNaN);
+    return;
+  }
+  // The ranks the type-7 rule reads (k and k + 1 of each level), ascending and distinct: at most 2L.
+  constexpr std::size_t kMaxRanks = 2 * kQuantileLevels.size();
+  std::array<std::size_t, kMaxRanks> rank{};
+  std::size_t R = 0;
+  const auto add = [&](std::size_t r) {
+    if (r >= n) return;
+    std::size_t at = 0;
+    while (at < R && rank[at] < r) ++at;
+    if (at < R && rank[at] == r) return;
+    for (std::size_t j = R; j > at; --j) rank[j] = rank[j - 1];
+    rank[at] = r;
+    ++R;
+  };
+  std::array<std::size_t, kQuantileLevels.size()> k{};
+  std::array<double, kQuantileLevels.size()> frac{};
+  for (std::size_t l = 0; l < L; ++l) {
+    const double h = (static_cast<double>(n) - 1.0) * levels[l];
+    k[l] = static_cast<std::size_t>(std::floor(h));
+    frac[l] = h - static_cast<double>(k[l]);
+    add(k[l]);
+    add(k[l] + 1);
+  }
+  // Selection, not a sort: after nth_element at rank r everything left of r is <= v[r] <= everything right
+  // of it, so the next (larger) rank is selected in [r + 1, n) only. The values at the ranks are those a
+  // sort puts there.
+  std::size_t lo = 0;
+  for (std::size_t j = 0; j < R; ++j) {
+    std::nth_element(v + lo, v + rank[j], v + n);
+    lo = rank[j] + 1;
+  }
+  for (std::size_t l = 0; l < L; ++l) {  // quantileSorted's rule
+    if (k[l] + 1 >= n) {
+      out[l] = v[n - 1];  // n = 1 (or a level of 1): the largest value, at the selected rank n − 1
+      continue;
+    }
+    out[l] = v[k[l]] + frac[l] * (v[k[l] + 1] - v[k[l]]);
+  }
+}
+
 Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, std::size_t samples) {
   const std::size_t L = kQuantileLevels.size();
   Envelope e;
@@ -161,17 +208,24 @@ Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, st
   e.std.assign(samples, kNaN);
   e.quantiles.assign(samples * L, kNaN);
   // Samples are independent: spread over threads (each writes only its own entries, so the result does not
-  // depend on how many).
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < samples; ++k) {
+  // depend on how many). One buffer per thread, none per sample: the finite values of the sample in run
+  // order (the order computeMoments sums in, so the moments are its own to the bit), then selected in place.
+#pragma omp parallel
+  {
     std::vector<double> col(runs);
-    for (std::size_t r = 0; r < runs; ++r) col[r] = values[r * samples + k];
-    const Moments m = computeMoments(col);
-    e.n[k] = static_cast<double>(m.n);
-    e.mean[k] = m.mean;
-    e.std[k] = m.std;
-    const std::vector<double> v = finiteSorted(col);
-    for (std::size_t l = 0; l < L; ++l) e.quantiles[k * L + l] = quantileSorted(v, kQuantileLevels[l]);
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < samples; ++k) {
+      std::size_t m = 0;
+      for (std::size_t r = 0; r < runs; ++r) {
+        const double x = values[r * samples + k];
+        if (std::isfinite(x)) col[m++] = x;
+      }
+      const Moments mo = computeMoments(col.data(), m);
+      e.n[k] = static_cast<double>(mo.n);
+      e.mean[k] = mo.mean;
+      e.std[k] = mo.std;
+      selectQuantiles(col.data(), m, kQuantileLevels.data(), L, e.quantiles.data() + k * L);
+    }
   }
   return e;
 }

@@ -33,11 +33,16 @@ struct Moments {
 
 // Two-pass moments of the finite values of x.
 Moments computeMoments(const std::vector<double>& x);
+Moments computeMoments(const double* x, std::size_t size);
 double standardErrorOfMean(const Moments& m);
 double standardErrorOfStd(const Moments& m);
 
 // Type-7 quantile of already sorted finite values (p in [0, 1]); NaN if empty.
 double quantileSorted(const std::vector<double>& sorted, double p);
+// The type-7 quantiles at levels[0 … L) (L <= kQuantileLevels.size()) of the n finite values v (reordered in
+// place), into out: the numbers quantileSorted gives on the sorted values, by selection (nth_element at the
+// ranks the rule reads) in O(n) each, without allocating.
+void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t L, double* out);
 
 struct BootstrapOptions {
   int resamples = 1000;

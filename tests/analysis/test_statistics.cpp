@@ -175,3 +175,48 @@ TEST(Statistics, EnvelopeOverRunsOfDifferentLength) {
   EXPECT_DOUBLE_EQ(e.quantiles[0 * L + 2], 2.0);  // median of 0, 2, 4
   EXPECT_DOUBLE_EQ(e.quantiles[3 * L + 2], 4.0);  // median of 3, 5
 }
+
+TEST(Statistics, EnvelopeBySelectionIsTheSortedRuleToTheBit) {
+  // computeEnvelope selects the order statistics in place (selectQuantiles) instead of sorting each sample:
+  // against the sort-based rule (quantileSorted on the sorted finite values, computeMoments on the column) on
+  // columns of every length from 0 to 300 runs, with NaN, ties, a constant column and a single value. Exact
+  // equality: the selected ranks hold the values a sort puts there and the moments sum in the same order.
+  std::mt19937_64 g(42);
+  for (std::size_t runs : {0u, 1u, 2u, 3u, 7u, 100u, 199u, 200u, 300u}) {
+    const std::size_t samples = 6;
+    std::vector<double> v(runs * samples);
+    for (std::size_t r = 0; r < runs; ++r)
+      for (std::size_t k = 0; k < samples; ++k) {
+        const double u = static_cast<double>(g() >> 11) * 0x1.0p-53;
+        double x = 100.0 * (u - 0.3);
+        if (k == 1) x = std::round(x / 20.0);  // many ties
+        if (k == 2) x = 3.25;                  // constant
+        if (k == 3 && g() % 4 == 0) x = kNaN;  // not reached
+        if (k == 4 && r > 0) x = kNaN;         // one value
+        if (k == 5) x = -x;
+        v[r * samples + k] = x;
+      }
+    const Envelope e = computeEnvelope(v, runs, samples);
+    const std::size_t L = kQuantileLevels.size();
+    for (std::size_t k = 0; k < samples; ++k) {
+      std::vector<double> col, finite;
+      for (std::size_t r = 0; r < runs; ++r) {
+        col.push_back(v[r * samples + k]);
+        if (std::isfinite(col.back())) finite.push_back(col.back());
+      }
+      std::sort(finite.begin(), finite.end());
+      const Moments m = computeMoments(col);
+      EXPECT_EQ(e.n[k], static_cast<double>(m.n)) << runs << " runs, sample " << k;
+      EXPECT_EQ(std::isnan(e.mean[k]), std::isnan(m.mean));
+      if (!std::isnan(m.mean)) EXPECT_EQ(e.mean[k], m.mean) << runs << " runs, sample " << k;
+      if (!std::isnan(m.std)) EXPECT_EQ(e.std[k], m.std) << runs << " runs, sample " << k;
+      for (std::size_t l = 0; l < L; ++l) {
+        const double want = quantileSorted(finite, kQuantileLevels[l]);
+        if (std::isnan(want))
+          EXPECT_TRUE(std::isnan(e.quantiles[k * L + l]));
+        else
+          EXPECT_EQ(e.quantiles[k * L + l], want) << runs << " runs, sample " << k << ", level " << kQuantileLevels[l];
+      }
+    }
+  }
+}
