@@ -44,7 +44,7 @@ void printTable(const char* title, const std::vector<analysis::ColumnSummary>& c
 }
 
 struct McArgs {
-  std::string config, disp, out, keep = "100", shard;
+  std::string config, disp, out, keep = "100", shard, compression = "none";
   std::uint64_t seed = 0;
   long runs = 0;
   int threads = 0;
@@ -155,6 +155,8 @@ int mcStudy(const McArgs& a, bool quiet) {
       throw ConfigError("--keep-trajectories: expected a number of runs >= 0, \"all\" or \"none\", found \"" + a.keep + "\"");
     opt.keep_trajectories = k;
   }
+  if (!h5::compressionFromName(a.compression, opt.compression))
+    throw ConfigError("--compression: expected none, rle or deflate, found \"" + a.compression + "\"");
   if (a.runs < 1) throw ConfigError("--runs: expected at least 1 run, found " + std::to_string(a.runs));
   const StudyDefinition def = makeStudy(a.config, a.disp, a.seed, static_cast<std::size_t>(a.runs));
   checkRunsFitMemory(def, opt.shards);
@@ -229,6 +231,8 @@ Command addMcCommand(CLI::App& app) {
   mcc->add_option("--keep-trajectories", mc->keep, "Keep the trajectories of runs 0 … K-1, or all, or none (default 100)");
   mcc->add_option("--trajectory-rate", mc->rate, "Sample rate of kept trajectories [Hz] (default: the model's output rate)")
       ->check(positiveNumber("Hz"));
+  mcc->add_option("--compression", mc->compression,
+                  "How kept trajectories are stored: none (default, the fastest), rle or deflate (smaller files)");
   mcc->add_option("--target-se", mc->target_se, "Print the runs needed for this standard error of each mean key time [s]")
       ->check(positiveNumber("s"));
   mcc->add_option("--wall-limit", mc->wall_limit, "Wall-time limit per run [s]: a slower run is recorded as failed")

@@ -37,10 +37,10 @@ int runMerge(const MergeArgs& a) {
       std::fprintf(stderr, " (no file of shard %s of %zu)", describeRuns(rep.missing_shards).c_str(), rep.shards);
     std::fprintf(stderr,
                  ": runs %s. It is marked incomplete and has no /statistics; complete it with\n"
-                 "  ppsim mc %s --dispersions %s --runs %zu --seed %s --keep-trajectories %s --out %s --resume\n"
+                 "  ppsim mc %s --dispersions %s --runs %zu --seed %s --keep-trajectories %s --compression %s --out %s --resume\n"
                  "(and the --trajectory-rate of the shards, if they had one)\n",
                  describeRuns(rep.missing_runs).c_str(), rep.config_path.c_str(), rep.dispersion_path.c_str(), rep.runs,
-                 rep.seed_text.c_str(), rep.keep_trajectories.c_str(), a.out.c_str());
+                 rep.seed_text.c_str(), rep.keep_trajectories.c_str(), rep.compression.c_str(), a.out.c_str());
   }
   if (!a.quiet) {
     std::printf("ppsim merge %s: %zu file(s) of %zu shard(s), %zu of %zu runs (%zu ok, %zu failed)%s\n", a.out.c_str(),
@@ -66,9 +66,10 @@ Command addMergeCommand(CLI::App& app) {
   sub->add_flag("-q,--quiet", args->quiet, "Print nothing but errors and warnings");
   sub->footer(
       "The shards must be of one study: same config text, dispersion text, seed, runs, sampling, --keep-trajectories,\n"
-      "--trajectory-rate and shard count N, made by this ppsim version, with disjoint run sets; otherwise the merge is\n"
-      "refused naming the files and the field (exit 2). The statistics are computed as ppsim mc computes them, so they\n"
-      "equal those of the whole study run at once. Exit codes: 0 merged, 1 I/O error, 2 bad input.");
+      "--trajectory-rate, --compression and shard count N, made by this ppsim version, with disjoint run sets;\n"
+      "otherwise the merge is refused naming the files and the field (exit 2). The statistics are computed as ppsim mc\n"
+      "computes them, so they equal those of the whole study run at once. Exit codes: 0 merged, 1 I/O error, 2 bad\n"
+      "input.");
   return {sub, [args] { return runMerge(*args); }};
 }
 

@@ -142,6 +142,7 @@ PreparedStudy prepareStudy(const StudyDefinition& def, const StudyOptions& opt, 
   PreparedStudy p;
   p.settings.keep_trajectories = opt.keep_trajectories;
   p.settings.trajectory_interval = trajectoryInterval(def, opt);
+  p.settings.compression = opt.compression;
   p.settings.threads = threads;
   p.settings.ranks = ranks;
   p.settings.shard = opt.shard;
@@ -181,6 +182,7 @@ RunResult runOne(const StudyDefinition& def, const StudyOptions& opt, const std:
   ro.wall_limit = opt.wall_limit;
   ro.trajectory_interval = trajectoryInterval(def, opt);
   ro.keep_trajectory = opt.keep_trajectories < 0 || i < static_cast<std::size_t>(opt.keep_trajectories);
+  ro.compression = opt.compression;
   const std::vector<double> values(inputs.begin() + static_cast<std::ptrdiff_t>(i * P),
                                    inputs.begin() + static_cast<std::ptrdiff_t>((i + 1) * P));
   return executeRun(def, i, values, ro);

@@ -26,6 +26,7 @@ struct StudyOptions {
   int threads = 0;                                              // 0: OpenMP's default (the number of cores)
   long keep_trajectories = 100;                                 // runs 0 … K−1 keep a downsampled trajectory; -1 all, 0 none
   double trajectory_rate = 0.0;                                 // [Hz]; 0: the model's own output rate
+  h5::Compression compression = h5::Compression::None;          // of the kept trajectories (--compression)
   double wall_limit = std::numeric_limits<double>::infinity();  // [s] per run
   double flush_seconds = 1.0;                                   // a batch is flushed when this old …
   std::size_t flush_runs = 256;                                 // … or this large

@@ -44,6 +44,7 @@ constexpr Field kFields[] = {
     {layout::kMetaNominalRun, "nominal_run", true},
     {layout::kMetaKeepTrajectories, "--keep-trajectories", true},
     {layout::kMetaTrajectoryInterval, "trajectory interval (--trajectory-rate)", true},
+    {layout::kMetaTrajectoryCompression, "--compression", true},
     {layout::kMetaShardCount, "shard count (N of --shard k/N)", true},
 };
 
@@ -66,6 +67,10 @@ Shard openShard(const std::string& path) {
   for (const Field& fl : kFields) {
     const std::string a = fl.attr;
     if (a == kMetaShardCount) continue;
+    if (a == kMetaTrajectoryCompression) {  // a study made before --compression: shuffled and deflated (rle)
+      s.meta[a] = h5::hasAttribute(m, a) ? h5::readStringAttribute(m, a) : h5::compressionName(h5::Compression::Rle);
+      continue;
+    }
     if (!h5::hasAttribute(m, a))
       throw ConfigError(path +
                         ": expected a study shard to merge (a file of ppsim mc … --shard k/N), found a study without /meta " + a);
@@ -277,6 +282,7 @@ MergeReport planMerge(const std::vector<Shard>& shards, const std::vector<int>& 
   rep.dispersion_path = first.meta.at(kMetaDispersionPath);
   rep.seed_text = first.meta.at(kMetaSeedText);
   rep.keep_trajectories = first.meta.at(kMetaKeepTrajectories);
+  rep.compression = first.meta.at(kMetaTrajectoryCompression);
   if (!rep.complete && !opt.allow_incomplete) {
     std::string msg = "cannot merge into " + opt.out + ": the shards lack " + std::to_string(rep.missing_runs.size()) +
                       " of the " + std::to_string(N) + " runs";
@@ -348,6 +354,10 @@ MergeReport mergeShards(const MergeOptions& opt) {
   {
     h5::Handle meta = h5::openGroup(first.file.id(), layout::kMeta);
     fs.trajectory_interval = h5::readDoubleAttribute(meta.id(), layout::kMetaTrajectoryInterval);
+  }
+  if (!h5::compressionFromName(first.meta.at(layout::kMetaTrajectoryCompression), fs.compression)) {
+    throw ConfigError(first.path + ": expected /meta " + layout::kMetaTrajectoryCompression + " none, rle or deflate, found \"" +
+                      first.meta.at(layout::kMetaTrajectoryCompression) + "\"");
   }
   const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
   fs.threads = threads;

@@ -38,6 +38,7 @@ struct MergeReport {
   std::vector<std::size_t> missing_runs;                                   // runs no input file holds done
   bool complete = false;                                                   // every run is there: /statistics written
   std::string config_path, dispersion_path, seed_text, keep_trajectories;  // from the shards' /meta
+  std::string compression;                                                 // likewise (--compression)
 };
 
 MergeReport mergeShards(const MergeOptions& opt);

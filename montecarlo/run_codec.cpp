@@ -59,6 +59,7 @@ void putRun(Writer& w, const RunResult& r) {
     w.putVector(p.dims);
     w.putVector(p.chunk);
     w.putString(p.units);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(p.compression));
     w.put<std::uint64_t>(p.offsets.size());
     for (const auto& o : p.offsets) w.putVector(o);
     w.put<std::uint64_t>(p.chunks.size());
@@ -97,6 +98,10 @@ RunResult getRun(Reader& r) {
     p.dims = r.getVector<hsize_t>();
     p.chunk = r.getVector<hsize_t>();
     p.units = r.getString();
+    const auto compression = r.get<std::uint8_t>();
+    if (compression > static_cast<std::uint8_t>(h5::Compression::Deflate))
+      throw std::runtime_error("run codec: a packed dataset with an unknown compression " + std::to_string(compression));
+    p.compression = static_cast<h5::Compression>(compression);
     const auto no = r.get<std::uint64_t>();
     for (std::uint64_t j = 0; j < no; ++j) p.offsets.push_back(r.getVector<hsize_t>());
     const auto nc = r.get<std::uint64_t>();

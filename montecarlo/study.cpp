@@ -333,7 +333,7 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
     } else if (opt.keep_trajectory) {
       const Trajectory kept =
           downsample(o.trajectory, opt.trajectory_interval > 0.0 ? opt.trajectory_interval : def.nominal_output_interval);
-      res.packed = packTrajectory(def.view.model, kept);
+      res.packed = packTrajectory(def.view.model, kept, opt.compression);
       res.has_trajectory = true;
     }
   } catch (const std::exception& e) {  // anything else a run throws stays with the run

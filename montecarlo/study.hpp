@@ -73,8 +73,9 @@ void checkEveryChoiceLoads(const StudyDefinition& def);
 struct RunOptions {
   double wall_limit = std::numeric_limits<double>::infinity();  // [s] per run
   bool keep_trajectory = false;
-  double trajectory_interval = 0.0;  // [s] between kept samples; 0: the nominal output interval
-  bool full_trajectory = false;      // keep the trajectory as simulated, not downsampled (a replay's --out)
+  double trajectory_interval = 0.0;                     // [s] between kept samples; 0: the nominal output interval
+  bool full_trajectory = false;                         // keep the trajectory as simulated, not downsampled (a replay's --out)
+  h5::Compression compression = h5::Compression::None;  // of a kept trajectory's chunks (--compression)
 };
 
 struct RunResult {

@@ -76,6 +76,7 @@ void writeMeta(hid_t f, const StudyDefinition& def, const StudyFileSettings& set
   }
   h5::writeStringAttribute(m, kMetaKeepTrajectories, keepText(settings.keep_trajectories));
   h5::writeDoubleAttribute(m, kMetaTrajectoryInterval, settings.trajectory_interval);
+  h5::writeStringAttribute(m, kMetaTrajectoryCompression, h5::compressionName(settings.compression));
   h5::writeStringAttribute(m, kMetaCreated, created_utc);
   h5::writeStringAttribute(m, kMetaSessions, sessionText("created", created_utc, settings));
   h5::writeStringAttribute(m, kMetaComplete, kFalse);
@@ -291,6 +292,16 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
                           (now.empty() ? std::string("a whole study") : "shard " + now));
     }
     requireSame(meta.id(), path, layout::kMetaKeepTrajectories, keepText(settings.keep_trajectories), "--keep-trajectories");
+    {
+      // A study made before --compression stored its trajectories shuffled and deflated (rle).
+      const std::string then = h5::hasAttribute(meta.id(), layout::kMetaTrajectoryCompression)
+                                   ? h5::readStringAttribute(meta.id(), layout::kMetaTrajectoryCompression)
+                                   : h5::compressionName(h5::Compression::Rle);
+      const std::string now = h5::compressionName(settings.compression);
+      if (then != now)
+        throw ConfigError(path + ": expected a study made with the same --compression to resume, found --compression " + then +
+                          " where this is --compression " + now + "; resume with --compression " + then);
+    }
     if (h5::readDoubleAttribute(meta.id(), layout::kMetaTrajectoryInterval) != settings.trajectory_interval)
       throw ConfigError(path +
                         ": expected a study made with the same --trajectory-rate to resume, found a different one "

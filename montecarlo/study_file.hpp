@@ -31,8 +31,9 @@ namespace ppsim {
 using StudyFinishStep = std::function<void(hid_t file)>;
 
 struct StudyFileSettings {
-  long keep_trajectories = 100;      // runs 0 … K−1 keep theirs; -1 all
-  double trajectory_interval = 0.0;  // [s]
+  long keep_trajectories = 100;                         // runs 0 … K−1 keep theirs; -1 all
+  double trajectory_interval = 0.0;                     // [s]
+  h5::Compression compression = h5::Compression::None;  // of the kept trajectories' chunks
   int threads = 1;
   int ranks = 1;                      // MPI ranks of the session
   std::size_t shard = 0, shards = 0;  // a shard k of N (montecarlo/driver.hpp inShard); 0: the whole study

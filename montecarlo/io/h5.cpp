@@ -1,6 +1,7 @@
 #include "montecarlo/io/h5.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -642,45 +643,104 @@ void appendFletcher32(std::vector<unsigned char>& chunk) {
 }
 }  // namespace
 
+const char* compressionName(Compression c) {
+  switch (c) {
+    case Compression::None:
+      return "none";
+    case Compression::Rle:
+      return "rle";
+    case Compression::Deflate:
+      return "deflate";
+  }
+  return "none";
+}
+
+bool compressionFromName(const std::string& name, Compression& out) {
+  for (Compression c : {Compression::None, Compression::Rle, Compression::Deflate})
+    if (name == compressionName(c)) {
+      out = c;
+      return true;
+    }
+  return false;
+}
+
+namespace {
+// One zlib stream per thread and setting, reset for each chunk: its state (some 270 kB) is made once, not per
+// dataset.
+struct Deflater {
+  z_stream s{};
+  bool ok;
+  Deflater(int level, int strategy) : ok(deflateInit2(&s, level, Z_DEFLATED, 15, 8, strategy) == Z_OK) {}
+  ~Deflater() {
+    if (ok) deflateEnd(&s);
+  }
+  Deflater(const Deflater&) = delete;
+  Deflater& operator=(const Deflater&) = delete;
+};
+
+z_stream& deflaterFor(Compression c, const std::string& path) {
+  // Rle: the run-length strategy (Z_RLE: matches at distance 1 only, then Huffman codes): the shuffled byte
+  // planes of smooth signals are runs of equal bytes (signs, exponents, a constant column) and near-random low
+  // mantissa bytes, on which LZ77's match search spends most of its time for nothing. Measured on the kept
+  // trajectories of configs/examples/single_canopy_descent.toml: packing 1.6x faster than level 4, files 16 %
+  // larger (bench/README.md, "Outputs and the single-canopy case"). Any inflate reads either.
+  thread_local Deflater rle(1, Z_RLE), level4(kDeflateLevel, Z_DEFAULT_STRATEGY);
+  Deflater& d = c == Compression::Deflate ? level4 : rle;
+  if (!d.ok) throw std::runtime_error("zlib: cannot start deflate for " + path);
+  return d.s;
+}
+}  // namespace
+
 PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
-                                    const std::string& units) {
+                                    const std::string& units, Compression compression) {
   PackedDataset p;
   p.path = path;
   p.dims = dims;
   p.units = units;
+  p.compression = compression;
   if (count(dims) == 0) return p;
   p.chunk = trajectoryChunk(dims);
   hsize_t row = 1;  // elements per row
   for (std::size_t k = 1; k < dims.size(); ++k) row *= dims[k];
   const hsize_t chunk_rows = p.chunk[0], chunk_elems = chunk_rows * row;
-  std::vector<double> block(chunk_elems);
-  std::vector<unsigned char> shuffled(chunk_elems * 8), z;
-  // Deflate with the run-length strategy (Z_RLE: matches at distance 1 only, then Huffman codes): the
-  // shuffled byte planes of smooth signals are runs of equal bytes (signs, exponents, a constant column) and
-  // near-random low mantissa bytes, on which LZ77's match search spends most of its time for nothing.
-  // Measured on the kept trajectories of configs/examples/single_canopy_descent.toml: packing 1.6x faster than
-  // level 4 (the previous packing), files 16 % larger (bench/README.md, "Outputs and the single-canopy case").
-  // Any inflate reads it: HDF5's deflate filter and h5py see an ordinary deflate stream.
-  // One stream per thread, reset for each chunk: its state (some 270 kB) is made once, not per dataset.
-  struct Deflater {
-    z_stream s{};
-    bool ok = deflateInit2(&s, 1, Z_DEFLATED, 15, 8, Z_RLE) == Z_OK;
-    ~Deflater() {
-      if (ok) deflateEnd(&s);
-    }
-  };
-  thread_local Deflater deflater;
-  if (!deflater.ok) throw std::runtime_error("zlib: cannot start deflate for " + path);
-  z_stream& zs = deflater.s;
+  static_assert(sizeof(double) == 8);
+  const bool little = std::endian::native == std::endian::little;
   for (hsize_t r0 = 0; r0 < dims[0]; r0 += chunk_rows) {
     // An edge chunk is stored whole: the rows past the end are zero.
     const hsize_t n = std::min(chunk_rows, dims[0] - r0) * row;
-    std::fill(block.begin(), block.end(), 0.0);
+    std::vector<hsize_t> off(dims.size(), 0);
+    off[0] = r0;
+    p.offsets.push_back(off);
+    if (compression == Compression::None && little) {
+      // The chunk is the elements' bytes (H5T_IEEE_F64LE), then the checksum: no filter but Fletcher32.
+      std::vector<unsigned char> c;
+      c.reserve(chunk_elems * 8 + 4);
+      const auto* from = reinterpret_cast<const unsigned char*>(data + r0 * row);
+      c.assign(from, from + n * 8);
+      c.resize(chunk_elems * 8, 0);  // an edge chunk's rows past the end
+      p.chunks.push_back(std::move(c));
+      p.masks.push_back(0);
+      appendFletcher32(p.chunks.back());
+      continue;
+    }
+    thread_local std::vector<double> block;
+    thread_local std::vector<unsigned char> shuffled, z;
+    block.assign(chunk_elems, 0.0);
     std::copy(data + r0 * row, data + r0 * row + n, block.begin());
-    // H5Z shuffle: byte j of element i goes to j * n_elements + i.
+    shuffled.resize(chunk_elems * 8);
     const auto* bytes = reinterpret_cast<const unsigned char*>(block.data());
+    if (compression == Compression::None) {  // a big-endian machine: the bytes of each element reversed
+      for (hsize_t i = 0; i < chunk_elems; ++i)
+        for (hsize_t j = 0; j < 8; ++j) shuffled[i * 8 + j] = bytes[i * 8 + 7 - j];
+      p.chunks.push_back(shuffled);
+      p.masks.push_back(0);
+      appendFletcher32(p.chunks.back());
+      continue;
+    }
+    // H5Z shuffle: byte j of element i goes to j * n_elements + i.
     for (hsize_t i = 0; i < chunk_elems; ++i)
       for (hsize_t j = 0; j < 8; ++j) shuffled[j * chunk_elems + i] = bytes[i * 8 + j];
+    z_stream& zs = deflaterFor(compression, path);
     z.resize(deflateBound(&zs, static_cast<uLong>(shuffled.size())));
     if (deflateReset(&zs) != Z_OK) throw std::runtime_error("zlib: cannot compress a chunk of " + path);
     zs.next_in = shuffled.data();
@@ -689,9 +749,6 @@ PackedDataset packCompressedDoubles(const std::string& path, const std::vector<h
     zs.avail_out = static_cast<uInt>(z.size());
     if (deflate(&zs, Z_FINISH) != Z_STREAM_END) throw std::runtime_error("zlib: cannot compress a chunk of " + path);
     const std::size_t size = zs.total_out;
-    std::vector<hsize_t> off(dims.size(), 0);
-    off[0] = r0;
-    p.offsets.push_back(off);
     if (size < shuffled.size()) {
       p.chunks.emplace_back(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(size));
       p.masks.push_back(0);
@@ -718,8 +775,10 @@ void writePacked(hid_t parent, const PackedDataset& p) {
   H5Pset_obj_track_times(dcpl.id(), false);
   if (!p.chunk.empty()) {
     H5Pset_chunk(dcpl.id(), static_cast<int>(p.chunk.size()), p.chunk.data());
-    H5Pset_shuffle(dcpl.id());
-    H5Pset_filter(dcpl.id(), H5Z_FILTER_DEFLATE, H5Z_FLAG_OPTIONAL, 1, std::vector<unsigned>{kDeflateLevel}.data());
+    if (p.compression != Compression::None) {
+      H5Pset_shuffle(dcpl.id());
+      H5Pset_filter(dcpl.id(), H5Z_FILTER_DEFLATE, H5Z_FLAG_OPTIONAL, 1, std::vector<unsigned>{kDeflateLevel}.data());
+    }
     addChecksum(dcpl.id());  // the packed chunks end with their checksum (appendFletcher32)
   }
   Handle dset(check(H5Dcreate2(at, name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),

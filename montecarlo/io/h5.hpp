@@ -113,20 +113,31 @@ void writeStringRows(hid_t parent, const std::string& name, hsize_t row0, const 
 void writeCompressedDoubles(hid_t parent, const std::string& name, const std::vector<hsize_t>& dims, const double* data,
                             const std::string& units);
 
-// The same dataset with its chunks compressed ahead of time, without any HDF5 call, so that any thread can
-// do the work (the shuffle and deflate filters HDF5 would run: byte shuffle of the 8-byte elements, then
-// zlib at level 4), and one writer only stores the chunks (H5Dwrite_chunk). A reader cannot tell the
-// two apart.
+// How the kept trajectories of a study are stored (`ppsim mc --compression`, docs/output.md); every chunk
+// carries its Fletcher32 checksum whichever it is.
+// - None: the doubles as they are (little-endian). The default: the cheapest to write and to read back.
+// - Rle: HDF5's shuffle, then deflate with zlib's run-length strategy (about 0.45 of None's size, bench/README.md).
+// - Deflate: shuffle, then deflate at level 4 (the smallest, and the slowest).
+enum class Compression { None, Rle, Deflate };
+// "none", "rle", "deflate"; compressionFromName returns false for any other name.
+const char* compressionName(Compression c);
+bool compressionFromName(const std::string& name, Compression& out);
+
+// The same dataset with its chunks made ahead of time, without any HDF5 call, so that any thread can
+// do the work (the filters HDF5 would run: with Rle or Deflate a byte shuffle of the 8-byte elements,
+// then zlib; always the Fletcher32 checksum), and one writer only stores the chunks (H5Dwrite_chunk). A
+// reader cannot tell the two apart.
 struct PackedDataset {
   std::string path;  // relative to the group it is written into: "bodies/payload/position"
   std::vector<hsize_t> dims, chunk;
   std::string units;
+  Compression compression = Compression::Rle;
   std::vector<std::vector<hsize_t>> offsets;  // of each chunk, in elements
   std::vector<std::vector<unsigned char>> chunks;
   std::vector<std::uint32_t> masks;  // per chunk: 0, or 2 when deflate did not shrink it (stored shuffled only)
 };
 PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
-                                    const std::string& units);
+                                    const std::string& units, Compression compression = Compression::Rle);
 // Creates the dataset (and the groups on its path) below `parent` and stores its chunks.
 void writePacked(hid_t parent, const PackedDataset& p);
 

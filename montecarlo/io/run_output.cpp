@@ -94,11 +94,13 @@ void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& tra
       });
 }
 
-std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj) {
+std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj, h5::Compression compression) {
   std::vector<h5::PackedDataset> out;
-  forEachSignal(model, traj,
-                [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data,
-                    const std::string& units) { out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units)); });
+  forEachSignal(
+      model, traj,
+      [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data, const std::string& units) {
+        out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units, compression));
+      });
   return out;
 }
 

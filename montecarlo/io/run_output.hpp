@@ -21,15 +21,16 @@ struct RunRecord {
 
 // Writes /meta, /status, /keytimes (one row: every [[event]] of the model, NaN if it did not fire) and
 // /trajectories/0 (per body: position, velocity, quaternion, attitude,
-// angular_velocity; per line: length, tension; energy; per parachute: drag_area, reef_stage, phase). Atomic: the file appears whole or not at all.
-// phases: the model file's [[phase]] tables; their durations go to /phases (docs/output.md).
+// angular_velocity; per line: length, tension; energy; per parachute: drag_area, reef_stage, phase). Atomic: the file appears
+// whole or not at all. phases: the model file's [[phase]] tables; their durations go to /phases (docs/output.md).
 void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,
                   const std::vector<Phase>& phases = {});
 // The signals of one trajectory under `group` (t; bodies/<body>/position …; lines/<line>/length, tension;
 // energy/…), as docs/output.md lists them; `compress`: chunked, shuffled and deflated (the study's runs).
 void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& traj, bool compress);
 // The compressed datasets of writeTrajectoryGroup(…, true), made without HDF5 (any thread), and their writing.
-std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj);
+std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj,
+                                              h5::Compression compression = h5::Compression::Rle);
 void writePackedGroup(hid_t group, const std::vector<h5::PackedDataset>& datasets);
 // One header line of column names (docs/output.md), then one row per sample; atomic as well.
 void writeRunCsv(const std::string& path, const Trajectory& traj);

@@ -183,6 +183,7 @@ const std::vector<Name>& allNames() {
       N(kMetaShardRule),
       N(kMetaKeepTrajectories),
       N(kMetaTrajectoryInterval),
+      N(kMetaTrajectoryCompression),
       N(kMetaCreated),
       N(kMetaSessions),
       N(kMetaComplete),

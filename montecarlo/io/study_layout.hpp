@@ -216,6 +216,7 @@ inline constexpr char kMetaShardCount[] = "shard_count";  // N
 inline constexpr char kMetaShardRule[] = "shard_rule";
 inline constexpr char kMetaKeepTrajectories[] = "keep_trajectories";  // a number or "all"
 inline constexpr char kMetaTrajectoryInterval[] = "trajectory_interval_s";
+inline constexpr char kMetaTrajectoryCompression[] = "trajectory_compression";  // "none", "rle" or "deflate"
 inline constexpr char kMetaCreated[] = "created_utc";
 inline constexpr char kMetaSessions[] = "sessions";
 inline constexpr char kMetaComplete[] = "complete";  // kTrue once /statistics is written

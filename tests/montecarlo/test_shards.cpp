@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <set>
 
 #include "core/errors.hpp"
@@ -84,6 +85,7 @@ TEST(RunCodec, ARealRunRoundTripsBitForBit) {
   RunOptions ro;
   ro.keep_trajectory = true;
   ro.trajectory_interval = 0.01;
+  ro.compression = h5::Compression::Deflate;  // not the default: the codec carries it
   RunResult r = executeRun(def, 2, drawRunInputs(def, 2), ro);
   ASSERT_TRUE(r.ok) << r.reason;
   ASSERT_FALSE(r.packed.empty());
@@ -124,6 +126,7 @@ TEST(RunCodec, ARealRunRoundTripsBitForBit) {
       EXPECT_EQ(b.packed[k].dims, r.packed[k].dims);
       EXPECT_EQ(b.packed[k].chunk, r.packed[k].chunk);
       EXPECT_EQ(b.packed[k].units, r.packed[k].units);
+      EXPECT_EQ(b.packed[k].compression, h5::Compression::Deflate);
       EXPECT_EQ(b.packed[k].offsets, r.packed[k].offsets);
       EXPECT_EQ(b.packed[k].chunks, r.packed[k].chunks);
       EXPECT_EQ(b.packed[k].masks, r.packed[k].masks);
@@ -437,4 +440,63 @@ TEST(Merge, RunsAreDescribedAsStretches) {
   EXPECT_EQ(describeRuns({3}), "3");
   EXPECT_EQ(describeRuns({0, 1, 2, 5, 7, 8}), "0-2, 5, 7-8");
   EXPECT_EQ(describeRuns({0, 2, 4, 6}, 2), "0, 2, … (4 in all)");
+}
+
+TEST(Compression, EveryModeStoresTheSameNumbersAndResumeAndMergeKeepIt) {
+  // --compression none (the default), rle and deflate store the kept trajectories differently (HDF5's filter
+  // pipeline of each dataset says how) and read back as the same numbers: the three studies hold the same
+  // values in every dataset, the envelopes included, while the compressed files are smaller.
+  const StudyDefinition def = makeStudy(kMc + "bungee_events.toml", kMc + "vertical.disp.toml", 21, 12);
+  std::map<h5::Compression, std::string> file;
+  for (h5::Compression c : {h5::Compression::None, h5::Compression::Rle, h5::Compression::Deflate}) {
+    file[c] = tmp(std::string(h5::compressionName(c)) + ".h5");
+    StudyOptions o = options(file[c]);
+    o.compression = c;
+    (void)runStudy(def, o);
+    OpenFile f(file[c]);
+    h5::Handle meta = h5::openGroup(f.id(), "meta");
+    EXPECT_EQ(h5::readStringAttribute(meta.id(), "trajectory_compression"), h5::compressionName(c));
+    h5::Handle d = h5::openDataset(f.id(), "trajectories/3/bodies/jumper/position");
+    h5::Handle dcpl(H5Dget_create_plist(d.id()), H5Pclose);
+    // none: Fletcher32 only; rle and deflate: shuffle, deflate, Fletcher32.
+    EXPECT_EQ(H5Pget_nfilters(dcpl.id()), c == h5::Compression::None ? 1 : 3) << h5::compressionName(c);
+  }
+  const auto size = [&](h5::Compression c) { return std::filesystem::file_size(file[c]); };
+  for (h5::Compression c : {h5::Compression::Rle, h5::Compression::Deflate}) {
+    EXPECT_TRUE(test::sameStudies(file[h5::Compression::None], file[c], test::isWallTime)) << h5::compressionName(c);
+    EXPECT_LT(size(c), size(h5::Compression::None)) << h5::compressionName(c);
+  }
+  EXPECT_LE(size(h5::Compression::Deflate), size(h5::Compression::Rle));
+
+  // A resume keeps the study's compression: another is refused, naming both.
+  StudyOptions o = options(file[h5::Compression::Rle]);
+  o.resume = true;
+  EXPECT_THAT([&] { (void)runStudy(def, o); },
+              ThrowsMessage<ConfigError>(
+                  AllOf(HasSubstr("same --compression"), HasSubstr("found --compression rle where this is --compression none"))));
+
+  // Shards merge into a study of their compression, equal to the single study; shards of two compressions are
+  // not of one study.
+  std::vector<std::string> parts;
+  for (std::size_t k = 1; k <= 2; ++k) {
+    parts.push_back(tmp("rle_part" + std::to_string(k) + ".h5"));
+    StudyOptions s = options(parts.back(), k, 2);
+    s.compression = h5::Compression::Rle;
+    (void)runStudy(def, s);
+  }
+  const std::string merged = tmp("rle_merged.h5");
+  EXPECT_TRUE(mergeShards(mergeOptions(parts, merged)).complete);
+  EXPECT_TRUE(test::sameStudies(file[h5::Compression::Rle], merged, test::isWallTime));
+  {
+    OpenFile m(merged);
+    h5::Handle meta = h5::openGroup(m.id(), "meta");
+    EXPECT_EQ(h5::readStringAttribute(meta.id(), "trajectory_compression"), "rle");
+  }
+  const std::string other = tmp("none_part2.h5");
+  (void)runStudy(def, options(other, 2, 2));
+  EXPECT_THAT(
+      [&] {
+        (void)mergeShards(mergeOptions({parts[0], other}, tmp("mixed.h5")));
+      },
+      ThrowsMessage<ConfigError>(HasSubstr("--compression differs (rle in " + parts[0] + ", none in " + other + ")")));
 }
