@@ -208,8 +208,12 @@ TEST(Statistics, EnvelopeBySelectionIsTheSortedRuleToTheBit) {
       const Moments m = computeMoments(col);
       EXPECT_EQ(e.n[k], static_cast<double>(m.n)) << runs << " runs, sample " << k;
       EXPECT_EQ(std::isnan(e.mean[k]), std::isnan(m.mean));
-      if (!std::isnan(m.mean)) EXPECT_EQ(e.mean[k], m.mean) << runs << " runs, sample " << k;
-      if (!std::isnan(m.std)) EXPECT_EQ(e.std[k], m.std) << runs << " runs, sample " << k;
+      if (!std::isnan(m.mean)) {
+        EXPECT_EQ(e.mean[k], m.mean) << runs << " runs, sample " << k;
+      }
+      if (!std::isnan(m.std)) {
+        EXPECT_EQ(e.std[k], m.std) << runs << " runs, sample " << k;
+      }
       for (std::size_t l = 0; l < L; ++l) {
         const double want = quantileSorted(finite, kQuantileLevels[l]);
         if (std::isnan(want))

@@ -143,7 +143,9 @@ void flipAndRun(const std::string& clean, const std::string& file, const std::ve
       EXPECT_TRUE(r.code == 0 || r.code == 2 || clear_io_error) << where << ": exit " << r.code << "\n" << r.err;
       EXPECT_EQ(r.err.find("internal error"), std::string::npos) << where << ": " << r.err;
       EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << where << ": " << r.err;
-      if (r.code == 0 && c.same_output) EXPECT_EQ(r.out, undamaged[k].out) << where << ": succeeded with other results";
+      if (r.code == 0 && c.same_output) {
+        EXPECT_EQ(r.out, undamaged[k].out) << where << ": succeeded with other results";
+      }
       if (r.code != 0) {
         EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << where << ": " << r.err;
         ++failed;

@@ -243,7 +243,9 @@ TEST(McCli, AReplayedRunReproducesItsFailureScenario) {
     EXPECT_EQ(std::isnan(kt[full]), mode == 1.0) << "run " << i << ": no_inflation never fills";
     EXPECT_EQ(std::isnan(kt[release]), enabled == 0.0) << "run " << i;
     EXPECT_EQ(std::isnan(kt[late]), enabled == 0.0) << "run " << i << ": an after event of a disabled one never fires";
-    if (enabled == 1.0) EXPECT_NEAR(kt[late] - kt[release], delay, 1e-12) << "run " << i << ": the dispersed delay";
+    if (enabled == 1.0) {
+      EXPECT_NEAR(kt[late] - kt[release], delay, 1e-12) << "run " << i << ": the dispersed delay";
+    }
   }
   EXPECT_EQ(modes.size(), 3u) << "12 runs should draw each of the three modes (p >= 0.25 each)";
   const char* names[] = {"none", "no_inflation", "skip_reef"};
@@ -259,7 +261,9 @@ TEST(McCli, AReplayedRunReproducesItsFailureScenario) {
       std::smatch m;
       const bool printed = std::regex_search(r.out, m, line);
       EXPECT_EQ(printed, !std::isnan(t)) << "run " << i << ", " << knames[k] << ":\n" << r.out;
-      if (printed) EXPECT_EQ(std::strtod(m[1].str().c_str(), nullptr), t) << "run " << i << ", " << knames[k];
+      if (printed) {
+        EXPECT_EQ(std::strtod(m[1].str().c_str(), nullptr), t) << "run " << i << ", " << knames[k];
+      }
     }
   }
 }
