@@ -173,3 +173,13 @@ if(NOT PPSIM_SANITIZE)
            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_test)
   set_tests_properties(Install.FindPackageConsumer PROPERTIES TIMEOUT 300 COST 30)
 endif()
+
+# Left out of scripts/test's sanitizer pass (ctest -LE asan_skip in build-asan/), run in build/ only. They run
+# no C++ of ours (the Python tests of the report, the layer check, the data's checksums), or spend their time
+# in Python subprocesses: ppsim report is Python (Report.CommandLine.*), and Hcads.StudyEndToEnd's mc, compare
+# and check are the code test_hcads, test_dispersion, test_montecarlo, test_mc_cli, test_compare and test_check
+# run under the sanitizers. Together 60-80 s of the pass's CPU for nothing the sanitizers could see.
+set_tests_properties(ValidationData.Sha256sums Layers.IncludesGoDownward Layers.CheckCatchesViolations
+                     Report.PythonStatistics Report.InflationSigma Report.SyntheticFull Report.SyntheticDegenerate
+                     Report.CommandLine.Sling Report.CommandLine.Hcads Report.CommandLine.Sobol
+                     Report.CommandLine.BadInput Hcads.StudyEndToEnd PROPERTIES LABELS asan_skip)
