@@ -178,7 +178,7 @@ endif()
 # no C++ of ours (the Python tests of the report, the layer check, the data's checksums), or spend their time
 # in Python subprocesses: ppsim report is Python (Report.CommandLine.*), and Hcads.StudyEndToEnd's mc, compare
 # and check are the code test_hcads, test_dispersion, test_montecarlo, test_mc_cli, test_compare and test_check
-# run under the sanitizers. Together 60-80 s of the pass's CPU for nothing the sanitizers could see.
+# run under the sanitizers. Together about 65 s of the pass's CPU (session 8's run) for little the sanitizers see.
 set_tests_properties(ValidationData.Sha256sums Layers.IncludesGoDownward Layers.CheckCatchesViolations
                      Report.PythonStatistics Report.InflationSigma Report.SyntheticFull Report.SyntheticDegenerate
                      Report.CommandLine.Sling Report.CommandLine.Hcads Report.CommandLine.Sobol
