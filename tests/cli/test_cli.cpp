@@ -76,6 +76,30 @@ TEST(Cli, RunWritesHdf5AndCsvAtomically) {
   EXPECT_EQ(rows, 601);  // 6 s every 0.01 s, both ends
 }
 
+// Without --out or --csv the run stores no rows between its first and last instants (issue 15): the summary,
+// final states and sampled peak tensions included, is the one of a run that writes its trajectory.
+TEST(Cli, RunWithoutAFilePrintsTheSameSummaryAsARunThatWritesOne) {
+  const std::string csv = ::testing::TempDir() + "/sling_summary.csv";
+  std::remove(csv.c_str());
+  const std::string cfg = kSrc + "/configs/examples/sling_swing.toml";
+  const CliResult bare = runPpsim("run " + cfg), written = runPpsim("run " + cfg + " --csv " + csv);
+  ASSERT_EQ(bare.code, 0) << bare.err;
+  ASSERT_EQ(written.code, 0) << written.err;
+  const auto summary = [](const std::string& out) {  // without the wall time and the "wrote" line
+    std::istringstream in(out);
+    std::string line, kept;
+    while (std::getline(in, line)) {
+      if (line.rfind("  wrote ", 0) == 0) continue;
+      const std::size_t w = line.find(", wall time ");
+      kept += (w == std::string::npos ? line : line.substr(0, w)) + "\n";
+    }
+    return kept;
+  };
+  EXPECT_EQ(summary(bare.out), summary(written.out));
+  EXPECT_NE(bare.out.find("peak tension"), std::string::npos) << bare.out;
+  EXPECT_NE(bare.out.find("final state"), std::string::npos) << bare.out;
+}
+
 // Issue 14: an --out or --csv that cannot be written is found before the simulation, not after it.
 TEST(Cli, AnUnwritableOutputFailsBeforeSimulating) {
   const std::string model = kSrc + "/configs/examples/sling_swing.toml";
@@ -102,13 +126,14 @@ TEST(Cli, StagedRunPrintsKeyTimesAndWritesThem) {
   EXPECT_NE(r.out.find("[ends the run]"), std::string::npos) << r.out;
   // /keytimes as h5py reads it (Debian's python3 with h5py: scripts/setup installs it).
   const std::string py = dir + "/keytimes.py", out = dir + "/keytimes.txt";
-  std::ofstream(py) << "import h5py, sys\n"
-                       "f = h5py.File(sys.argv[1], 'r')\n"
-                       "names = [n.decode() for n in f['keytimes/names'][:]]\n"
-                       "t = f['keytimes/time'][0]\n"
-                       "print(names, round(float(t[0]), 6), f['keytimes/time'].attrs['units'].decode(), f['keytimes/position'].shape)\n"
-                       "d = f['phases/duration']\n"
-                       "print([n.decode() for n in f['phases/names'][:]], d.shape, d.attrs['units'].decode(), d[0, 0] == t[1] - t[0])\n";
+  std::ofstream(py)
+      << "import h5py, sys\n"
+         "f = h5py.File(sys.argv[1], 'r')\n"
+         "names = [n.decode() for n in f['keytimes/names'][:]]\n"
+         "t = f['keytimes/time'][0]\n"
+         "print(names, round(float(t[0]), 6), f['keytimes/time'].attrs['units'].decode(), f['keytimes/position'].shape)\n"
+         "d = f['phases/duration']\n"
+         "print([n.decode() for n in f['phases/names'][:]], d.shape, d.attrs['units'].decode(), d[0, 0] == t[1] - t[0])\n";
   ASSERT_EQ(std::system(("/usr/bin/python3 " + py + " " + h5 + " >" + out).c_str()), 0);
   EXPECT_EQ(slurp(out), "['release', 'bob_low'] 0.7345 s (1, 2, 3)\n['release_to_low'] (1, 1) s True\n");
   EXPECT_NE(r.out.find("release_to_low"), std::string::npos) << r.out;
