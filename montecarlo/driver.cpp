@@ -260,11 +260,16 @@ void BatchWriter::flushLocked(bool force) {
 
 void BatchWriter::close() {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!error_.empty()) throw std::runtime_error(opt_.out + ": writing a batch failed: " + error_);
+  // A failed write ends the study: the last progress line says what the file holds, as the message does.
+  if (!error_.empty()) {
+    progress_->update(done_, failed_, on_disk_, true);
+    throw std::runtime_error(opt_.out + ": writing a batch failed: " + error_);
+  }
   const auto t_last = std::chrono::steady_clock::now();
   try {
     file_.writeBatch(pending_);
   } catch (const h5::NoSpace& e) {
+    progress_->update(done_, failed_, on_disk_, true);
     throw std::runtime_error(opt_.out + ": writing a batch failed: " + e.what() + "; the file holds the " +
                              std::to_string(on_disk_) + " runs finished before: make room, then finish the study with --resume");
   }

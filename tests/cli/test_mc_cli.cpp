@@ -422,8 +422,9 @@ TEST(McCli, ASecondWriterIsRefusedWhileTheFirstRuns) {
 
 namespace {
 
-// The full-disk studies: the bungee model at its 1 ms output rate (145 kB a kept run, so a batch of
-// 0.05 s holds a small part of the file), every trajectory kept (the file grows with every batch).
+// The full-disk studies: the bungee model at its 1 ms output rate (about 300 kB a kept run), every trajectory
+// kept (the file grows with every batch), a batch every 1 ms, so that a batch holds a run or two however fast
+// the machine runs them (at 0.05 s a fast machine put 69 of the 80 runs in the first batch).
 #if defined(__SANITIZE_ADDRESS__)
 constexpr int kDiskRuns = 24;
 #else
@@ -433,6 +434,7 @@ std::string keepAllArgs(const std::string& out) {
   std::vector<std::string> a = studyArgs(out, kDiskRuns);
   *std::find(a.begin(), a.end(), kFast) = kModel;
   *(std::find(a.begin(), a.end(), "--keep-trajectories") + 1) = "all";
+  *(std::find(a.begin(), a.end(), "--batch-seconds") + 1) = "0.001";
   return joined(a);
 }
 
