@@ -488,8 +488,10 @@ void Simulator::run(Trajectory* traj, bool samples, std::vector<LinePeak>* peaks
     computeForces(model_, data_, s);
     if (peaks)
       for (std::size_t l = 0; l < peaks->size(); ++l)
-        if (data_.forces.line_tension[l] > (*peaks)[l].tension)
-          (*peaks)[l] = {model_.lines[l].name, data_.forces.line_tension[l], s.t};
+        if (data_.forces.line_tension[l] > (*peaks)[l].tension) {
+          (*peaks)[l].tension = data_.forces.line_tension[l];  // the name was set once, above: no string copy here
+          (*peaks)[l].time = s.t;
+        }
   };
   if (traj) {
     if (traj->names.empty()) defineTrajectoryColumns(model_, *traj);
