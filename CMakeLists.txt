@@ -8,6 +8,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# The executables' RUNPATH: the directories of the shared libraries they link from outside the loader's default path
+# (OpenMPI's, HDF5's serial build), the same in the build tree as once installed. Otherwise CMake pads the build tree's
+# RUNPATH with a trailing ':' (room to rewrite it at install), and that empty entry makes the loader search the current
+# directory for every library: some 275 failed opens at each start, and a libz.so.1 there would be loaded
+# (test Build.RunpathHasNoEmptyEntry).
+set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 
 option(PPSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PPSIM_BUILD_BENCH "Build the Google Benchmark kernels" ON)

@@ -148,6 +148,10 @@ add_test(NAME Hcads.StudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/t
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hcads_study)
 set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1 COST 60)
 
+# No executable makes the loader search the current directory for its libraries (CMakeLists.txt, the RUNPATH).
+add_test(NAME Build.RunpathHasNoEmptyEntry COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/check_runpath.sh
+         $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view>)
+
 # The layers of DESIGN.md: every #include goes downward (scripts/check_layers), and the check catches what it must.
 add_test(NAME Layers.IncludesGoDownward COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers ${PROJECT_SOURCE_DIR})
 add_test(NAME Layers.CheckCatchesViolations COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers --self-test)
