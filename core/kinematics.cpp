@@ -117,50 +117,59 @@ struct RelativeMotion {
   Vector3d w = Vector3d::Zero(), dw = Vector3d::Zero(), rh = Vector3d::Zero(), v = Vector3d::Zero();
 };
 
-// RelativeMotion from the sparsity of Table 2 (no 3 × 3 products for cable and cartesian VGCs).
-inline RelativeMotion findRelativeMotion(VgcType type, const Matrix3d& R, const JointTerms& jt, const Vector3d& q,
-                                         const Vector3d& qd) {
+// RelativeMotion of an euler VGC (h = 0): R H^Ω q̇ and R (dH^Ω/dt) q̇. The cable and cartesian VGCs write
+// Table 2 out below (no JointTerms, no 3 × 3 products).
+inline RelativeMotion findEulerRelativeMotion(const Matrix3d& R, const JointTerms& jt, const Vector3d& qd) {
   RelativeMotion m;
-  switch (type) {
-    case VgcType::Cable: {  // H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ), h = d e_y
-      const double sg = jt.HO(1, 2), cg = jt.HO(2, 2);
-      m.w = R.col(0) * qd[0] + (R.col(1) * sg + R.col(2) * cg) * qd[2];
-      m.dw = (qd[0] * qd[2]) * (R.col(1) * cg - R.col(2) * sg);
-      m.rh = R.col(1) * q[1];
-      m.v = R.col(1) * qd[1];
-      break;
-    }
-    case VgcType::Euler:  // h = 0
-      m.w.noalias() = R * (jt.HO * qd);
-      m.dw.noalias() = R * (jt.dHO * qd);
-      break;
-    case VgcType::Cartesian:  // H^Ω = 0, h = q, H^h = I
-      m.rh.noalias() = R * q;
-      m.v.noalias() = R * qd;
-      break;
-  }
+  m.w.noalias() = R * (jt.HO * qd);
+  m.dw.noalias() = R * (jt.dHO * qd);
   return m;
 }
 
-// The motion subspace at the joint point, S_J = [R H^Ω; R H^h], column by column from the sparsity of Table 2; a
-// locked column is zero in H^Ω and H^h, hence in S_J.
-inline void computeMotionSubspace(const VirtualBody& vb, const Matrix3d& R, const JointTerms& jt, Matrix63d& SJ) {
-  switch (vb.type) {
-    case VgcType::Cable:  // H^Ω = [e_x, 0, sin γ e_y + cos γ e_z], H^h = [0, e_y, 0]
-      SJ.setZero();
-      SJ.col(0).head<3>() = R.col(0);
-      SJ.col(1).tail<3>() = R.col(1);
-      SJ.col(2).head<3>() = R.col(1) * jt.HO(1, 2) + R.col(2) * jt.HO(2, 2);
-      break;
-    case VgcType::Euler:  // h = 0
-      SJ.topRows<3>().noalias() = R * jt.HO;
-      SJ.bottomRows<3>().setZero();
-      break;
-    case VgcType::Cartesian:  // H^Ω = 0, H^h = I
-      SJ.topRows<3>().setZero();
-      SJ.bottomRows<3>() = R;
-      break;
-  }
+// The motion subspace at the joint point, S_J = [R H^Ω; R H^h], for an euler VGC: [R H^Ω; 0]; a locked column is
+// zero in H^Ω, hence in S_J.
+inline void computeEulerMotionSubspace(const Matrix3d& R, const JointTerms& jt, Matrix63d& SJ) {
+  SJ.topRows<3>().noalias() = R * jt.HO;
+  SJ.bottomRows<3>().setZero();
+}
+
+// R = R_p M R_J for a cable VGC, R_J = Rz(ϑ) Rx(γ) (Table 2), as two plane rotations of the columns of R_p M:
+// R_p M Rz(ϑ) = [c_ϑ b₀ + s_ϑ b₁, −s_ϑ b₀ + c_ϑ b₁, b₂], then Rx(γ) turns its last two columns.
+inline void setCableRotation(Matrix3d& R, const Matrix3d& Rp, const Matrix3d& mount, double sg, double cg, double st, double ct) {
+  Matrix3d B;
+  if (isIdentity(mount))
+    B = Rp;
+  else
+    B.noalias() = Rp * mount;
+  const Vector3d b1 = ct * B.col(1) - st * B.col(0);
+  R.col(0) = ct * B.col(0) + st * B.col(1);
+  R.col(1) = cg * b1 + sg * B.col(2);
+  R.col(2) = cg * B.col(2) - sg * b1;
+}
+
+// findRelativeMotion's cable case: H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ), h = d e_y.
+// With q̇ already zeroed where locked, the terms of a locked column vanish as they do with its zeroed H^Ω.
+inline RelativeMotion findCableRelativeMotion(const Matrix3d& R, double sg, double cg, const Vector3d& q, const Vector3d& qd) {
+  RelativeMotion m;
+  m.w = R.col(0) * qd[0] + (R.col(1) * sg + R.col(2) * cg) * qd[2];
+  m.dw = (qd[0] * qd[2]) * (R.col(1) * cg - R.col(2) * sg);
+  m.rh = R.col(1) * q[1];
+  m.v = R.col(1) * qd[1];
+  return m;
+}
+
+// computeMotionSubspace's cable case: S_J = [[R e_x, 0, R (0, sin γ, cos γ)], [0, R e_y, 0]], locked columns zero.
+inline void computeCableMotionSubspace(const VirtualBody& vb, const Matrix3d& R, double sg, double cg, Matrix63d& SJ) {
+  SJ.setZero();
+  if (!vb.locked[0]) SJ.col(0).head<3>() = R.col(0);
+  if (!vb.locked[1]) SJ.col(1).tail<3>() = R.col(1);
+  if (!vb.locked[2]) SJ.col(2).head<3>() = R.col(1) * sg + R.col(2) * cg;
+}
+
+// computeMotionSubspace's cartesian case: S_J = [0; R], locked columns zero.
+inline void computeCartesianMotionSubspace(const VirtualBody& vb, const Matrix3d& R, Matrix63d& SJ) {
+  SJ.topRows<3>().setZero();
+  SJ.bottomRows<3>() = R;
   for (int c = 0; c < 3; ++c)
     if (vb.locked[c]) SJ.col(c).setZero();
 }
@@ -177,10 +186,6 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     const int par = vb.parent;
     const Vector3d q = state.q.segment<3>(3 * i);
     Vector3d qd = state.qd.segment<3>(3 * i);
-    const JointTerms jt = computeJointTermsAndSingularCos(vb, q, qd, k.cos_singular[i]);
-    for (int c = 0; c < 3; ++c)
-      if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
-
     const bool root = par < 0;
     const Matrix3d& Rp = root ? identity : k.R[par];
     const Vector3d& pp = root ? zero : k.p[par];
@@ -188,8 +193,35 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     const Vector3d& wp = root ? zero : k.w[par];
 
     Matrix3d& R = k.R[i];
-    R.noalias() = Rp * jt.RJ;
-    const RelativeMotion rel = findRelativeMotion(vb.type, R, jt, q, qd);
+    RelativeMotion rel;
+    if (vb.type == VgcType::Cable) {  // Table 2 written out: no JointTerms, R = R_p M Rz(ϑ) Rx(γ) by columns
+      const auto [sg, cg] = findSinCos(q[0]);
+      const auto [st, ct] = findSinCos(q[2]);
+      k.cos_singular[i] = cg;
+      for (int c = 0; c < 3; ++c)
+        if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
+      setCableRotation(R, Rp, vb.mount, sg, cg, st, ct);
+      rel = findCableRelativeMotion(R, sg, cg, q, qd);
+      computeCableMotionSubspace(vb, R, sg, cg, k.S_J[i]);
+    } else if (vb.type == VgcType::Cartesian) {  // R_J = I, h = q, H^h = I (Table 2): R = R_p M
+      k.cos_singular[i] = 1.0;
+      for (int c = 0; c < 3; ++c)
+        if (vb.locked[c]) qd[c] = 0.0;
+      if (isIdentity(vb.mount))
+        R = Rp;
+      else
+        R.noalias() = Rp * vb.mount;
+      rel.rh.noalias() = R * q;
+      rel.v.noalias() = R * qd;
+      computeCartesianMotionSubspace(vb, R, k.S_J[i]);
+    } else {  // euler
+      const JointTerms jt = computeJointTermsAndSingularCos(vb, q, qd, k.cos_singular[i]);
+      for (int c = 0; c < 3; ++c)
+        if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
+      R.noalias() = Rp * jt.RJ;
+      rel = findEulerRelativeMotion(R, jt, qd);
+      computeEulerMotionSubspace(R, jt, k.S_J[i]);
+    }
     const Vector3d& rh = rel.rh;
     const Vector3d w = wp + rel.w;  // Eq. (1)
     // Terms in r_a vanish for a joint at its parent's origin, and terms in h for an euler VGC (Table 2).
@@ -220,7 +252,6 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     // The origin's c, σ, η and S follow in computeOriginKinematics.
     k.c_J[i].head<3>() = wp.cross(rel.w) + rel.dw;
     k.c_J[i].tail<3>() = cJ_v;
-    computeMotionSubspace(vb, R, jt, k.S_J[i]);
   }
 }
 
