@@ -133,37 +133,37 @@ inline void computeEulerMotionSubspace(const Matrix3d& R, const JointTerms& jt, 
   SJ.bottomRows<3>().setZero();
 }
 
-// R = R_p M R_J for a cable VGC, R_J = Rz(ϑ) Rx(γ) (Table 2), as two plane rotations of the columns of R_p M:
-// R_p M Rz(ϑ) = [c_ϑ b₀ + s_ϑ b₁, −s_ϑ b₀ + c_ϑ b₁, b₂], then Rx(γ) turns its last two columns.
-inline void setCableRotation(Matrix3d& R, const Matrix3d& Rp, const Matrix3d& mount, double sg, double cg, double st, double ct) {
-  Matrix3d B;
-  if (isIdentity(mount))
-    B = Rp;
-  else
-    B.noalias() = Rp * mount;
-  const Vector3d b1 = ct * B.col(1) - st * B.col(0);
-  R.col(0) = ct * B.col(0) + st * B.col(1);
-  R.col(1) = cg * b1 + sg * B.col(2);
-  R.col(2) = cg * B.col(2) - sg * b1;
-}
-
-// findRelativeMotion's cable case: H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ), h = d e_y.
-// With q̇ already zeroed where locked, the terms of a locked column vanish as they do with its zeroed H^Ω.
-inline RelativeMotion findCableRelativeMotion(const Matrix3d& R, double sg, double cg, const Vector3d& q, const Vector3d& qd) {
+// The cable VGC's terms from Table 2 written out, R_J = Rz(ϑ) Rx(γ), h = d e_y: the columns of R = R_p M R_J as two
+// plane rotations of those of B = R_p M (R_p M Rz(ϑ) = [c_ϑ b₀ + s_ϑ b₁, −s_ϑ b₀ + c_ϑ b₁, b₂], then Rx(γ) turns
+// the last two); H^Ω q̇ = (γ̇, sin γ ϑ̇, cos γ ϑ̇), (dH^Ω/dt) q̇ = γ̇ ϑ̇ (0, cos γ, −sin γ); S_J = [[R e_x, 0,
+// R (0, sin γ, cos γ)], [0, R e_y, 0]]. With q̇ zeroed where locked, a locked column's terms vanish as with its zeroed
+// H^Ω, H^h; its column of S_J is zeroed. The columns stay in registers until stored (reading back a matrix just
+// stored by parts stalls store forwarding).
+inline RelativeMotion computeCableJoint(const VirtualBody& vb, const Matrix3d& Rp, double sg, double cg, double st, double ct,
+                                        const Vector3d& q, const Vector3d& qd, Matrix3d& R, Matrix63d& SJ) {
+  Matrix3d Bm;
+  const bool mounted = !isIdentity(vb.mount);
+  if (mounted) Bm.noalias() = Rp * vb.mount;
+  const Matrix3d& B = mounted ? Bm : Rp;
+  const Vector3d b0 = B.col(0), b1 = B.col(1), b2 = B.col(2);
+  const Vector3d c0 = ct * b0 + st * b1;
+  const Vector3d t1 = ct * b1 - st * b0;
+  const Vector3d c1 = cg * t1 + sg * b2;
+  const Vector3d c2 = cg * b2 - sg * t1;
+  const Vector3d axis = c1 * sg + c2 * cg;  // R (0, sin γ, cos γ): the ϑ axis
   RelativeMotion m;
-  m.w = R.col(0) * qd[0] + (R.col(1) * sg + R.col(2) * cg) * qd[2];
-  m.dw = (qd[0] * qd[2]) * (R.col(1) * cg - R.col(2) * sg);
-  m.rh = R.col(1) * q[1];
-  m.v = R.col(1) * qd[1];
-  return m;
-}
-
-// computeMotionSubspace's cable case: S_J = [[R e_x, 0, R (0, sin γ, cos γ)], [0, R e_y, 0]], locked columns zero.
-inline void computeCableMotionSubspace(const VirtualBody& vb, const Matrix3d& R, double sg, double cg, Matrix63d& SJ) {
+  m.w = c0 * qd[0] + axis * qd[2];
+  m.dw = (qd[0] * qd[2]) * (c1 * cg - c2 * sg);
+  m.rh = c1 * q[1];
+  m.v = c1 * qd[1];
+  R.col(0) = c0;
+  R.col(1) = c1;
+  R.col(2) = c2;
   SJ.setZero();
-  if (!vb.locked[0]) SJ.col(0).head<3>() = R.col(0);
-  if (!vb.locked[1]) SJ.col(1).tail<3>() = R.col(1);
-  if (!vb.locked[2]) SJ.col(2).head<3>() = R.col(1) * sg + R.col(2) * cg;
+  if (!vb.locked[0]) SJ.col(0).head<3>() = c0;
+  if (!vb.locked[1]) SJ.col(1).tail<3>() = c1;
+  if (!vb.locked[2]) SJ.col(2).head<3>() = axis;
+  return m;
 }
 
 // computeMotionSubspace's cartesian case: S_J = [0; R], locked columns zero.
@@ -200,9 +200,7 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
       k.cos_singular[i] = cg;
       for (int c = 0; c < 3; ++c)
         if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
-      setCableRotation(R, Rp, vb.mount, sg, cg, st, ct);
-      rel = findCableRelativeMotion(R, sg, cg, q, qd);
-      computeCableMotionSubspace(vb, R, sg, cg, k.S_J[i]);
+      rel = computeCableJoint(vb, Rp, sg, cg, st, ct, q, qd, R, k.S_J[i]);
     } else if (vb.type == VgcType::Cartesian) {  // R_J = I, h = q, H^h = I (Table 2): R = R_p M
       k.cos_singular[i] = 1.0;
       for (int c = 0; c < 3; ++c)
