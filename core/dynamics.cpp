@@ -289,14 +289,17 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     Vector3d& u = dy.u[i];
     int half[3];  // first row of the non-zero half of each column of S_J: 0 angular, 3 linear
     for (int c = 0; c < 3; ++c) half[c] = isAngularColumn(vb.type, c) ? 0 : 3;
+    Vector6d Uc[3];                // the columns of U, read from here rather than from U just stored (a 3-vector
+                                   // across two stored packets stalls store forwarding)
     for (int c = 0; c < 3; ++c) {  // Table 7.1 pass 2: U_i = I^A_i S_i;  u_i = τ_i − S_iᵀ p^A_i
       const auto s = S.col(c).segment<3>(half[c]);
-      U.col(c).noalias() = Ia.middleCols<3>(half[c]) * s;
+      Uc[c].noalias() = Ia.middleCols<3>(half[c]) * s;
       u(c) = data.forces.tau(3 * i + c) - s.dot(pa.segment<3>(half[c]));
     }
     Matrix3d D;  // Table 7.1 pass 2: D_i = S_iᵀ U_i
     for (int c = 0; c < 3; ++c)
-      for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(U.col(c).segment<3>(half[r]));
+      for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(Uc[c].segment<3>(half[r]));
+    for (int c = 0; c < 3; ++c) U.col(c) = Uc[c];
     double scale = 0.0;
     for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
     for (int c = 0; c < 3; ++c)
