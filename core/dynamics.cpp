@@ -38,34 +38,29 @@ inline Vector6d shiftWrench(const Vector6d& w, const Vector3d& r) {
 // The spatial shifts of the articulated-body recursion, element by element: a 6-vector assembled from two
 // 3-vector results and then read two elements at a time across its halves stalls store forwarding (SSE2).
 // out += (n + r × f, f) for w = (n, f), a wrench about the child point moved to the parent point.
-inline void addShiftedWrench(Vector6d& out, const Vector6d& w, const Vector3d& r) {
+// Written as the pairs (0, 1), (2, 3), (4, 5), the packets in which the sum is read back next (a load across two
+// narrower stores stalls store forwarding).
+template <class Out>
+inline void addShiftedWrench(Out&& out, const Vector6d& w, const Vector3d& r) {
   const double fx = w[3], fy = w[4], fz = w[5];
-  out[0] += w[0] + r.y() * fz - r.z() * fy;
-  out[1] += w[1] + r.z() * fx - r.x() * fz;
-  out[2] += w[2] + r.x() * fy - r.y() * fx;
-  out[3] += fx;
-  out[4] += fy;
-  out[5] += fz;
+  out.template segment<2>(0) += Eigen::Vector2d(w[0] + r.y() * fz - r.z() * fy, w[1] + r.z() * fx - r.x() * fz);
+  out.template segment<2>(2) += Eigen::Vector2d(w[2] + r.x() * fy - r.y() * fx, fx);
+  out.template segment<2>(4) += Eigen::Vector2d(fy, fz);
 }
 // out = (n + r × f, f).
 inline void setShiftedWrench(Vector6d& out, const Vector6d& w, const Vector3d& r) {
   const double fx = w[3], fy = w[4], fz = w[5];
-  out[0] = w[0] + r.y() * fz - r.z() * fy;
-  out[1] = w[1] + r.z() * fx - r.x() * fz;
-  out[2] = w[2] + r.x() * fy - r.y() * fx;
-  out[3] = fx;
-  out[4] = fy;
-  out[5] = fz;
+  out.segment<2>(0) = Eigen::Vector2d(w[0] + r.y() * fz - r.z() * fy, w[1] + r.z() * fx - r.x() * fz);
+  out.segment<2>(2) = Eigen::Vector2d(w[2] + r.x() * fy - r.y() * fx, fx);
+  out.segment<2>(4) = Eigen::Vector2d(fy, fz);
 }
 // out += (ω̇, a + ω̇ × r) for m = (ω̇, a): a motion at the parent point seen at the child point.
+// Pairs, as addShiftedWrench.
 inline void addShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r) {
   const double wx = m[0], wy = m[1], wz = m[2];
-  out[0] += wx;
-  out[1] += wy;
-  out[2] += wz;
-  out[3] += m[3] + wy * r.z() - wz * r.y();
-  out[4] += m[4] + wz * r.x() - wx * r.z();
-  out[5] += m[5] + wx * r.y() - wy * r.x();
+  out.segment<2>(0) += Eigen::Vector2d(wx, wy);
+  out.segment<2>(2) += Eigen::Vector2d(wz, m[3] + wy * r.z() - wz * r.y());
+  out.segment<2>(4) += Eigen::Vector2d(m[4] + wz * r.x() - wx * r.z(), m[5] + wx * r.y() - wy * r.x());
 }
 
 // parent += Xᵀ I X for X = [[1, 0], [−S(r), 1]]: an inertia about the child point seen about the parent
@@ -77,10 +72,7 @@ inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3
   col[1] = I.col(1) + r.z() * I.col(3) - r.x() * I.col(5);
   col[2] = I.col(2) + r.x() * I.col(4) - r.y() * I.col(3);
   for (int j = 3; j < 6; ++j) col[j] = I.col(j);
-  for (int j = 0; j < 6; ++j) {
-    parent.col(j).head<3>() += col[j].head<3>() + r.cross(col[j].tail<3>());
-    parent.col(j).tail<3>() += col[j].tail<3>();
-  }
+  for (int j = 0; j < 6; ++j) addShiftedWrench(parent.col(j), col[j], r);
 }
 
 // Motion transform of a parent acceleration to the child point: (ω̇, a + ω̇ × r).
