@@ -35,11 +35,10 @@ inline Vector6d shiftWrench(const Vector6d& w, const Vector3d& r) {
   return out;
 }
 
-// The spatial shifts of the articulated-body recursion, element by element: a 6-vector assembled from two
-// 3-vector results and then read two elements at a time across its halves stalls store forwarding (SSE2).
+// The spatial shifts of the articulated-body recursion store their sums as the pairs (0, 1), (2, 3), (4, 5): Eigen
+// reads a 6-vector back in those packets, and a load across two narrower stores (3-vector halves, single elements)
+// stalls store forwarding.
 // out += (n + r × f, f) for w = (n, f), a wrench about the child point moved to the parent point.
-// Written as the pairs (0, 1), (2, 3), (4, 5), the packets in which the sum is read back next (a load across two
-// narrower stores stalls store forwarding).
 template <class Out>
 inline void addShiftedWrench(Out&& out, const Vector6d& w, const Vector3d& r) {
   const double fx = w[3], fy = w[4], fz = w[5];
@@ -55,7 +54,6 @@ inline void setShiftedWrench(Vector6d& out, const Vector6d& w, const Vector3d& r
   out.segment<2>(4) = Eigen::Vector2d(fy, fz);
 }
 // out += (ω̇, a + ω̇ × r) for m = (ω̇, a): a motion at the parent point seen at the child point.
-// Pairs, as addShiftedWrench.
 inline void addShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r) {
   const double wx = m[0], wy = m[1], wz = m[2];
   out.segment<2>(0) += Eigen::Vector2d(wx, wy);
