@@ -13,6 +13,15 @@ set(PPSIM_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/tests/data/validation")
 add_test(NAME ValidationData.Sha256sums COMMAND sha256sum --check --strict SHA256SUMS
          WORKING_DIRECTORY ${PPSIM_TEST_DATA_DIR})
 
+# The tests' own code at -O1 in a Release build: the code under test (the libraries, the CLI) keeps -O3 and the native
+# instruction set, and a test file compiles about 20 % faster (tests/core/test_lines.cpp 11.4-12.9 s of CPU at -O3,
+# 9.4-10.6 s at -O1; bench/README.md, "CI time"). The independent Newton-Euler formulation (support/newton_euler.cpp)
+# integrates whole runs itself, so it keeps -O3 (and its own compile, without the tests' precompiled header).
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O1)
+  set_source_files_properties(support/newton_euler.cpp PROPERTIES COMPILE_OPTIONS -O3 SKIP_PRECOMPILE_HEADERS ON)
+endif()
+
 add_library(ppsim_test_support STATIC support/models.cpp support/newton_euler.cpp support/builders.cpp)
 # OpenMP for all: the tests of montecarlo/ compile with it, and one precompiled header needs one set of flags.
 target_link_libraries(ppsim_test_support PUBLIC ppsim::config GTest::gtest OpenMP::OpenMP_CXX)
