@@ -230,4 +230,29 @@ Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, st
   return e;
 }
 
+void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t samples, Envelope& e) {
+  const std::size_t L = kQuantileLevels.size();
+  e.n.assign(samples, 0.0);
+  e.mean.assign(samples, kNaN);
+  e.std.assign(samples, kNaN);
+  e.quantiles.assign(samples * L, kNaN);
+  // As computeEnvelope: the finite values of a sample in run order, now read from one contiguous row.
+#pragma omp parallel
+  {
+    std::vector<double> col(runs);
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < samples; ++k) {
+      const double* row = values + k * runs;
+      std::size_t m = 0;
+      for (std::size_t r = 0; r < runs; ++r)
+        if (std::isfinite(row[r])) col[m++] = row[r];
+      const Moments mo = computeMoments(col.data(), m);
+      e.n[k] = static_cast<double>(mo.n);
+      e.mean[k] = mo.mean;
+      e.std[k] = mo.std;
+      selectQuantiles(col.data(), m, kQuantileLevels.data(), L, e.quantiles.data() + k * L);
+    }
+  }
+}
+
 }  // namespace ppsim::analysis

@@ -78,5 +78,8 @@ struct Envelope {
   std::vector<double> n, mean, std, quantiles;
 };
 Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, std::size_t samples);
+// The same of `values` sample-major (`samples` rows of `runs` values: each sample's values side by side, the
+// layout the study's envelopes gather into), into `e` (its memory reused): computeEnvelope's numbers to the bit.
+void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t samples, Envelope& e);
 
 }  // namespace ppsim::analysis

@@ -118,59 +118,84 @@ void listSignals(hid_t loc, const std::string& prefix, std::vector<std::string>&
   }
 }
 
+// Every kept dataset is read once (its run's group opened once for all its signals), into one buffer reused
+// over the runs and signals, and scattered sample-major (each sample's runs side by side) for the envelope
+// kernel; the time grid is the longest run's, found by the datasets' shapes, so only that `t` is read.
 void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
   using namespace layout;
   if (!h5::exists(file, kTrajectories)) return;
-  const auto runGroup = [](const std::string& r) { return trajectoryGroup(std::stoul(r)); };
-  std::vector<std::string> runs;
-  for (const std::string& r : h5::listGroup(file, kTrajectories)) {
-    const std::size_t i = std::stoul(r);
-    if (i < status.size() && status[i] == kOk && h5::exists(file, runGroup(r) + "/" + kTrajectoryTime)) runs.push_back(r);
+  std::vector<std::size_t> runs;
+  {
+    h5::Handle all = h5::openGroup(file, kTrajectories);
+    for (const std::string& r : h5::listGroup(all.id(), ".")) {
+      const std::size_t i = std::stoul(r);
+      if (i < status.size() && status[i] == kOk && h5::exists(all.id(), r + "/" + kTrajectoryTime)) runs.push_back(i);
+    }
   }
-  std::sort(runs.begin(), runs.end(), [](const std::string& a, const std::string& b) { return std::stoul(a) < std::stoul(b); });
+  std::sort(runs.begin(), runs.end());
   if (runs.empty()) return;
+  const std::size_t K = runs.size();
+  std::vector<h5::Handle> groups;
+  groups.reserve(K);
+  for (std::size_t r : runs) groups.push_back(h5::openGroup(file, trajectoryGroup(r)));
   h5::Handle env = h5::makeGroup(file, kStatisticsEnvelopes);
-  // The common grid t_k = t_0 + k·dt: the longest run's.
-  std::vector<double> t;
-  for (const std::string& r : runs) {
-    std::vector<double> tr = h5::readDoubles(file, runGroup(r) + "/" + kTrajectoryTime);
-    if (tr.size() > t.size()) t = std::move(tr);
+  // The common grid t_k = t_0 + k·dt: the longest run's (the first of them).
+  std::size_t longest = 0, T = 0;
+  for (std::size_t k = 0; k < K; ++k) {
+    const std::vector<hsize_t> d = h5::shapeOf(groups[k].id(), kTrajectoryTime);
+    const std::size_t n = d.empty() ? 0 : static_cast<std::size_t>(d[0]);
+    if (n > T) {
+      T = n;
+      longest = k;
+    }
   }
-  const std::size_t T = t.size(), K = runs.size();
+  std::vector<double> t;
+  if (T > 0) t = h5::readDoubles(file, trajectoryGroup(runs[longest]) + "/" + kTrajectoryTime);
   h5::writeDoubles(env.id(), kEnvelopeTime, {T}, t.data(), "s");
   std::vector<double> run_index;
-  for (const std::string& r : runs) run_index.push_back(static_cast<double>(std::stoul(r)));
+  for (std::size_t r : runs) run_index.push_back(static_cast<double>(r));
   h5::writeDoubles(env.id(), kEnvelopeRuns, {K}, run_index.data(), "1");
   std::vector<std::string> signals;
-  {
-    h5::Handle first = h5::openGroup(file, runGroup(runs.front()));
-    listSignals(first.id(), "", signals);
-  }
+  listSignals(groups.front().id(), "", signals);
   const std::size_t L = kQuantileLevels.size();
+  std::vector<std::size_t> start(K + 1);
+  std::vector<char> present(K);
+  std::vector<double> staged, values;
+  Envelope e;
   for (const std::string& sig : signals) {
-    std::vector<std::vector<double>> data(K);
     std::size_t comps = 1;
     std::string unit = "1";
+    // Each run's dataset opened and read once, one after the other into one buffer (kept for the next signal).
+    staged.clear();
     for (std::size_t k = 0; k < K; ++k) {
-      const std::string path = runGroup(runs[k]) + "/" + sig;
-      if (!h5::exists(file, path)) continue;
-      std::vector<hsize_t> dims;
-      data[k] = h5::readDoubles(file, path, &dims);
-      comps = dims.size() > 1 ? dims[1] : 1;
-      if (k == 0) {
-        h5::Handle d = h5::openDataset(file, path);
-        unit = h5::readStringAttribute(d.id(), kUnits);
-      }
+      start[k] = staged.size();
+      present[k] = h5::exists(groups[k].id(), sig);
+      if (!present[k]) continue;
+      const h5::Handle d = h5::openDataset(groups[k].id(), sig);
+      const std::vector<hsize_t> dims = h5::shapeOfDataset(d.id());
+      std::size_t size = 1;
+      for (hsize_t x : dims) size *= static_cast<std::size_t>(x);
+      comps = dims.size() > 1 ? dims[1] : 1;  // the last run's, as every run's read before
+      if (k == 0) unit = h5::readStringAttribute(d.id(), kUnits);
+      staged.resize(start[k] + size);
+      if (size > 0) h5::readDoublesInto(d.id(), "/" + trajectoryGroup(runs[k]) + "/" + sig, staged.data() + start[k]);
     }
-    std::vector<double> n(T), mean(T * comps), sd(T * comps), q(T * comps * L);
-    std::vector<double> values(K * T);
-    for (std::size_t c = 0; c < comps; ++c) {
-      for (std::size_t k = 0; k < K; ++k)
+    start[K] = staged.size();
+    // values[(c·T + i)·K + k]: component c of sample i of run k (NaN past a run's end or without the signal).
+    values.assign(comps * T * K, kNaN);
+    for (std::size_t k = 0; k < K; ++k) {
+      if (!present[k]) continue;
+      const double* data = staged.data() + start[k];
+      const std::size_t size = start[k + 1] - start[k];
+      for (std::size_t c = 0; c < comps; ++c)
         for (std::size_t i = 0; i < T; ++i) {
           const std::size_t at = i * comps + c;
-          values[k * T + i] = at < data[k].size() ? data[k][at] : kNaN;
+          if (at < size) values[(c * T + i) * K + k] = data[at];
         }
-      const Envelope e = computeEnvelope(values, K, T);
+    }
+    std::vector<double> n(T), mean(T * comps), sd(T * comps), q(T * comps * L);
+    for (std::size_t c = 0; c < comps; ++c) {
+      computeEnvelopeBySample(values.data() + c * T * K, K, T, e);
       for (std::size_t i = 0; i < T; ++i) {
         n[i] = e.n[i];
         mean[i * comps + c] = e.mean[i];

@@ -149,8 +149,11 @@ void cutBrokenLines(const Model& model, const std::vector<std::string>& broken, 
 
 }  // namespace
 
-RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
+RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits, Trajectory storage) {
   RunOutcome out;
+  storage.names.clear();
+  storage.units.clear();
+  storage.values.clear();  // keeps its capacity: the first stage's rows go there (appendTrajectory moves them)
   const auto t0 = std::chrono::steady_clock::now();
   State state = sm.stages.front().initial_state;
   std::vector<std::string> broken;  // lines that broke in the stages so far (docs/config.md, [[stage]])
@@ -160,7 +163,7 @@ RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits) {
     Simulator sim(lm.model, lm.settings, state);
     const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     sim.setWallTimeLimit(limits.wall_time - used);
-    Trajectory part;
+    Trajectory part = out.trajectory.names.empty() ? std::move(storage) : Trajectory{};
     std::vector<LinePeak> peaks;
     bool failed = false;
     try {

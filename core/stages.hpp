@@ -50,6 +50,8 @@ LoadedModel makeOutputView(const StagedModel& sm);
 // one). Ends at end_time, at an `end` event, or when a stage ends without switching. A line that broke
 // (its "<line>.broke" fired) starts cut in every later stage that has a line of that name; the rest of
 // the discrete state (cut lines, fired events) is per stage.
-RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits = {});
+// storage: a trajectory whose memory the outcome's trajectory reuses (its rows and names are dropped, its
+// capacity kept), so that a caller running many models (a study's worker) allocates the rows once, not per run.
+RunOutcome simulateStaged(const StagedModel& sm, const RunLimits& limits = {}, Trajectory storage = {});
 
 }  // namespace ppsim

@@ -236,19 +236,22 @@ void BatchWriter::addLocked(RunResult&& r) {
   rep_.run_seconds += r.wall_time;
   ++done_;
   failed_ += !r.ok;
+  for (const h5::PackedDataset& d : r.packed)
+    for (const auto& c : d.chunks) pending_bytes_ += c.size();
   pending_.push_back(std::move(r));
 }
 
 void BatchWriter::flushLocked(bool force) {
   const auto now = std::chrono::steady_clock::now();
   if (!error_.empty()) return;
-  if (!force && pending_.size() < opt_.flush_runs &&
+  if (!force && pending_.size() < opt_.flush_runs && pending_bytes_ < opt_.flush_bytes &&
       std::chrono::duration<double>(now - last_flush_).count() < opt_.flush_seconds)
     return;
   try {
     file_.writeBatch(pending_);
     on_disk_ += pending_.size();  // only what the file holds now
     pending_.clear();
+    pending_bytes_ = 0;
   } catch (const h5::NoSpace& e) {
     error_ = std::string(e.what()) + "; the file holds the " + std::to_string(on_disk_) +
              " runs finished before: make room, then finish the study with --resume";
@@ -275,6 +278,7 @@ void BatchWriter::close() {
   }
   on_disk_ += pending_.size();
   pending_.clear();
+  pending_bytes_ = 0;
   rep_.writer_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_last).count();
   rep_.ran = done_ - rep_.already_done;
   progress_->update(done_, failed_, on_disk_, true);

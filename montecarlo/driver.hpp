@@ -29,8 +29,11 @@ struct StudyOptions {
   h5::Compression compression = h5::Compression::None;          // of the kept trajectories (--compression)
   double wall_limit = std::numeric_limits<double>::infinity();  // [s] per run
   double flush_seconds = 1.0;                                   // a batch is flushed when this old …
-  std::size_t flush_runs = 256;                                 // … or this large
-  double progress_seconds = 5.0;                                // plain progress lines when stderr is not a terminal
+  std::size_t flush_runs = 256;                                 // … or this large …
+  // … or when its kept trajectories reach this many bytes: the next runs' trajectories then reuse the memory
+  // the written ones held (warm, mapped) instead of faulting in fresh pages (bench/README.md, "Session 10").
+  std::size_t flush_bytes = std::size_t{4} << 20;
+  double progress_seconds = 5.0;  // plain progress lines when stderr is not a terminal
   bool progress = true;
   std::size_t shard = 0, shards = 0;  // 1 <= shard <= shards; 0: the whole study
   StudyFinishStep finish_step;        // run on the file when the study is complete (statistics)

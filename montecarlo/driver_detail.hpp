@@ -54,7 +54,8 @@ RunResult runOne(const StudyDefinition& def, const StudyOptions& opt, const std:
 class Progress;
 
 // The one writer: finished runs are added from any thread and flushed in batches (at least every
-// --batch-seconds, or every flush_runs runs). A batch that cannot be written stops the study (failed()).
+// --batch-seconds, or every flush_runs runs, or flush_bytes of kept trajectories). A batch that cannot be written stops the study
+// (failed()).
 class BatchWriter {
  public:
   BatchWriter(StudyFile& file, const StudyOptions& opt, StudyReport& rep, std::size_t failed_before);
@@ -78,6 +79,7 @@ class BatchWriter {
   std::vector<RunResult> pending_;
   std::chrono::steady_clock::time_point last_flush_;
   std::size_t done_, failed_, on_disk_;
+  std::size_t pending_bytes_ = 0;  // of the pending runs' packed trajectories
   std::string error_;
 };
 

@@ -221,10 +221,16 @@ std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory&
 
 Trajectory downsample(const Trajectory& traj, double dt) {
   Trajectory out;
+  downsample(traj, dt, out);
+  return out;
+}
+
+void downsample(const Trajectory& traj, double dt, Trajectory& out) {
   out.names = traj.names;
   out.units = traj.units;
+  out.values.clear();
   const std::size_t n = traj.rows(), m = traj.names.size();
-  if (n == 0) return out;
+  if (n == 0) return;
   std::vector<int> quat_w;  // columns of each quaternion's w (x, y, z follow)
   for (std::size_t c = 0; c < m; ++c)
     if (traj.names[c].size() > 3 && traj.names[c].compare(traj.names[c].size() - 3, 3, ".qw") == 0)
@@ -256,7 +262,22 @@ Trajectory downsample(const Trajectory& traj, double dt) {
         for (int j = 0; j < 4; ++j) out.values[base + static_cast<std::size_t>(w + j)] /= norm;
     }
   }
-  return out;
+}
+
+std::optional<std::size_t> downsampledPrefix(const Trajectory& traj, double dt) {
+  // downsample's walk over the grid, without its copies: every grid instant must pick the row of its own index
+  // and be on it (the branch that copies the row as it is).
+  const std::size_t n = traj.rows();
+  if (n == 0) return 0;
+  const double t0 = traj.at(0, 0), tl = traj.at(n - 1, 0);
+  std::size_t r = 0, k = 0;
+  for (;; ++k) {
+    const double t = t0 + static_cast<double>(k) * dt;
+    if (t > tl + 1e-9 * dt) break;
+    while (r + 1 < n - 1 && traj.at(r + 1, 0) <= t) ++r;
+    if (r != k || traj.at(r, 0) != t) return std::nullopt;
+  }
+  return k;
 }
 
 RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vector<double>& values, const RunOptions& opt) {
@@ -282,7 +303,9 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
     // over the samples, which the run tracks without storing its rows (computeOutputs).
     limits.trajectory_samples = opt.keep_trajectory || opt.full_trajectory;
     limits.line_peaks = true;
-    RunOutcome o = simulateStaged(sm, limits);
+    // The rows of this thread's previous run: their memory is this run's (no fresh big block, no page faults).
+    thread_local Trajectory storage;
+    RunOutcome o = simulateStaged(sm, limits, std::move(storage));
     res.ok = o.ok;
     res.reason = o.reason;
     res.end_time = o.end_time;
@@ -328,11 +351,18 @@ RunResult executeRun(const StudyDefinition& def, std::size_t run, const std::vec
       res.model = makeOutputView(sm);
       res.model.text = text.str();
     } else if (opt.keep_trajectory) {
-      const Trajectory kept =
-          downsample(o.trajectory, opt.trajectory_interval > 0.0 ? opt.trajectory_interval : def.nominal_output_interval);
-      res.packed = packTrajectory(def.view.model, kept, opt.compression);
+      const double dt = opt.trajectory_interval > 0.0 ? opt.trajectory_interval : def.nominal_output_interval;
+      // At the run's own output interval the grid's rows are the simulated ones: packed from where they are.
+      if (const std::optional<std::size_t> rows = downsampledPrefix(o.trajectory, dt)) {
+        res.packed = packTrajectory(def.view.model, o.trajectory, *rows, opt.compression);
+      } else {
+        thread_local Trajectory kept;
+        downsample(o.trajectory, dt, kept);
+        res.packed = packTrajectory(def.view.model, kept, opt.compression);
+      }
       res.has_trajectory = true;
     }
+    if (!opt.full_trajectory) storage = std::move(o.trajectory);
   } catch (const std::exception& e) {  // anything else a run throws stays with the run
     res.ok = false;
     res.reason = std::string("error: ") + e.what();

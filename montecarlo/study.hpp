@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -107,5 +108,10 @@ std::vector<double> computeOutputs(const StudyDefinition& def, const Trajectory&
                                    const std::vector<KeyTime>& key_times, double end_time);
 // Samples at t0 + k·dt by linear interpolation between rows (quaternions renormalised), up to the last row.
 Trajectory downsample(const Trajectory& traj, double dt);
+// The same into `out` (its memory reused).
+void downsample(const Trajectory& traj, double dt, Trajectory& out);
+// When downsample(traj, dt) is the first R rows of traj as they are (a run sampled at dt, the usual case), R;
+// otherwise none. Does not copy.
+std::optional<std::size_t> downsampledPrefix(const Trajectory& traj, double dt);
 
 }  // namespace ppsim

@@ -359,6 +359,55 @@ hid_t fileType(Type t) {
 }  // namespace
 
 std::vector<hsize_t> shapeOf(hid_t loc, const std::string& path) { return dimsOf(openDataset(loc, path).id()); }
+std::vector<hsize_t> shapeOfDataset(hid_t dset) { return dimsOf(dset); }
+
+namespace {
+// The chunks of `dset` read as stored into `out` when they are what packCompressedDoubles writes without
+// compression (little-endian doubles, row chunks, Fletcher32 the only filter): one read of each chunk into a
+// buffer this thread reuses, its checksum checked here as HDF5's filter checks it; false (nothing read) for
+// any other storage, which H5Dread reads.
+bool readRawChunks(hid_t dset, const std::vector<hsize_t>& dims, const std::string& what, double* out) {
+  if (std::endian::native != std::endian::little || dims.empty()) return false;
+  Handle dcpl(H5Dget_create_plist(dset), H5Pclose);
+  if (dcpl.id() < 0 || H5Pget_layout(dcpl.id()) != H5D_CHUNKED || H5Pget_nfilters(dcpl.id()) != 1) return false;
+  unsigned flags = 0, cd[4];
+  std::size_t ncd = 4;
+  if (H5Pget_filter2(dcpl.id(), 0, &flags, &ncd, cd, 0, nullptr, nullptr) != H5Z_FILTER_FLETCHER32) return false;
+  Handle type(H5Dget_type(dset), H5Tclose);
+  if (type.id() < 0 || H5Tequal(type.id(), H5T_IEEE_F64LE) <= 0) return false;
+  std::vector<hsize_t> cdims(dims.size());
+  if (H5Pget_chunk(dcpl.id(), static_cast<int>(dims.size()), cdims.data()) != static_cast<int>(dims.size())) return false;
+  hsize_t row = 1;
+  for (std::size_t k = 1; k < dims.size(); ++k) {
+    if (cdims[k] != dims[k]) return false;
+    row *= dims[k];
+  }
+  const hsize_t chunk_rows = cdims[0], bytes = chunk_rows * row * 8;
+  if (chunk_rows == 0) return false;
+  thread_local std::vector<unsigned char> raw;
+  std::vector<hsize_t> offset(dims.size(), 0);
+  for (hsize_t r0 = 0; r0 < dims[0]; r0 += chunk_rows) {
+    offset[0] = r0;
+    hsize_t size = 0;
+    if (H5Dget_chunk_storage_size(dset, offset.data(), &size) < 0) failRead(dset, what);
+    if (size != bytes + 4) return false;  // not a chunk of ours (nothing copied yet: H5Dread reads it all)
+    raw.resize(size);
+    std::uint32_t mask = 0;
+    if (H5Dread_chunk(dset, H5P_DEFAULT, offset.data(), &mask, raw.data()) < 0) failRead(dset, what);
+    if (mask != 0) return false;
+    std::uint32_t stored = 0;
+    for (int k = 0; k < 4; ++k) stored |= static_cast<std::uint32_t>(raw[bytes + static_cast<std::size_t>(k)]) << (8 * k);
+    if (fletcher32(raw.data(), bytes) != stored) failRead(dset, what, "data error detected by Fletcher32 checksum");
+    std::memcpy(out + r0 * row, raw.data(), std::min(chunk_rows, dims[0] - r0) * row * 8);
+  }
+  return true;
+}
+}  // namespace
+
+void readDoublesInto(hid_t dset, const std::string& what, double* out) {
+  if (readRawChunks(dset, dimsOf(dset), what, out)) return;
+  if (H5Dread(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) failRead(dset, what);
+}
 
 std::vector<double> readDoubles(hid_t loc, const std::string& path, std::vector<hsize_t>* dims) {
   return readAll<double>(loc, path, H5T_NATIVE_DOUBLE, dims);
@@ -611,22 +660,25 @@ void writeCompressedDoubles(hid_t parent, const std::string& name, const std::ve
   writeStringAttribute(dset.id(), layout::kUnits, units);
 }
 
-namespace {
-// HDF5's Fletcher32 filter on write: the checksum of the chunk's bytes (as 16-bit big-endian words, a
-// trailing odd byte the high half of one more, sums folded every 360 words), appended as 4 little-endian
-// bytes. H5Dread checks it; a packed chunk that got it wrong would fail every read (tested by every test
-// that reads a kept trajectory).
-void appendFletcher32(std::vector<unsigned char>& chunk) {
-  const std::size_t len = chunk.size();
-  const unsigned char* d = chunk.data();
+std::uint32_t fletcher32(const unsigned char* d, std::size_t len) {
+  // H5_checksum_fletcher32's sums, a block of up to 360 words at a time: over the block's words w_1 … w_t,
+  // sum1 grows by A = sum w_j and sum2 by t·sum1 + sum (t − j + 1)·w_j = t·sum1 + (t + 1)·A − sum j·w_j, all in
+  // 32-bit unsigned arithmetic as HDF5 adds them (mod 2^32 either way), so the result is its to the bit; the
+  // two sums of a block vectorise where the word-by-word recurrence does not.
   std::uint32_t sum1 = 0, sum2 = 0;
   for (std::size_t words = len / 2; words > 0;) {
-    std::size_t t = std::min<std::size_t>(words, 360);
+    const std::size_t t = std::min<std::size_t>(words, 360);
     words -= t;
-    for (; t > 0; --t, d += 2) {
-      sum1 += (static_cast<std::uint32_t>(d[0]) << 8) | d[1];
-      sum2 += sum1;
+    std::uint32_t a = 0, jw = 0;
+    for (std::size_t j = 0; j < t; ++j) {
+      const std::uint32_t w = (static_cast<std::uint32_t>(d[2 * j]) << 8) | d[2 * j + 1];
+      a += w;
+      jw += static_cast<std::uint32_t>(j + 1) * w;
     }
+    d += 2 * t;
+    const auto tt = static_cast<std::uint32_t>(t);
+    sum2 += tt * sum1 + (tt + 1) * a - jw;
+    sum1 += a;
     sum1 = (sum1 & 0xffff) + (sum1 >> 16);
     sum2 = (sum2 & 0xffff) + (sum2 >> 16);
   }
@@ -638,7 +690,16 @@ void appendFletcher32(std::vector<unsigned char>& chunk) {
   }
   sum1 = (sum1 & 0xffff) + (sum1 >> 16);
   sum2 = (sum2 & 0xffff) + (sum2 >> 16);
-  const std::uint32_t f = (sum2 << 16) | sum1;
+  return (sum2 << 16) | sum1;
+}
+
+namespace {
+// HDF5's Fletcher32 filter on write: the checksum of the chunk's bytes (as 16-bit big-endian words, a
+// trailing odd byte the high half of one more, sums folded every 360 words), appended as 4 little-endian
+// bytes. H5Dread checks it; a packed chunk that got it wrong would fail every read (tested by every test
+// that reads a kept trajectory, and against the word-by-word rule in test_study_layout).
+void appendFletcher32(std::vector<unsigned char>& chunk) {
+  const std::uint32_t f = fletcher32(chunk.data(), chunk.size());
   for (int k = 0; k < 4; ++k) chunk.push_back(static_cast<unsigned char>(f >> (8 * k)));
 }
 }  // namespace
@@ -761,15 +822,55 @@ PackedDataset packCompressedDoubles(const std::string& path, const std::vector<h
   return p;
 }
 
+PackedDataset packColumns(const std::string& path, const std::vector<hsize_t>& dims, const double* rows, std::size_t stride,
+                          const int* cols, const std::string& units, Compression compression) {
+  const hsize_t n = dims.empty() ? 0 : dims[0], width = dims.size() > 1 ? dims[1] : 1;
+  const auto element = [&](hsize_t r, hsize_t j) { return rows + r * stride + static_cast<std::size_t>(cols[j]); };
+  if (compression != Compression::None || std::endian::native != std::endian::little) {
+    thread_local std::vector<double> gathered;  // the columns side by side, as packCompressedDoubles takes them
+    gathered.resize(n * width);
+    for (hsize_t r = 0; r < n; ++r)
+      for (hsize_t j = 0; j < width; ++j) gathered[r * width + j] = *element(r, j);
+    return packCompressedDoubles(path, dims, gathered.data(), units, compression);
+  }
+  PackedDataset p;
+  p.path = path;
+  p.dims = dims;
+  p.units = units;
+  p.compression = compression;
+  if (count(dims) == 0) return p;
+  p.chunk = trajectoryChunk(dims);
+  const hsize_t chunk_rows = p.chunk[0];
+  for (hsize_t r0 = 0; r0 < n; r0 += chunk_rows) {
+    std::vector<hsize_t> off(dims.size(), 0);
+    off[0] = r0;
+    p.offsets.push_back(std::move(off));
+    // The elements' bytes (H5T_IEEE_F64LE) straight from the rows, an edge chunk's rows past the end zero,
+    // then the checksum: the chunk packCompressedDoubles makes of the same values, without the copy between.
+    const std::size_t bytes = chunk_rows * width * 8;
+    std::vector<unsigned char> c(bytes + 4);
+    unsigned char* to = c.data();
+    for (hsize_t r = r0, end = std::min(n, r0 + chunk_rows); r < end; ++r)
+      for (hsize_t j = 0; j < width; ++j, to += 8) std::memcpy(to, element(r, j), 8);
+    const std::uint32_t f = fletcher32(c.data(), bytes);
+    for (int k = 0; k < 4; ++k) c[bytes + static_cast<std::size_t>(k)] = static_cast<unsigned char>(f >> (8 * k));
+    p.chunks.push_back(std::move(c));
+    p.masks.push_back(0);
+  }
+  return p;
+}
+
 void writePacked(hid_t parent, const PackedDataset& p) {
   const std::size_t slash = p.path.rfind('/');
-  Handle group;
-  hid_t at = parent;
-  if (slash != std::string::npos) {
-    group = makeGroup(parent, p.path.substr(0, slash));
-    at = group.id();
+  if (slash == std::string::npos) {
+    writePackedAt(parent, p.path, p);
+    return;
   }
-  const std::string name = slash == std::string::npos ? p.path : p.path.substr(slash + 1);
+  const Handle group = makeGroup(parent, p.path.substr(0, slash));
+  writePackedAt(group.id(), p.path.substr(slash + 1), p);
+}
+
+void writePackedAt(hid_t at, const std::string& name, const PackedDataset& p) {
   Handle space(check(H5Screate_simple(static_cast<int>(p.dims.size()), p.dims.data(), nullptr), "create a dataspace"), H5Sclose);
   Handle dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "create properties"), H5Pclose);
   H5Pset_obj_track_times(dcpl.id(), false);
@@ -787,7 +888,14 @@ void writePacked(hid_t parent, const PackedDataset& p) {
   for (std::size_t c = 0; c < p.chunks.size(); ++c)
     if (H5Dwrite_chunk(dset.id(), H5P_DEFAULT, p.masks[c], p.offsets[c].data(), p.chunks[c].size(), p.chunks[c].data()) < 0)
       fail("write a chunk of " + p.path);
-  writeStringAttribute(dset.id(), layout::kUnits, p.units);
+  // A new dataset has no attribute to replace (writeStringAttribute would look for one first).
+  Handle type = fixedStringType(p.units.size());
+  Handle aspace(check(H5Screate(H5S_SCALAR), "create a dataspace"), H5Sclose);
+  Handle attr(check(H5Acreate2(dset.id(), layout::kUnits, type.id(), aspace.id(), H5P_DEFAULT, H5P_DEFAULT),
+                    "create attribute " + std::string(layout::kUnits)),
+              H5Aclose);
+  const std::vector<char> buf = packStrings({p.units}, std::max<std::size_t>(p.units.size(), 1));
+  if (H5Awrite(attr.id(), type.id(), buf.data()) < 0) fail("write attribute " + std::string(layout::kUnits));
 }
 
 Handle makeFileAccess() {

@@ -73,6 +73,11 @@ Handle openGroup(hid_t loc, const std::string& path);
 Handle openDataset(hid_t loc, const std::string& path);
 // The shape of a dataset.
 std::vector<hsize_t> shapeOf(hid_t loc, const std::string& path);
+std::vector<hsize_t> shapeOfDataset(hid_t dset);  // of an open dataset
+// Reads the whole of the open dataset `dset` as doubles into `out` (room for all its elements); a read that
+// fails is a damaged file, named by `what` ("/trajectories/3/t"), as readDoubles reports it. Uncompressed packed
+// chunks (packCompressedDoubles, Compression::None) are read as stored and their checksums checked here.
+void readDoublesInto(hid_t dset, const std::string& what, double* out);
 std::vector<double> readDoubles(hid_t loc, const std::string& path, std::vector<hsize_t>* dims = nullptr);
 std::vector<std::uint8_t> readU8(hid_t loc, const std::string& path);
 std::vector<std::int64_t> readI64(hid_t loc, const std::string& path);
@@ -138,8 +143,17 @@ struct PackedDataset {
 };
 PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
                                     const std::string& units, Compression compression = Compression::Rle);
+// The same of the columns cols[0 … dims[1]) (one column for a 1-D dataset) of the dims[0] rows of `stride`
+// doubles at `rows` (a Trajectory's values): the chunks are filled from the rows, without an intermediate copy
+// when they are stored uncompressed.
+PackedDataset packColumns(const std::string& path, const std::vector<hsize_t>& dims, const double* rows, std::size_t stride,
+                          const int* cols, const std::string& units, Compression compression);
+// HDF5's Fletcher32 checksum of `len` bytes (H5_checksum_fletcher32, the value its filter stores).
+std::uint32_t fletcher32(const unsigned char* data, std::size_t len);
 // Creates the dataset (and the groups on its path) below `parent` and stores its chunks.
 void writePacked(hid_t parent, const PackedDataset& p);
+// The same into the group `at` that holds it, under `name` (the last part of p.path), the group already open.
+void writePackedAt(hid_t at, const std::string& name, const PackedDataset& p);
 
 // The properties of a study file (montecarlo/study_file.hpp): a metadata cache that never evicts, so a
 // batch's metadata stays in memory until the flush that ends it; and a file-space strategy without

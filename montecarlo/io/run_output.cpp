@@ -23,57 +23,87 @@ std::string isoNow() {
   return buf;
 }
 
-// Gathers columns "<prefix><c>" for c in comps into an (N × comps) row-major array.
-bool gather(const Trajectory& tr, const std::string& prefix, std::initializer_list<const char*> comps, std::vector<double>& out,
-            std::string& units) {
+// One dataset of a trajectory: its path (docs/output.md), the trajectory's columns it takes, in order (its
+// second dimension when there are several), and their unit.
+struct SignalPlan {
+  std::string path;
   std::vector<int> cols;
-  for (const char* c : comps) {
-    const int k = tr.column(prefix + c);
-    if (k < 0) return false;
-    cols.push_back(k);
+  bool vector = false;  // [N, cols] rather than [N]
+  std::string units;
+};
+
+// The datasets of a trajectory of `model` with the columns `names`, in the layout of docs/output.md.
+std::vector<SignalPlan> makeSignalPlan(const Model& model, const Trajectory& tr) {
+  std::vector<SignalPlan> plan;
+  using namespace layout;
+  const auto add = [&](std::string path, const std::string& prefix, std::initializer_list<const char*> comps, bool vec) {
+    SignalPlan s;
+    for (const char* c : comps) {
+      const int k = tr.column(prefix + c);
+      if (k < 0) return;
+      s.cols.push_back(k);
+    }
+    s.path = std::move(path);
+    s.vector = vec;
+    s.units = tr.units[static_cast<std::size_t>(s.cols[0])];
+    plan.push_back(std::move(s));
+  };
+  add(kTrajectoryTime, "", {"t"}, false);
+  for (const RealBody& b : model.bodies) {
+    const std::string p = b.name + ".", g = std::string(kBodies) + "/" + b.name + "/";
+    add(g + kBodyPosition, p, {"x", "y", "z"}, true);
+    add(g + kBodyVelocity, p, {"vx", "vy", "vz"}, true);
+    add(g + kBodyQuaternion, p, {"qw", "qx", "qy", "qz"}, true);
+    add(g + kBodyAttitude, p, {"roll", "pitch", "yaw"}, true);
+    add(g + kBodyAngularVelocity, p, {"wx", "wy", "wz"}, true);
   }
-  units = tr.units[static_cast<std::size_t>(cols[0])];
-  out.resize(tr.rows() * cols.size());
-  for (std::size_t r = 0; r < tr.rows(); ++r)
-    for (std::size_t j = 0; j < cols.size(); ++j) out[r * cols.size() + j] = tr.at(r, static_cast<std::size_t>(cols[j]));
-  return true;
+  for (const Line& l : model.lines)
+    for (const char* s : {kLineLength, kLineTension}) add(std::string(kLines) + "/" + l.name + "/" + s, l.name + ".", {s}, false);
+  for (const char* s : {kEnergyKinetic, kEnergyPotential, kEnergyWorkNc})
+    add(std::string(kEnergy) + "/" + s, "energy.", {s}, false);
+  for (const Parachute& p : model.parachutes)
+    for (const char* s : {kParachuteDragArea, kParachuteReefStage, kParachutePhase})
+      add(std::string(kParachutes) + "/" + p.name + "/" + s, p.name + ".", {s}, false);
+  return plan;
 }
 
-}  // namespace
+// The plan of the last trajectory this thread wrote, made again only when its model's parts or its columns
+// differ: a study's runs share it, so a kept run looks no column up by name.
+const std::vector<SignalPlan>& signalPlan(const Model& model, const Trajectory& tr) {
+  struct Cache {
+    std::vector<std::string> names, parts;
+    std::vector<SignalPlan> plan;
+  };
+  thread_local Cache cache;
+  thread_local std::vector<std::string> parts;
+  parts.clear();
+  for (const RealBody& b : model.bodies) parts.push_back(b.name);
+  parts.emplace_back();  // the separators keep a body and a line of the same name apart
+  for (const Line& l : model.lines) parts.push_back(l.name);
+  parts.emplace_back();
+  for (const Parachute& p : model.parachutes) parts.push_back(p.name);
+  if (cache.plan.empty() || cache.names != tr.names || cache.parts != parts) {
+    cache.plan = makeSignalPlan(model, tr);
+    cache.names = tr.names;
+    cache.parts = parts;
+  }
+  return cache.plan;
+}
 
-namespace {
 // Calls fn(path, dims, data, units) for every signal of a trajectory, in the layout of docs/output.md.
 template <class Fn>
 void forEachSignal(const Model& model, const Trajectory& traj, Fn&& fn) {
   const hsize_t n = traj.rows();
   std::vector<double> buf;
-  std::string units;
-  using namespace layout;
-  if (gather(traj, "", {"t"}, buf, units)) fn(std::string(kTrajectoryTime), std::vector<hsize_t>{n}, buf, units);
-  for (const RealBody& b : model.bodies) {
-    const std::string p = b.name + ".";
-    struct Sig {
-      const char* name;
-      std::initializer_list<const char*> comps;
-    };
-    for (const Sig& s : {Sig{kBodyPosition, {"x", "y", "z"}}, Sig{kBodyVelocity, {"vx", "vy", "vz"}},
-                         Sig{kBodyQuaternion, {"qw", "qx", "qy", "qz"}}, Sig{kBodyAttitude, {"roll", "pitch", "yaw"}},
-                         Sig{kBodyAngularVelocity, {"wx", "wy", "wz"}}})
-      if (gather(traj, p, s.comps, buf, units))
-        fn(std::string(kBodies) + "/" + b.name + "/" + s.name, std::vector<hsize_t>{n, static_cast<hsize_t>(s.comps.size())}, buf,
-           units);
+  for (const SignalPlan& s : makeSignalPlan(model, traj)) {
+    buf.resize(n * s.cols.size());
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::size_t j = 0; j < s.cols.size(); ++j)
+        buf[r * s.cols.size() + j] = traj.at(r, static_cast<std::size_t>(s.cols[j]));
+    fn(s.path, s.vector ? std::vector<hsize_t>{n, static_cast<hsize_t>(s.cols.size())} : std::vector<hsize_t>{n}, buf, s.units);
   }
-  for (const Line& l : model.lines)
-    for (const char* s : {kLineLength, kLineTension})
-      if (gather(traj, l.name + ".", {s}, buf, units))
-        fn(std::string(kLines) + "/" + l.name + "/" + s, std::vector<hsize_t>{n}, buf, units);
-  for (const char* s : {kEnergyKinetic, kEnergyPotential, kEnergyWorkNc})
-    if (gather(traj, "energy.", {s}, buf, units)) fn(std::string(kEnergy) + "/" + s, std::vector<hsize_t>{n}, buf, units);
-  for (const Parachute& p : model.parachutes)
-    for (const char* s : {kParachuteDragArea, kParachuteReefStage, kParachutePhase})
-      if (gather(traj, p.name + ".", {s}, buf, units))
-        fn(std::string(kParachutes) + "/" + p.name + "/" + s, std::vector<hsize_t>{n}, buf, units);
 }
+
 }  // namespace
 
 void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& traj, bool compress) {
@@ -95,17 +125,40 @@ void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& tra
 }
 
 std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj, h5::Compression compression) {
+  return packTrajectory(model, traj, traj.rows(), compression);
+}
+
+std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj, std::size_t rows,
+                                              h5::Compression compression) {
+  if (rows > traj.rows()) throw std::logic_error("packTrajectory: more rows than the trajectory has");
   std::vector<h5::PackedDataset> out;
-  forEachSignal(
-      model, traj,
-      [&](const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& data, const std::string& units) {
-        out.push_back(h5::packCompressedDoubles(path, dims, data.data(), units, compression));
-      });
+  const std::vector<SignalPlan>& plan = signalPlan(model, traj);
+  out.reserve(plan.size());
+  const std::size_t stride = traj.names.size();
+  for (const SignalPlan& s : plan) {
+    std::vector<hsize_t> dims{static_cast<hsize_t>(rows)};
+    if (s.vector) dims.push_back(s.cols.size());
+    out.push_back(h5::packColumns(s.path, dims, traj.values.data(), stride, s.cols.data(), s.units, compression));
+  }
   return out;
 }
 
 void writePackedGroup(hid_t group, const std::vector<h5::PackedDataset>& datasets) {
-  for (const auto& d : datasets) h5::writePacked(group, d);
+  // The datasets of one group follow each other (bodies/<body>/…): each group is opened once, not per dataset.
+  std::string open_path;
+  h5::Handle open;
+  for (const auto& d : datasets) {
+    const std::size_t slash = d.path.rfind('/');
+    if (slash == std::string::npos) {
+      h5::writePackedAt(group, d.path, d);
+      continue;
+    }
+    if (open.id() < 0 || open_path.size() != slash || d.path.compare(0, slash, open_path) != 0) {
+      open = h5::makeGroup(group, d.path.substr(0, slash));
+      open_path = d.path.substr(0, slash);
+    }
+    h5::writePackedAt(open.id(), d.path.substr(slash + 1), d);
+  }
 }
 
 void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,

@@ -31,6 +31,9 @@ void writeTrajectoryGroup(hid_t group, const Model& model, const Trajectory& tra
 // The compressed datasets of writeTrajectoryGroup(…, true), made without HDF5 (any thread), and their writing.
 std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj,
                                               h5::Compression compression = h5::Compression::Rle);
+// The same of the first `rows` rows only (a study's kept run whose samples are its grid: no copy of them).
+std::vector<h5::PackedDataset> packTrajectory(const Model& model, const Trajectory& traj, std::size_t rows,
+                                              h5::Compression compression);
 void writePackedGroup(hid_t group, const std::vector<h5::PackedDataset>& datasets);
 // One header line of column names (docs/output.md), then one row per sample; atomic as well.
 void writeRunCsv(const std::string& path, const Trajectory& traj);

@@ -224,3 +224,36 @@ TEST(Statistics, EnvelopeBySelectionIsTheSortedRuleToTheBit) {
     }
   }
 }
+
+TEST(Statistics, EnvelopeBySampleIsTheRunMajorKernelToTheBit) {
+  // The study's envelopes gather each sample's runs side by side (computeEnvelopeBySample); the same values
+  // laid out run-major give computeEnvelope's numbers exactly (n, mean, std, every quantile), NaN and ties
+  // included, for several run counts; the output's memory is reused from a larger call to a smaller one.
+  std::mt19937_64 g(7);
+  Envelope by_sample;
+  for (std::size_t runs : {300u, 0u, 1u, 5u, 200u}) {
+    const std::size_t samples = 9;
+    std::vector<double> run_major(runs * samples), sample_major(runs * samples);
+    for (std::size_t r = 0; r < runs; ++r)
+      for (std::size_t k = 0; k < samples; ++k) {
+        double x = static_cast<double>(g() >> 11) * 0x1.0p-53 - 0.5;
+        if (k == 1) x = std::round(8.0 * x);
+        if (k == 2 && g() % 3 == 0) x = kNaN;
+        if (k == 3 && r % 2 == 1) x = std::numeric_limits<double>::infinity();  // not finite: left out as NaN is
+        run_major[r * samples + k] = x;
+        sample_major[k * runs + r] = x;
+      }
+    const Envelope e = computeEnvelope(run_major, runs, samples);
+    computeEnvelopeBySample(sample_major.data(), runs, samples, by_sample);
+    const auto same = [](const std::vector<double>& a, const std::vector<double>& b) {
+      if (a.size() != b.size()) return false;
+      for (std::size_t i = 0; i < a.size(); ++i)
+        if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) return false;
+      return true;
+    };
+    EXPECT_TRUE(same(e.n, by_sample.n)) << runs;
+    EXPECT_TRUE(same(e.mean, by_sample.mean)) << runs;
+    EXPECT_TRUE(same(e.std, by_sample.std)) << runs;
+    EXPECT_TRUE(same(e.quantiles, by_sample.quantiles)) << runs;
+  }
+}

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <random>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include "core/config/config.hpp"
 #include "core/errors.hpp"
 #include "core/run.hpp"
+#include "montecarlo/io/h5.hpp"
 #include "montecarlo/io/run_output.hpp"
 #include "montecarlo/io/study_layout.hpp"
 #include "tests/support/cli_run.hpp"
@@ -45,6 +47,70 @@ std::string runFile(const std::string& name) {
   const std::string path = tempPath(name);
   writeRunHdf5(path, lm, res.trajectory, rec);
   return path;
+}
+
+// H5_checksum_fletcher32 as HDF5 1.14 writes it, word by word (the rule h5::fletcher32 computes by blocks).
+std::uint32_t fletcher32WordByWord(const unsigned char* d, std::size_t len) {
+  std::uint32_t sum1 = 0, sum2 = 0;
+  for (std::size_t words = len / 2; words > 0;) {
+    std::size_t t = std::min<std::size_t>(words, 360);
+    words -= t;
+    for (; t > 0; --t, d += 2) {
+      sum1 += (static_cast<std::uint32_t>(d[0]) << 8) | d[1];
+      sum2 += sum1;
+    }
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  if (len % 2) {
+    sum1 += static_cast<std::uint32_t>(*d) << 8;
+    sum2 += sum1;
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+  sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  return (sum2 << 16) | sum1;
+}
+
+TEST(PackedChunks, Fletcher32ByBlocksIsTheWordByWordSumToTheBit) {
+  // Lengths around the 360-word block and odd ones, random bytes and all 0xff (the largest sums: 32-bit wrap
+  // where it can happen).
+  std::mt19937 g(3);
+  for (std::size_t len : {0u, 1u, 2u, 3u, 719u, 720u, 721u, 722u, 1441u, 11864u, 35592u, 98304u, 98305u})
+    for (int fill = 0; fill < 2; ++fill) {
+      std::vector<unsigned char> b(len);
+      for (unsigned char& c : b) c = fill ? 0xff : static_cast<unsigned char>(g());
+      EXPECT_EQ(h5::fletcher32(b.data(), len), fletcher32WordByWord(b.data(), len)) << len << " bytes, fill " << fill;
+    }
+}
+
+TEST(PackedChunks, ColumnsPackedFromTheRowsAreTheChunksOfTheGatheredArray) {
+  // packColumns fills the chunks from a trajectory's rows; packCompressedDoubles of the same columns gathered
+  // first is the reference, byte for byte (offsets, masks, checksums), for 1-D and [N, 3] datasets, a single
+  // chunk and several (4096 rows a chunk: an edge chunk padded with zeros), and each compression.
+  std::mt19937_64 g(5);
+  const std::size_t stride = 7;
+  for (std::size_t n : {0u, 1u, 1483u, 4096u, 9000u})
+    for (h5::Compression c : {h5::Compression::None, h5::Compression::Rle, h5::Compression::Deflate})
+      for (std::size_t width : {1u, 3u}) {
+        std::vector<double> rows(n * stride);
+        for (double& x : rows) x = static_cast<double>(g() >> 11) * 0x1.0p-40;
+        const std::vector<int> cols = width == 1 ? std::vector<int>{5} : std::vector<int>{2, 6, 0};
+        std::vector<double> gathered(n * width);
+        for (std::size_t r = 0; r < n; ++r)
+          for (std::size_t j = 0; j < width; ++j) gathered[r * width + j] = rows[r * stride + static_cast<std::size_t>(cols[j])];
+        std::vector<hsize_t> dims{n};
+        if (width > 1) dims.push_back(width);
+        const h5::PackedDataset a = h5::packColumns("g/x", dims, rows.data(), stride, cols.data(), "m", c);
+        const h5::PackedDataset b = h5::packCompressedDoubles("g/x", dims, gathered.data(), "m", c);
+        EXPECT_EQ(a.dims, b.dims);
+        EXPECT_EQ(a.chunk, b.chunk);
+        EXPECT_EQ(a.offsets, b.offsets);
+        EXPECT_EQ(a.masks, b.masks);
+        EXPECT_EQ(a.chunks, b.chunks) << n << " rows, width " << width << ", " << h5::compressionName(c);
+        EXPECT_EQ(a.units, b.units);
+      }
 }
 
 TEST(OpenStudy, AStudyFileOpensReadOnlyAndReadWrite) {

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "analysis/statistics.hpp"
 #include "core/errors.hpp"
@@ -111,6 +112,86 @@ TEST(Downsample, CopiesRowsOnTheGridAndInterpolatesBetween) {
     EXPECT_NEAR(half.at(r, 3), y / norm, 1e-13);
     EXPECT_NEAR(std::hypot(half.at(r, 1), half.at(r, 3)), 1.0, 1e-15);
   }
+}
+
+TEST(Downsample, APrefixOfTheRowsIsFoundWithoutCopyingThemAndOnlyWhenItIsOne) {
+  // downsampledPrefix says when downsample would return the first R rows as they are (a kept run at its own
+  // output interval: the study packs them from where they are): then they are its rows, bit for bit.
+  Trajectory tr;
+  tr.names = {"t", "b.x"};
+  tr.units = {"s", "m"};
+  for (int k = 0; k <= 10; ++k) {
+    const double t = k < 10 ? 0.1 * k : 0.93;
+    tr.values.insert(tr.values.end(), {t, std::exp(t)});
+  }
+  const std::optional<std::size_t> rows = downsampledPrefix(tr, 0.1);
+  ASSERT_TRUE(rows.has_value());
+  const Trajectory d = downsample(tr, 0.1);
+  ASSERT_EQ(*rows, d.rows());
+  EXPECT_TRUE(std::equal(d.values.begin(), d.values.end(), tr.values.begin()));
+  EXPECT_FALSE(downsampledPrefix(tr, 0.05).has_value());  // interpolated rows between
+  EXPECT_FALSE(downsampledPrefix(tr, 0.2).has_value());   // every other row
+  // The last row on the grid: downsample interpolates it from the one before (f = 1), so it is not a prefix.
+  Trajectory on = tr;
+  on.values[on.values.size() - 2] = 0.1 * 10;
+  EXPECT_FALSE(downsampledPrefix(on, 0.1).has_value());
+  EXPECT_EQ(downsampledPrefix(Trajectory{}, 0.1), std::optional<std::size_t>{0});
+}
+
+TEST(Study, AKeptRunPacksTheSameChunksWithTheMemoryOfEarlierRunsAsOnAFreshThread) {
+  // A worker reuses its previous run's rows (simulateStaged's storage) and downsample's buffer: runs of
+  // different lengths (bungee_landing: some land, some reach end_time), one after the other on one thread, pack
+  // the chunks each packs on a thread of its own, byte for byte; at the output interval (rows packed where they
+  // are) and at half its rate (downsampled).
+  const StudyDefinition def = makeStudy(kMc + "bungee_landing.toml", kMc + "vertical.disp.toml", 8, 8);
+  for (double interval : {0.0, 0.02}) {
+    RunOptions opt;
+    opt.keep_trajectory = true;
+    opt.trajectory_interval = interval;
+    std::vector<RunResult> seq, fresh(def.runs);
+    for (std::size_t i = 0; i < def.runs; ++i) seq.push_back(executeRun(def, i, drawRunInputs(def, i), opt));
+    for (std::size_t i = 0; i < def.runs; ++i) {
+      std::thread th([&, i] { fresh[i] = executeRun(def, i, drawRunInputs(def, i), opt); });
+      th.join();
+    }
+    std::set<hsize_t> lengths;
+    for (std::size_t i = 0; i < def.runs; ++i) {
+      ASSERT_EQ(seq[i].packed.size(), fresh[i].packed.size()) << i;
+      ASSERT_FALSE(seq[i].packed.empty());
+      lengths.insert(seq[i].packed.front().dims[0]);
+      for (std::size_t d = 0; d < seq[i].packed.size(); ++d) {
+        EXPECT_EQ(seq[i].packed[d].path, fresh[i].packed[d].path);
+        EXPECT_EQ(seq[i].packed[d].dims, fresh[i].packed[d].dims);
+        EXPECT_EQ(seq[i].packed[d].chunks, fresh[i].packed[d].chunks) << "run " << i << " " << seq[i].packed[d].path;
+      }
+    }
+    EXPECT_GE(lengths.size(), 2u) << "the runs should differ in length";
+  }
+  // simulateStaged with the memory of a larger, different trajectory: the same trajectory as with none.
+  const StagedModel sm = makeRunModel(def, drawRunInputs(def, 1), 1);
+  Trajectory big;
+  big.names.assign(30, "stale");
+  big.units.assign(30, "1");
+  big.values.assign(300000, 7.0);
+  const RunOutcome a = simulateStaged(sm, {}), b = simulateStaged(sm, {}, std::move(big));
+  EXPECT_EQ(a.trajectory.names, b.trajectory.names);
+  EXPECT_EQ(a.trajectory.units, b.trajectory.units);
+  EXPECT_EQ(a.trajectory.values, b.trajectory.values);
+}
+
+TEST(Study, BatchesCutByTheirTrajectoryBytesGiveTheSameFile) {
+  // flush_bytes: a batch as soon as its kept trajectories reach that many bytes (here every run) against one
+  // batch for the whole study: the same file, every dataset (wall times aside).
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 3, 12);
+  const std::string a = tmp("a.h5"), b = tmp("b.h5");
+  StudyOptions oa = quietOptions(a, 1), ob = quietOptions(b, 1);
+  oa.flush_seconds = ob.flush_seconds = 1e9;
+  oa.keep_trajectories = ob.keep_trajectories = -1;
+  oa.flush_bytes = 1;
+  ob.flush_bytes = std::numeric_limits<std::size_t>::max();
+  EXPECT_EQ(runStudy(def, oa).ok, 12u);
+  EXPECT_EQ(runStudy(def, ob).ok, 12u);
+  EXPECT_TRUE(test::sameStudies(a, b, test::isWallTime));
 }
 
 TEST(Study, OneThreadEqualsTwoThreadsBitwise) {
