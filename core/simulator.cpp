@@ -1,6 +1,8 @@
 #include "core/simulator.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <sstream>
 
@@ -199,6 +201,7 @@ void Simulator::derivative(double t, const Eigen::VectorXd& x, Eigen::VectorXd& 
     checkDivergence(t, x);  // a diverged state is named as such, not by the symptom it caused
     throw;
   }
+  rhs_evaluated_last_ = true;
   const int nq = model_.nq();
   dxdt.head(nq) = scratch_.qd;
   dxdt.segment(nq, nq) = data_.dyn.qdd;
@@ -208,9 +211,40 @@ void Simulator::derivative(double t, const Eigen::VectorXd& x, Eigen::VectorXd& 
 }
 
 namespace {
+
+// The same bits (NaN included: an instant not yet set equals itself).
+bool sameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool sameBits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  if (a.size() != b.size()) return false;
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    if (!sameBits(a[i], b[i])) return false;
+  return true;
+}
+bool sameCanopy(const CanopyState& a, const CanopyState& b) {
+  return a.phase == b.phase && a.segment == b.segment && sameBits(a.inflation_start, b.inflation_start) &&
+         sameBits(a.start_airspeed, b.start_airspeed) && sameBits(a.fill_start, b.fill_start) &&
+         sameBits(a.fill_time, b.fill_time) && sameBits(a.fill_from, b.fill_from) && sameBits(a.fill_length, b.fill_length) &&
+         sameBits(a.fill_origin, b.fill_origin) && sameBits(a.fill_speed, b.fill_speed);
+}
+// Every field of a State that evaluate() reads, bit for bit.
+bool sameState(const State& a, const State& b) {
+  const DiscreteState &da = a.discrete, &db = b.discrete;
+  if (!sameBits(a.t, b.t) || !sameBits(a.q, b.q) || !sameBits(a.qd, b.qd) || !sameBits(a.fill_distance, b.fill_distance) ||
+      da.line_cut != db.line_cut || da.deployment_done != db.deployment_done || da.event_time.size() != db.event_time.size() ||
+      da.canopies.size() != db.canopies.size())
+    return false;
+  for (std::size_t e = 0; e < da.event_time.size(); ++e)
+    if (!sameBits(da.event_time[e], db.event_time[e])) return false;
+  for (std::size_t p = 0; p < da.canopies.size(); ++p)
+    if (!sameCanopy(da.canopies[p], db.canopies[p])) return false;
+  return true;
+}
+
 // A time trigger is met within round-off of its instant.
 double findTimeTolerance(double t) { return -1e-12 * std::max(1.0, std::abs(t)); }
 }  // namespace
+
+bool Simulator::dataHoldsStateEvaluation() const { return rhs_evaluated_last_ && sameState(scratch_, state_); }
 
 void Simulator::step() {
   if (ended_) return;
@@ -260,6 +294,7 @@ double Simulator::findNextTimeTrigger() const {
 }
 
 void Simulator::advance(double t_trigger) {
+  rhs_evaluated_last_ = false;  // from here to the step's end only the integrator's derivative() evaluates
   double t = state_.t;
   if (on_grid_) {
     // rk4 steps on the grid t0 + k h (no drift from summing h) and shortens a step only to end on a trigger.
@@ -336,8 +371,10 @@ void Simulator::sampleTriggers() {
 }
 
 Simulator::Crossing Simulator::locateEarliestCrossing() {
-  evaluate(model_, data_, state_, settings_.solver);  // g at the step's end needs its forces
-  ++other_evaluations_;
+  if (!dataHoldsStateEvaluation()) {  // g at the step's end needs its forces
+    evaluate(model_, data_, state_, settings_.solver);
+    ++other_evaluations_;
+  }
   const std::size_t ne = model_.events.size();
   for (std::size_t e = 0; e < ne; ++e)
     g_end_[e] = state_.discrete.hasFired(e) || isTimeTrigger(model_, model_.events[e])

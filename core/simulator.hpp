@@ -143,6 +143,10 @@ class Simulator final : public OdeFunction {
   void checkWallTime();
 
   void unpack(const Eigen::VectorXd& x, double t, State& s) const;
+  // Whether data_ holds the evaluation of state_ already: the last evaluation of the step just taken was the
+  // integrator's right-hand side at a state equal to state_ in every field evaluate() reads (dopri5's last stage is
+  // its step's end, bit for bit).
+  bool dataHoldsStateEvaluation() const;
   static std::vector<int> findFillParachutes(const Model& model);  // the parachutes that fill by distance
   Eigen::Index workIndex() const { return x_.size() - 1; }         // W_nc's place in x
   double findTriggerAt(int e, double t);                           // g of event e at t on the interpolant
@@ -176,6 +180,8 @@ class Simulator final : public OdeFunction {
   std::vector<double> bracket_a_, bracket_ga_, bracket_b_, bracket_gb_, g_prev_;
   SimulationSettings::EventLocation event_location_ = SimulationSettings::EventLocation::StepEnds;
   bool locator_evaluated_ = false;  // the last locateEarliestCrossing() evaluated states other than the step's end
+  // Set by derivative(), cleared when advance() starts: data_ holds evaluate(scratch_) from this step's integration.
+  bool rhs_evaluated_last_ = false;
   // The events ready at the initial instant fire in the first step (so the first trajectory row is the
   // initial state as configured); from then on at each step's end. False only before the first step.
   bool initial_events_fired_ = false;

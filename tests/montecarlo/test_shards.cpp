@@ -429,10 +429,12 @@ TEST(Status, AnUnkeptRunOfAModelWithoutLinesSamplesOnlyItsEndsForTheSameOutputs)
   ASSERT_EQ(a.outputs.size(), b.outputs.size());
   for (std::size_t k = 0; k < a.outputs.size(); ++k) EXPECT_TRUE(sameBits(a.outputs[k], b.outputs[k])) << def.output_names[k];
   EXPECT_EQ(a.rhs_evaluations, b.rhs_evaluations);  // the integration is the same
-  // Both evaluate the impact's event function at every step's end (and locate it); the kept run also samples
-  // 148 s every 0.1 s, the unkept one only the two ends.
+  // Both take the impact's event function at every step's end from dopri5's last stage, which is that state
+  // (no evaluation of their own), and locate the impact; the kept run also samples 148 s every 0.1 s, the unkept one
+  // only the two ends.
   EXPECT_GT(a.other_evaluations - b.other_evaluations, 1400);
-  EXPECT_LT(b.other_evaluations, b.steps + 30);
+  EXPECT_GT(b.steps, 200);
+  EXPECT_LT(b.other_evaluations, 30);
 }
 
 TEST(Merge, RunsAreDescribedAsStretches) {
