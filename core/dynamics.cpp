@@ -146,6 +146,52 @@ inline void setInertiaBlocks(Matrix6d& M, const Matrix3d& A, const Matrix3d& B, 
                     " VGC at its coordinate singularity (|cos| < 1e-3); re-aim its `mount` so the motion stays away from it");
 }
 
+// Table 7.1 for a model that is one cartesian root (a translating point mass, or rigid bodies that translate
+// only): S_J = [0; R] with R = mount, ω = 0 and c_J = 0, so the tip-to-base pass has nothing to pass on and the
+// base-to-tip pass has no a'_i: q̈ = D⁻¹ u with D = Rᵀ M_t R and u = τ − Rᵀ (f_bias − f_applied), M_t the
+// translational block of M_J. The same numbers as computeAccelerations_Articulated's general pass (the terms
+// dropped are exact zeros); fills dyn.Dinv, dyn.u, dyn.A_J and dyn.qdd (not Ia, pa, U).
+void computeAccelerations_CartesianRoot(const Model& model, Data& data, double t) {
+  const VirtualBody& vb = model.vbodies[0];
+  const Matrix63d& S = data.kin.S_J[0];
+  auto& dy = data.dyn;
+  const Matrix3d Mt = dy.M_J[0].bottomRightCorner<3, 3>();
+  const Vector3d f = dy.bias[0].tail<3>() - data.forces.wrench[0].tail<3>();  // p^A's force: the shift keeps it
+  Matrix3d MS;                                                                // the linear rows of U = I^A S
+  Vector3d& u = dy.u[0];
+  for (int c = 0; c < 3; ++c) {
+    MS.col(c).noalias() = Mt * S.col(c).tail<3>();
+    u(c) = data.forces.tau(c) - S.col(c).tail<3>().dot(f);
+  }
+  Matrix3d D;  // D = S_Jᵀ U
+  for (int c = 0; c < 3; ++c)
+    for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).tail<3>().dot(MS.col(c));
+  double scale = 0.0;
+  for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
+  for (int c = 0; c < 3; ++c)
+    if (vb.locked[c]) {
+      D(c, c) = scale > 0.0 ? scale : 1.0;  // a unit row: q̈_c = 0, decoupled
+      u(c) = 0.0;
+    }
+  Matrix3d& Dinv = dy.Dinv[0];
+  if (!invertSymmetric3(D, 1e-12 * scale, Dinv) || scale == 0.0) {
+    if (vb.locked[0] && vb.locked[1] && vb.locked[2]) {
+      Dinv.setIdentity();  // nothing moves: q̈ = 0 below
+    } else {
+      int worst = 0;
+      Eigen::SelfAdjointEigenSolver<Matrix3d> es(D);
+      es.eigenvectors().col(0).cwiseAbs().maxCoeff(&worst);
+      throwSingular(model, worst, t, "its joint inertia is singular (the subtree cannot resist motion of this coordinate)");
+    }
+  }
+  const Vector3d qdd = Dinv * u;  // Table 7.1 pass 3 with a'_i = c_J = 0
+  dy.A_J[0].head<3>().setZero();
+  dy.A_J[0].tail<3>().noalias() = S.bottomRows<3>() * qdd;
+  dy.qdd.head<3>() = qdd;
+  for (int c = 0; c < 3; ++c)
+    if (vb.locked[c]) dy.qdd(c) = 0.0;
+}
+
 }  // namespace
 
 void updateBodyProperties(const Model& model, Data& data, const State& state) {
@@ -272,6 +318,10 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
   const auto& k = data.kin;
   auto& dy = data.dyn;
   const int n = model.numVirtualBodies();
+  if (n == 1 && model.vbodies[0].type == VgcType::Cartesian) {  // one translating frame: no recursion to run
+    computeAccelerations_CartesianRoot(model, data, t);
+    return;
+  }
   // Everything about the joint points J_i = p_i − r_h, where each column of S_J is purely angular or purely
   // linear; a child's J is r_a + r_h(parent) from its parent's. Featherstone, Rigid Body Dynamics Algorithms,
   // §7.3, Table 7.1: pass 1's v_i, c_i are the kinematics' (S_J, c_J); its last two lines are this loop.

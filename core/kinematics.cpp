@@ -165,6 +165,31 @@ inline void computeMotionSubspace(const VirtualBody& vb, const Matrix3d& R, cons
     if (vb.locked[c]) SJ.col(c).setZero();
 }
 
+// The kinematics of a model that is one cartesian root (R_p = I, ω_p = v_p = 0; Table 2's cartesian row: R_J = I,
+// h = q, H^h = I): R = mount, ω = 0, r_h = R q, v = R q̇, p = r_a + r_h, c_J = 0, S_J = [0; R]. The numbers of the
+// general loop below, without its products by I and 0.
+void computeCartesianRootKinematics(const VirtualBody& vb, KinematicsData& k, const State& state) {
+  const Vector3d q = state.q.head<3>();
+  Vector3d qd = state.qd.head<3>();
+  for (int c = 0; c < 3; ++c)
+    if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^h is zero: its rate plays no part
+  k.cos_singular[0] = 1.0;
+  Matrix3d& R = k.R[0];
+  R = vb.mount;
+  const bool attached = vb.attach.x() != 0.0 || vb.attach.y() != 0.0 || vb.attach.z() != 0.0;
+  k.r_a[0] = attached ? vb.attach : Vector3d::Zero();
+  k.r_h[0].noalias() = R * q;
+  k.p[0] = k.r_a[0] + k.r_h[0];
+  k.w[0].setZero();
+  k.v[0].noalias() = R * qd;  // Eq. (3) with ω = 0
+  k.c_J[0].setZero();
+  Matrix63d& SJ = k.S_J[0];
+  SJ.topRows<3>().setZero();
+  SJ.bottomRows<3>() = R;
+  for (int c = 0; c < 3; ++c)
+    if (vb.locked[c]) SJ.col(c).setZero();
+}
+
 }  // namespace
 
 void computeKinematics_BaseToTip(const Model& model, Data& data, const State& state) {
@@ -172,6 +197,10 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
   const int n = model.numVirtualBodies();
   const Matrix3d identity = Matrix3d::Identity();
   const Vector3d zero = Vector3d::Zero();
+  if (n == 1 && model.vbodies[0].type == VgcType::Cartesian) {  // one translating frame: no tree to walk
+    computeCartesianRootKinematics(model.vbodies[0], k, state);
+    return;
+  }
   for (int i = 0; i < n; ++i) {
     const VirtualBody& vb = model.vbodies[i];
     const int par = vb.parent;

@@ -2,8 +2,12 @@
 // column by column against inverse dynamics driven by unit accelerations.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+
 #include "core/data.hpp"
 #include "core/dynamics.hpp"
+#include "core/errors.hpp"
 #include "core/forces.hpp"
 #include "core/kinematics.hpp"
 #include "tests/support/compare.hpp"
@@ -108,6 +112,75 @@ TEST(Dynamics, Fig14bTreeAgreesBothWays) {
   const Eigen::VectorXd ref = d.dyn.qdd;
   evaluate(m, d, s, Solver::Articulated);
   EXPECT_TRUE(matricesNear(d.dyn.qdd, ref, test::kRoundoff));
+}
+
+// A model that is one cartesian root takes the special cases at the top of computeKinematics_BaseToTip and
+// computeAccelerations_Articulated. The same root with a child (an euler VGC, every component locked, no body on it)
+// takes the general loop and recursion and must give the same kinematics (exactly: the special case only drops
+// products by I and 0) and the same q̈ (to round-off), and the explicit Kane solve the same q̈: three rigid bodies off
+// the origin with inertia, apparent mass, a mount, an applied load, every pattern of locks, random states.
+TEST(Dynamics, CartesianRootSpecialCaseIsTheGeneralPass) {
+  double worst = 0.0;
+  for (int locks = 0; locks < 7; ++locks) {  // all three locked is below
+    Model one = test::makeRandomTree(3, 21u + static_cast<unsigned>(locks), true);
+    for (RealBody& b : one.bodies) b.vbody = 0;  // all three bodies on the root
+    one.vbodies.resize(1);
+    one.vbodies[0].mount = Matrix3d(Eigen::AngleAxisd(0.7, Vector3d(1.0, -2.0, 0.5).normalized()));
+    one.vbodies[0].attach = locks % 2 ? Vector3d(0.5, -1.0, 2.0) : Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) one.vbodies[0].locked[static_cast<std::size_t>(c)] = (locks >> c) & 1;
+    one = withLoads(one);
+    Model two = one;
+    two.vbodies.push_back({"still", 0, Vector3d(0.2, 0.1, -0.3), VgcType::Euler, {true, true, true}, Matrix3d::Identity()});
+    two.finalize();
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+      SCOPED_TRACE("locks " + std::to_string(locks) + ", seed " + std::to_string(seed));
+      const State s1 = test::makeRandomState(one, seed);
+      State s2(two);
+      s2.t = s1.t;
+      s2.q.head<3>() = s1.q;
+      s2.qd.head<3>() = s1.qd;
+      s2.q.tail<3>() = Vector3d(0.1, -0.2, 0.3);
+      Data d1(one), d2(two);
+      evaluate(one, d1, s1, Solver::Articulated);
+      evaluate(two, d2, s2, Solver::Articulated);
+      const auto &k1 = d1.kin, &k2 = d2.kin;
+      EXPECT_TRUE(k1.R[0] == k2.R[0] && k1.p[0] == k2.p[0] && k1.v[0] == k2.v[0] && k1.w[0] == k2.w[0]);
+      EXPECT_TRUE(k1.r_a[0] == k2.r_a[0] && k1.r_h[0] == k2.r_h[0] && k1.S_J[0] == k2.S_J[0] && k1.c_J[0] == k2.c_J[0]);
+      EXPECT_EQ(k1.cos_singular[0], k2.cos_singular[0]);
+      const Eigen::VectorXd qdd = d1.dyn.qdd;
+      EXPECT_TRUE(matricesNear(qdd, d2.dyn.qdd.head<3>(), test::kRoundoff));
+      EXPECT_TRUE(d2.dyn.qdd.tail<3>().isZero(0.0));
+      worst = std::max(worst, (qdd - d2.dyn.qdd.head<3>()).cwiseAbs().maxCoeff() / qdd.cwiseAbs().maxCoeff());
+      evaluate(one, d1, s1, Solver::Reference);
+      EXPECT_TRUE(matricesNear(qdd, d1.dyn.qdd, test::kRoundoff));
+      for (int c = 0; c < 3; ++c)
+        if (one.vbodies[0].locked[static_cast<std::size_t>(c)]) {
+          EXPECT_EQ(qdd[c], 0.0);
+        }
+      EXPECT_GT(qdd.norm(), 1e-3);  // gravity and the loads accelerate the free components
+    }
+  }
+  std::printf("[ measured ] cartesian root special case against the general pass: worst relative difference %.2e\n", worst);
+  // Every component locked: nothing moves, and it is no singular joint.
+  Model still = test::makeRandomTree(1, 5u);
+  still.vbodies[0].locked = {true, true, true};
+  still.finalize();
+  Data d(still);
+  const State s = test::makeRandomState(still, 1);
+  evaluate(still, d, s, Solver::Articulated);
+  EXPECT_TRUE(d.dyn.qdd.isZero(0.0));
+  // A root with no mass cannot resist its motion: the same error as the general pass's.
+  Model massless = test::makeRandomTree(1, 5u);
+  massless.bodies[0].mass = 0.0;
+  massless.finalize();
+  Data dm(massless);
+  try {
+    evaluate(massless, dm, test::makeRandomState(massless, 1), Solver::Articulated);
+    FAIL() << "expected a SimulationError";
+  } catch (const SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("'vb0'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("singular"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Dynamics, CableLineGeneralizedForceIsMinusTensionOnD) {
