@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace ppsim {
 
@@ -117,7 +118,75 @@ Us1976Point findUs1976Point(double altitude) {
   return {b.temperature[layer] + lapse * dh, us1976LayerPressure(b.pressure[layer], b.temperature[layer], lapse, dh)};
 }
 
-double us1976Density(const Us1976Point& p) { return p.pressure * us1976::kM0 / (us1976::kRstar * p.t_m); }  // Eq. (42)
+// The density on geopotential segments of kDensitySegment, none across a layer base (the bases are multiples of
+// it), as the Taylor series about each segment's midpoint H_m to s^kDensityDegree. With T_m = T(H_m), ρ_m = ρ(H_m):
+//   gradient layer (Eqs. 23, 33a, 42): ρ(H_m + s) = ρ_m (1 + a s)^e,   a = L/T_m, e = −g0 M0/(R* L) − 1;
+//   isothermal layer (Eqs. 33b, 42):   ρ(H_m + s) = ρ_m exp(−b s),     b = g0 M0/(R* T_b).
+// Term k is ρ_m C(e, k) (a s)^k or ρ_m (−b s)^k/k!; with |s| ≤ 125 m, |e a s| and |b s| ≤ 0.023 (T ≥ 186.87 K),
+// so the first omitted term is below 3e-18 ρ. The coefficients come from the same formulas in long double (the
+// base temperatures and pressures chained again), so ρ is within a few units of the last place of the exact
+// formulas, rather than of the double evaluation of pow, whose round-off grows with the exponent (≈ 4e-15 in the
+// 20-32 km layer). tests/core/test_environment.cpp holds it to both.
+constexpr double kDensitySegment = 250.0;  // [m'] geopotential
+constexpr int kDensityDegree = 7;
+constexpr double kDensityStart = -5250.0;  // [m'], below H(−5 km) = −5003.9 m', a multiple of the segment
+using DensityCoefficients = std::array<double, kDensityDegree + 1>;
+
+struct Us1976DensityTable {
+  std::vector<DensityCoefficients> segments;
+  Us1976DensityTable() {
+    using L = long double;
+    const L g0m0_r = static_cast<L>(us1976::kG0) * static_cast<L>(us1976::kM0) / static_cast<L>(us1976::kRstar);
+    std::array<L, us1976::kLayers> t_b{}, p_b{};
+    const auto pressure = [&](L p0, L t0, L lapse, L dh) {  // Eqs. (33a), (33b)
+      return lapse == 0 ? p0 * std::exp(-g0m0_r * dh / t0) : p0 * std::pow(t0 / (t0 + lapse * dh), g0m0_r / lapse);
+    };
+    t_b[0] = us1976::kT0;
+    p_b[0] = us1976::kP0;
+    for (int i = 1; i < us1976::kLayers; ++i) {
+      const L dh = static_cast<L>(us1976::kLayerBase[i]) - static_cast<L>(us1976::kLayerBase[i - 1]);
+      t_b[i] = t_b[i - 1] + static_cast<L>(us1976::kLapseRate[i - 1]) * dh;
+      p_b[i] = pressure(p_b[i - 1], t_b[i - 1], us1976::kLapseRate[i - 1], dh);
+    }
+    const double top = findGeopotentialAltitude(us1976::kMaxAltitude);
+    const auto n = static_cast<std::size_t>(std::ceil((top - kDensityStart) / kDensitySegment));
+    segments.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const L mid = kDensityStart + (static_cast<L>(j) + 0.5L) * kDensitySegment;
+      int layer = 0;
+      while (layer + 1 < us1976::kLayers && mid >= us1976::kLayerBase[layer + 1]) ++layer;
+      const L lapse = us1976::kLapseRate[layer], dh = mid - static_cast<L>(us1976::kLayerBase[layer]);
+      const L t_m = t_b[layer] + lapse * dh;
+      const L rho_m = pressure(p_b[layer], t_b[layer], lapse, dh) * static_cast<L>(us1976::kM0) /
+                      (static_cast<L>(us1976::kRstar) * t_m);  // Eq. (42)
+      L term = rho_m;                                          // ρ_m C(e, k) a^k, or ρ_m (−b)^k/k!
+      for (int k = 0; k <= kDensityDegree; ++k) {
+        segments[j][static_cast<std::size_t>(k)] = static_cast<double>(term);
+        if (lapse == 0)
+          term *= -g0m0_r / t_m / (k + 1);
+        else
+          term *= (-g0m0_r / lapse - 1 - k) / (k + 1) * (lapse / t_m);
+      }
+    }
+  }
+};
+
+double findUs1976TableDensity(double altitude) {
+  if (!(altitude >= us1976::kMinAltitude && altitude <= us1976::kMaxAltitude))
+    throw std::out_of_range(
+        formatRangeError("US Standard Atmosphere 1976", altitude, us1976::kMinAltitude, us1976::kMaxAltitude));
+  static const Us1976DensityTable table;
+  const double h = findGeopotentialAltitude(altitude);
+  const double x = (h - kDensityStart) * (1.0 / kDensitySegment);
+  // Within the range x ∈ [3.98, 361.4); a product that rounds across a segment's edge takes the neighbour's series
+  // a hair beyond its end, where it is as exact (at a layer base the two layers' ρ agree).
+  const auto j = std::min(static_cast<std::size_t>(x), table.segments.size() - 1);
+  const double s = h - (kDensityStart + (static_cast<double>(j) + 0.5) * kDensitySegment);
+  const DensityCoefficients& c = table.segments[j];
+  double rho = c[kDensityDegree];
+  for (int k = kDensityDegree - 1; k >= 0; --k) rho = rho * s + c[static_cast<std::size_t>(k)];  // Horner
+  return rho;
+}
 
 }  // namespace
 
@@ -125,13 +194,13 @@ AtmosphereState findUs1976(double altitude) {
   const Us1976Point p = findUs1976Point(altitude);
   AtmosphereState s;
   s.pressure = p.pressure;
-  s.density = us1976Density(p);
+  s.density = findUs1976TableDensity(altitude);  // Eq. (42) to round-off, without a pow (above)
   s.speed_of_sound = std::sqrt(us1976::kGamma * us1976::kRstar * p.t_m / us1976::kM0);  // Eq. (50)
   s.temperature = p.t_m * findMolecularWeightRatio(altitude);                           // T = T_M M/M0
   return s;
 }
 
-double findUs1976Density(double altitude) { return us1976Density(findUs1976Point(altitude)); }
+double findUs1976Density(double altitude) { return findUs1976TableDensity(altitude); }
 
 AtmosphereState findMarsGlenn(double altitude) {
   if (!(altitude >= mars_glenn::kMinAltitude && altitude <= mars_glenn::kMaxAltitude))

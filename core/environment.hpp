@@ -51,14 +51,16 @@ double findGeometricAltitude(double geopotential);
 // US 1976 at the geometric altitude [m] in [−5 km, 86 km] (below 0 the first layer is extrapolated, as
 // the standard's own tables do down to −5 km). Molecular-scale temperature T_M is linear in H per layer
 // (Eq. 23); pressure is the hydrostatic solution (Eq. 33a gradient layers, 33b isothermal), chained from
-// P0, so no base pressure is typed in; ρ = P M0 / (R* T_M) (Eq. 42); a = √(γ R* T_M / M0) (Eq. 50).
+// P0, so no base pressure is typed in; ρ = P M0 / (R* T_M) (Eq. 42), evaluated as the Taylor series of these formulas
+// on 250 m geopotential segments (within a few units of the last place of their exact value, core/environment.cpp);
+// a = √(γ R* T_M / M0) (Eq. 50).
 // Kinetic temperature T = T_M · M/M0, with M/M0 from Table 8 (1 at 80 km, 0.999579 at 86 km, 0.5 km
 // steps, interpolated linearly); below 80 km M = M0 and T = T_M. The correction only changes T (by at
 // most 4.2e-4 relative, at 86 km); p, ρ and a depend on T_M alone. Throws std::out_of_range outside
 // the range, naming the altitude and the range.
 AtmosphereState findUs1976(double altitude);
-// Its density alone [kg/m^3], the same number as findUs1976(altitude).density without the temperature and
-// speed of sound (the drag forces' only need, on every evaluation).
+// Its density alone [kg/m^3], the same number as findUs1976(altitude).density without the pressure, temperature and
+// speed of sound (the drag forces' only need, on every evaluation): no pow.
 double findUs1976Density(double altitude);
 
 // Mars, the NASA Glenn Research Center "Mars Atmosphere Model - Metric Units"

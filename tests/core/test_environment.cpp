@@ -273,6 +273,61 @@ TEST(Atmosphere, DispatchesOnKindAndAddsTheGroundAltitude) {
   EXPECT_LE(relErr(def.constant.speed_of_sound, findUs1976(0.0).speed_of_sound), kTableTol);
 }
 
+// US76's density at the model's geopotential altitude (Eq. 18), Eqs. (23), (33a/b), (42) transcribed here in long
+// double (64-bit significand on x86-64): the reference for the model's series of ρ on 250 m segments
+// (core/environment.cpp), whose own error is a few units of the last place of a double. Also the same formulas in
+// double, as the model evaluated them before the series.
+template <typename R>
+R findUs1976DensityByFormula(double altitude) {
+  const R g0m0_r = R(us1976::kG0) * R(us1976::kM0) / R(us1976::kRstar);
+  const auto pressure = [&](R p0, R t0, R lapse, R dh) {
+    return lapse == 0 ? p0 * std::exp(-g0m0_r * dh / t0) : p0 * std::pow(t0 / (t0 + lapse * dh), g0m0_r / lapse);
+  };
+  const R h = findGeopotentialAltitude(altitude);  // Eq. (18), the model's (its rounding moves ρ by up to 4e-15 at 80 km)
+  R t = us1976::kT0, p = us1976::kP0;
+  int layer = 0;
+  for (; layer + 1 < us1976::kLayers && h >= R(us1976::kLayerBase[layer + 1]); ++layer) {
+    const R dh = R(us1976::kLayerBase[layer + 1]) - R(us1976::kLayerBase[layer]);
+    p = pressure(p, t, R(us1976::kLapseRate[layer]), dh);
+    t += R(us1976::kLapseRate[layer]) * dh;
+  }
+  const R dh = h - R(us1976::kLayerBase[layer]);
+  return pressure(p, t, R(us1976::kLapseRate[layer]), dh) * R(us1976::kM0) /
+         (R(us1976::kRstar) * (t + R(us1976::kLapseRate[layer]) * dh));
+}
+
+// The density's series against the formulas: within kSeriesTol of the long-double evaluation everywhere (every
+// 0.71 m over the range, the layer bases and the segments' edges, to either side of each by 1 µm and 1 mm), and within
+// the round-off of the double evaluation of pow (its relative error grows with the exponent g0 M0/(R* L), 34 in the
+// 20-32 km layer: ≈ 4e-15 measured) within kDoubleFormulaTol.
+TEST(Us1976, DensitySeriesIsTheFormulaToRoundoff) {
+  constexpr double kSeriesTol = 1e-15, kDoubleFormulaTol = 2e-14;
+  std::vector<double> zs;
+  for (double z = us1976::kMinAltitude; z <= us1976::kMaxAltitude; z += 0.71) zs.push_back(z);
+  for (double h = -5250.0; h <= 85000.0; h += 250.0)  // segment edges (geopotential), layer bases among them
+    for (double d : {0.0, -1e-6, 1e-6, -1e-3, 1e-3}) zs.push_back(findGeometricAltitude(h) + d);
+  zs.push_back(us1976::kMaxAltitude);
+  double worst = 0.0, worst_double = 0.0;
+  int checked = 0;
+  for (double z : zs) {
+    if (!(z >= us1976::kMinAltitude && z <= us1976::kMaxAltitude)) continue;
+    const double rho = findUs1976Density(z);
+    const auto exact = findUs1976DensityByFormula<long double>(z);
+    const double e = static_cast<double>(std::abs((static_cast<long double>(rho) - exact) / exact));
+    const double ed = relErr(rho, findUs1976DensityByFormula<double>(z));
+    worst = std::max(worst, e);
+    worst_double = std::max(worst_double, ed);
+    if (e > kSeriesTol || ed > kDoubleFormulaTol)
+      ADD_FAILURE() << "z = " << z << ": rho " << rho << ", relative error " << e << " (long double), " << ed << " (double)";
+    ++checked;
+  }
+  EXPECT_GT(checked, 120000);
+  std::printf(
+      "[ measured ] US76 density series: worst relative error %.2e against long double (tol %.0e), %.2e against "
+      "the double formula (tol %.0e), %d altitudes\n",
+      worst, kSeriesTol, worst_double, kDoubleFormulaTol, checked);
+}
+
 // The drag forces' density-only path is the full state's density, to the bit, for every kind and across
 // every US76 layer (bases, inside, the ends of the range), and has the same range error.
 TEST(Atmosphere, DensityAloneIsTheStatesDensity) {
