@@ -1,20 +1,13 @@
 #include "montecarlo/sampler.hpp"
 
+#include "montecarlo/seed_sequence.hpp"
+
 #include <boost/random/sobol.hpp>
 #include <stdexcept>
 
 namespace ppsim {
 
 namespace {
-
-std::seed_seq makeSeedSeq(std::initializer_list<std::uint64_t> words) {
-  std::vector<std::uint32_t> v;
-  for (std::uint64_t w : words) {
-    v.push_back(static_cast<std::uint32_t>(w & 0xffffffffu));
-    v.push_back(static_cast<std::uint32_t>(w >> 32));
-  }
-  return std::seed_seq(v.begin(), v.end());
-}
 
 double toUnit(std::uint64_t b) { return (static_cast<double>(b >> 11) + 0.5) * 0x1.0p-53; }
 
@@ -40,14 +33,14 @@ const char* samplingMethodName(SamplingMethod m) {
 }
 
 RunStream::RunStream(std::uint64_t seed, std::uint64_t run) {
-  std::seed_seq s = makeSeedSeq({seed, run});
+  SeedSequence s({seed, run});
   eng_.seed(s);
   std::mt19937_64 probe = eng_;
   id_ = probe();
 }
 
 std::uint64_t turbulenceSeed(std::uint64_t seed, std::uint64_t run) {
-  std::seed_seq s = makeSeedSeq({seed, run, kTurbulenceTag});
+  SeedSequence s({seed, run, kTurbulenceTag});
   std::mt19937_64 g(s);
   return g() % 9000000000000000ULL;
 }
@@ -61,7 +54,7 @@ Sampler::Sampler(SamplingMethod method, std::uint64_t seed, std::size_t rows, st
     if (rows_ > 0xffffffffu) throw std::invalid_argument("lhs: too many rows");
     perm_.resize(dims_);
     for (std::size_t j = 0; j < dims_; ++j) {
-      std::seed_seq s = makeSeedSeq({seed_, kLhsTag, rows_, j});
+      SeedSequence s({seed_, kLhsTag, rows_, j});
       std::mt19937_64 g(s);
       auto& p = perm_[j];
       p.resize(rows_);
@@ -77,7 +70,7 @@ Sampler::Sampler(SamplingMethod method, std::uint64_t seed, std::size_t rows, st
       throw std::invalid_argument(std::string(samplingMethodName(method_)) + ": at most " +
                                   std::to_string(boost::random::default_sobol_table::max_dimension) +
                                   " dimensions of the Sobol " + "sequence (saltelli uses two per parameter)");
-    std::seed_seq s = makeSeedSeq({seed_, kSobolTag});
+    SeedSequence s({seed_, kSobolTag});
     std::mt19937_64 g(s);
     shift_.resize(sobol_dims);
     for (auto& w : shift_) w = g();

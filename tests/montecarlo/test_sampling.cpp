@@ -7,12 +7,15 @@
 #include <boost/math/distributions/binomial.hpp>
 #include <cmath>
 #include <functional>
+#include <iterator>
 #include <numeric>
+#include <random>
 #include <set>
 
 #include "montecarlo/dispersion.hpp"
 #include "montecarlo/distributions.hpp"
 #include "montecarlo/sampler.hpp"
+#include "montecarlo/seed_sequence.hpp"
 
 using namespace ppsim;
 
@@ -226,6 +229,42 @@ TEST(Sampler, RunStreamsDependOnSeedAndRunAlone) {
     EXPECT_EQ(u, b.uniform());
     EXPECT_GT(u, 0.0);
     EXPECT_LT(u, 1.0);
+  }
+}
+
+// The streams' seed sequence is std::seed_seq's, number for number: every output length up to 700 (each branch of
+// the standard's t: n ≥ 623, ≥ 68, ≥ 39, ≥ 7 and below) for 1 to 4 words of varied bits, and the mt19937_64 a run
+// stream seeds (its first 1000 words, past the first twist).
+TEST(Sampler, SeedSequenceIsStdSeedSeq) {
+  const std::uint64_t words[] = {0, 1, 0xffffffffffffffffULL, 0x9e3779b97f4a7c15ULL, 20240611, 0x54555242554c454eULL};
+  for (std::size_t nw = 1; nw <= 4; ++nw) {
+    for (std::size_t first = 0; first + nw <= std::size(words); ++first) {
+      std::vector<std::uint32_t> entropy;
+      for (std::size_t w = first; w < first + nw; ++w) {
+        entropy.push_back(static_cast<std::uint32_t>(words[w] & 0xffffffffu));
+        entropy.push_back(static_cast<std::uint32_t>(words[w] >> 32));
+      }
+      std::seed_seq want(entropy.begin(), entropy.end());
+      const SeedSequence got = nw == 1   ? SeedSequence{words[first]}
+                               : nw == 2 ? SeedSequence{words[first], words[first + 1]}
+                               : nw == 3 ? SeedSequence{words[first], words[first + 1], words[first + 2]}
+                                         : SeedSequence{words[first], words[first + 1], words[first + 2], words[first + 3]};
+      ASSERT_EQ(got.size(), want.size());
+      for (std::size_t n = 0; n <= 700; ++n) {
+        std::vector<std::uint32_t> a(n), b(n);
+        want.generate(a.begin(), a.end());
+        got.generate(b.begin(), b.end());
+        ASSERT_EQ(a, b) << nw << " words from " << first << ", n = " << n;
+      }
+    }
+  }
+  for (std::uint64_t run : {0ULL, 1ULL, 4095ULL, 0xffffffffffffULL}) {
+    std::seed_seq s{static_cast<std::uint32_t>(kSeed), 0u, static_cast<std::uint32_t>(run & 0xffffffffu),
+                    static_cast<std::uint32_t>(run >> 32)};
+    std::mt19937_64 want(s);
+    RunStream got(kSeed, run);
+    EXPECT_EQ(got.id(), std::mt19937_64(want)());
+    for (int k = 0; k < 1000; ++k) ASSERT_EQ(got.bits(), want()) << "run " << run << ", word " << k;
   }
 }
 
