@@ -183,9 +183,10 @@ double findUs1976TableDensity(double altitude) {
   const auto j = std::min(static_cast<std::size_t>(x), table.segments.size() - 1);
   const double s = h - (kDensityStart + (static_cast<double>(j) + 0.5) * kDensitySegment);
   const DensityCoefficients& c = table.segments[j];
-  double rho = c[kDensityDegree];
-  for (int k = kDensityDegree - 1; k >= 0; --k) rho = rho * s + c[static_cast<std::size_t>(k)];  // Horner
-  return rho;
+  static_assert(kDensityDegree == 7, "Estrin's scheme below is written for degree 7");
+  const double s2 = s * s;  // Estrin's scheme: the terms in pairs, a shorter chain of dependent operations than Horner's
+  const double lo = (c[0] + c[1] * s) + (c[2] + c[3] * s) * s2, hi = (c[4] + c[5] * s) + (c[6] + c[7] * s) * s2;
+  return lo + hi * (s2 * s2);
 }
 
 }  // namespace
