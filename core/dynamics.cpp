@@ -148,16 +148,24 @@ inline void setInertiaBlocks(Matrix6d& M, const Matrix3d& A, const Matrix3d& B, 
 
 // Table 7.1 for a model that is one cartesian root (a translating point mass, or rigid bodies that translate
 // only): S_J = [0; R] with R = mount, ω = 0 and c_J = 0, so the tip-to-base pass has nothing to pass on and the
-// base-to-tip pass has no a'_i: q̈ = D⁻¹ u with D = Rᵀ M_t R and u = τ − Rᵀ (f_bias − f_applied), M_t the
-// translational block of M_J. The same numbers as computeAccelerations_Articulated's general pass (the terms
-// dropped are exact zeros); fills dyn.Dinv, dyn.u, dyn.A_J and dyn.qdd (not Ia, pa, U).
+// base-to-tip pass has no a'_i: q̈ = D⁻¹ u with D = Rᵀ M_t R and u = τ − Rᵀ (f_bias − f_applied). M_t, the
+// translational block of M_J, and f_bias, the force of the bias wrench (with ω = 0 the apparent mass's velocity
+// terms alone), are summed here from the bodies as computeBodyInertias sums them, which evaluate() then skips. The
+// same numbers as the general pass (the terms dropped are exact zeros); fills dyn.Dinv, dyn.u, dyn.A_J, dyn.qdd.
 void computeAccelerations_CartesianRoot(const Model& model, Data& data, double t) {
   const VirtualBody& vb = model.vbodies[0];
   const Matrix63d& S = data.kin.S_J[0];
   auto& dy = data.dyn;
-  const Matrix3d Mt = dy.M_J[0].bottomRightCorner<3, 3>();
-  const Vector3d f = dy.bias[0].tail<3>() - data.forces.wrench[0].tail<3>();  // p^A's force: the shift keeps it
-  Matrix3d MS;                                                                // the linear rows of U = I^A S
+  Matrix3d Mt = Matrix3d::Zero();
+  Vector3d f = Vector3d::Zero();
+  for (int b : model.bodies_on[0]) {
+    Mt.diagonal().array() += data.body.mass[b];
+    const bool added = !isZeroTensor(data.body.added_mass[b]);
+    if (added) Mt += rotateTensor(data.kin.R[0], data.body.added_mass[b]);
+    if (added || !isZeroTensor(data.body.added_inertia[b])) f -= data.body.added_wrench[b].tail<3>();
+  }
+  f -= data.forces.wrench[0].tail<3>();  // p^A's force: the shift to J keeps it
+  Matrix3d MS;                           // the linear rows of U = I^A S
   Vector3d& u = dy.u[0];
   for (int c = 0; c < 3; ++c) {
     MS.col(c).noalias() = Mt * S.col(c).tail<3>();
@@ -419,7 +427,8 @@ void evaluate(const Model& model, Data& data, const State& state, Solver solver)
   updateBodyProperties(model, data, state);
   computeForces(model, data, state);
   computeApparentMassTerms(model, data, state);
-  computeBodyInertias(model, data);
+  // One cartesian root: the articulated special case sums the translational inertia itself, the reference its λ.
+  if (!(model.numVirtualBodies() == 1 && model.vbodies[0].type == VgcType::Cartesian)) computeBodyInertias(model, data);
   switch (solver) {
     case Solver::Articulated:
       computeAccelerations_Articulated(model, data, state.t);
@@ -434,6 +443,7 @@ void evaluate(const Model& model, Data& data, const State& state, Solver solver)
 
 Eigen::VectorXd computeInverseDynamics(const Model& model, Data& data, const Eigen::VectorXd& qdd) {
   computeOriginKinematics(model, data);
+  computeBodyInertias(model, data);
   const auto& k = data.kin;
   auto& dy = data.dyn;
   const int n = model.numVirtualBodies();

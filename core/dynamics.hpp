@@ -31,7 +31,8 @@ void computeMassMatrixAndBias_Reference(const Model& model, Data& data);
 // Solves λ q̈ = μ by Cholesky into data.dyn.qdd. Throws SimulationError if λ is not positive definite.
 void solveAccelerations_Reference(const Model& model, Data& data, double t);
 
-// Articulated-body recursion (RBDA ch. 7) into data.dyn.qdd. Needs kinematics, forces, body inertias.
+// Articulated-body recursion (RBDA ch. 7) into data.dyn.qdd. Needs kinematics, forces, body inertias (a model of one
+// cartesian root: the apparent-mass terms instead, as it sums its translational inertia from the bodies itself).
 // Throws SimulationError naming the body and coordinate where a joint inertia is singular.
 void computeAccelerations_Articulated(const Model& model, Data& data, double t);
 
@@ -40,11 +41,14 @@ void checkCoordinateSingularities(const Model& model, const State& state);
 
 // One evaluation, in the only order there is: kinematics → singularity check (from the cosines the
 // kinematics computed) → body properties → forces → apparent-mass velocity terms → inertias →
-// accelerations. The result is data.dyn.qdd.
+// accelerations. The result is data.dyn.qdd. A model of one cartesian root skips computeBodyInertias: the
+// articulated special case sums the translational inertia it needs itself, and the reference path never reads M_J
+// (computeInverseDynamics computes them itself).
 void evaluate(const Model& model, Data& data, const State& state, Solver solver = Solver::Articulated);
 
 // Inverse dynamics (recursive Newton-Euler): the generalized forces Φᵀ(M A + b − W) − τ that the
-// given q̈ requires, i.e. λ q̈ − μ. Needs kinematics, forces and inertias; writes data.dyn.A.
+// given q̈ requires, i.e. λ q̈ − μ. Needs kinematics, forces and the apparent-mass terms; computes the inertias
+// (computeBodyInertias) and writes data.dyn.A.
 Eigen::VectorXd computeInverseDynamics(const Model& model, Data& data, const Eigen::VectorXd& qdd);
 
 // Mechanical energy and momentum of the real bodies (needs kinematics; potential needs forces).
