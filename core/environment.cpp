@@ -8,7 +8,6 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
-#include <vector>
 
 namespace ppsim {
 
@@ -131,9 +130,13 @@ constexpr double kDensitySegment = 250.0;  // [m'] geopotential
 constexpr int kDensityDegree = 7;
 constexpr double kDensityStart = -5250.0;  // [m'], below H(−5 km) = −5003.9 m', a multiple of the segment
 using DensityCoefficients = std::array<double, kDensityDegree + 1>;
+// Segments to H(86 km) = 84852.05 m' (Eq. 18): 361. A fixed array: the first density evaluation, which builds the
+// table, allocates nothing (a run's hot loop does not allocate).
+constexpr double kDensityTop = us1976::kR0 * us1976::kMaxAltitude / (us1976::kR0 + us1976::kMaxAltitude);
+constexpr auto kDensitySegments = static_cast<std::size_t>((kDensityTop - kDensityStart) / kDensitySegment) + 1;
 
 struct Us1976DensityTable {
-  std::vector<DensityCoefficients> segments;
+  std::array<DensityCoefficients, kDensitySegments> segments{};
   Us1976DensityTable() {
     using L = long double;
     const L g0m0_r = static_cast<L>(us1976::kG0) * static_cast<L>(us1976::kM0) / static_cast<L>(us1976::kRstar);
@@ -148,10 +151,7 @@ struct Us1976DensityTable {
       t_b[i] = t_b[i - 1] + static_cast<L>(us1976::kLapseRate[i - 1]) * dh;
       p_b[i] = pressure(p_b[i - 1], t_b[i - 1], us1976::kLapseRate[i - 1], dh);
     }
-    const double top = findGeopotentialAltitude(us1976::kMaxAltitude);
-    const auto n = static_cast<std::size_t>(std::ceil((top - kDensityStart) / kDensitySegment));
-    segments.resize(n);
-    for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t j = 0; j < kDensitySegments; ++j) {
       const L mid = kDensityStart + (static_cast<L>(j) + 0.5L) * kDensitySegment;
       int layer = 0;
       while (layer + 1 < us1976::kLayers && mid >= us1976::kLayerBase[layer + 1]) ++layer;
