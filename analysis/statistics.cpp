@@ -201,32 +201,11 @@ void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t
 }
 
 Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, std::size_t samples) {
-  const std::size_t L = kQuantileLevels.size();
+  std::vector<double> by_sample(runs * samples);  // run-major to sample-major: one kernel for both layouts
+  for (std::size_t r = 0; r < runs; ++r)
+    for (std::size_t k = 0; k < samples; ++k) by_sample[k * runs + r] = values[r * samples + k];
   Envelope e;
-  e.n.assign(samples, 0.0);
-  e.mean.assign(samples, kNaN);
-  e.std.assign(samples, kNaN);
-  e.quantiles.assign(samples * L, kNaN);
-  // Samples are independent: spread over threads (each writes only its own entries, so the result does not
-  // depend on how many). One buffer per thread, none per sample: the finite values of the sample in run
-  // order (the order computeMoments sums in, so the moments are its own to the bit), then selected in place.
-#pragma omp parallel
-  {
-    std::vector<double> col(runs);
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < samples; ++k) {
-      std::size_t m = 0;
-      for (std::size_t r = 0; r < runs; ++r) {
-        const double x = values[r * samples + k];
-        if (std::isfinite(x)) col[m++] = x;
-      }
-      const Moments mo = computeMoments(col.data(), m);
-      e.n[k] = static_cast<double>(mo.n);
-      e.mean[k] = mo.mean;
-      e.std[k] = mo.std;
-      selectQuantiles(col.data(), m, kQuantileLevels.data(), L, e.quantiles.data() + k * L);
-    }
-  }
+  computeEnvelopeBySample(by_sample.data(), runs, samples, e);
   return e;
 }
 

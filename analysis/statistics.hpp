@@ -79,7 +79,7 @@ struct Envelope {
 };
 Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, std::size_t samples);
 // The same of `values` sample-major (`samples` rows of `runs` values: each sample's values side by side, the
-// layout the study's envelopes gather into), into `e` (its memory reused): computeEnvelope's numbers to the bit.
+// layout the study's envelopes gather into), into `e` (its memory reused). computeEnvelope transposes and calls it.
 void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t samples, Envelope& e);
 
 }  // namespace ppsim::analysis

@@ -136,6 +136,28 @@ inline void setInertiaBlocks(Matrix6d& M, const Matrix3d& A, const Matrix3d& B, 
                     " VGC at its coordinate singularity (|cos| < 1e-3); re-aim its `mount` so the motion stays away from it");
 }
 
+// Table 7.1 pass 2's D_i⁻¹, the locked coordinates of the joint made unit rows of D (q̈_c = 0, decoupled; their
+// u_c zeroed). A joint with a free coordinate whose D is singular (or zero) throws, naming the coordinate of D's
+// weakest direction; an all-locked joint never does.
+inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d& u, Matrix3d& Dinv, double t) {
+  const VirtualBody& vb = model.vbodies[i];
+  double scale = 0.0;
+  for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
+  for (int c = 0; c < 3; ++c)
+    if (vb.locked[c]) {
+      D(c, c) = scale > 0.0 ? scale : 1.0;
+      u(c) = 0.0;
+    }
+  const bool all_locked = vb.locked[0] && vb.locked[1] && vb.locked[2];
+  const bool invertible = invertSymmetric3(D, 1e-12 * scale, Dinv);
+  if (!all_locked && (!invertible || scale == 0.0)) {
+    int worst = 0;
+    Eigen::SelfAdjointEigenSolver<Matrix3d> es(D);
+    es.eigenvectors().col(0).cwiseAbs().maxCoeff(&worst);
+    throwSingular(model, 3 * i + worst, t, "its joint inertia is singular (the subtree cannot resist motion of this coordinate)");
+  }
+}
+
 // Table 7.1 for a model that is one cartesian root (a translating point mass, or rigid bodies that translate
 // only): S_J = [0; R] with R = mount, ω = 0 and c_J = 0, so the tip-to-base pass has nothing to pass on and the
 // base-to-tip pass has no a'_i: q̈ = D⁻¹ u with D = Rᵀ M_t R and u = τ − Rᵀ (f_bias − f_applied). M_t, the
@@ -164,24 +186,8 @@ void computeAccelerations_CartesianRoot(const Model& model, Data& data, double t
   Matrix3d D;  // D = S_Jᵀ U
   for (int c = 0; c < 3; ++c)
     for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).tail<3>().dot(MS.col(c));
-  double scale = 0.0;
-  for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
-  for (int c = 0; c < 3; ++c)
-    if (vb.locked[c]) {
-      D(c, c) = scale > 0.0 ? scale : 1.0;  // a unit row: q̈_c = 0, decoupled
-      u(c) = 0.0;
-    }
-  Matrix3d& Dinv = dy.Dinv[0];
-  if (!invertSymmetric3(D, 1e-12 * scale, Dinv) || scale == 0.0) {
-    if (vb.locked[0] && vb.locked[1] && vb.locked[2]) {
-      Dinv.setIdentity();  // nothing moves: q̈ = 0 below
-    } else {
-      int worst = 0;
-      Eigen::SelfAdjointEigenSolver<Matrix3d> es(D);
-      es.eigenvectors().col(0).cwiseAbs().maxCoeff(&worst);
-      throwSingular(model, worst, t, "its joint inertia is singular (the subtree cannot resist motion of this coordinate)");
-    }
-  }
+  invertJointInertia(model, 0, D, u, dy.Dinv[0], t);
+  const Matrix3d& Dinv = dy.Dinv[0];
   const Vector3d qdd = Dinv * u;  // Table 7.1 pass 3 with a'_i = c_J = 0
   dy.A_J[0].head<3>().setZero();
   dy.A_J[0].tail<3>().noalias() = S.bottomRows<3>() * qdd;
@@ -348,23 +354,8 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     for (int c = 0; c < 3; ++c)
       for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(Uc[c].segment<3>(half[r]));
     for (int c = 0; c < 3; ++c) U.col(c) = Uc[c];
-    double scale = 0.0;
-    for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
-    for (int c = 0; c < 3; ++c)
-      if (vb.locked[c]) {
-        D(c, c) = scale > 0.0 ? scale : 1.0;  // a unit row: q̈_c = 0, decoupled
-        u(c) = 0.0;
-      }
-    const bool all_locked = vb.locked[0] && vb.locked[1] && vb.locked[2];
-    Matrix3d& Dinv = dy.Dinv[i];
-    const bool invertible = invertSymmetric3(D, 1e-12 * scale, Dinv);
-    if (!all_locked && (!invertible || scale == 0.0)) {
-      int worst = 0;
-      Eigen::SelfAdjointEigenSolver<Matrix3d> es(D);
-      es.eigenvectors().col(0).cwiseAbs().maxCoeff(&worst);
-      throwSingular(model, 3 * i + worst, t,
-                    "its joint inertia is singular (the subtree cannot resist motion of this coordinate)");
-    }
+    invertJointInertia(model, i, D, u, dy.Dinv[i], t);
+    const Matrix3d& Dinv = dy.Dinv[i];
     const int par = vb.parent;
     if (par < 0) continue;
     // What the subtree passes on through the joint: Iaa = Ia − U D⁻¹ Uᵀ, paa = pa + Iaa c + U D⁻¹ u.

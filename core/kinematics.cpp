@@ -176,7 +176,8 @@ inline void computeCartesianMotionSubspace(const VirtualBody& vb, const Matrix3d
 
 // The kinematics of a model that is one cartesian root (R_p = I, ω_p = v_p = 0; Table 2's cartesian row: R_J = I,
 // h = q, H^h = I): R = mount, ω = 0, r_h = R q, v = R q̇, p = r_a + r_h, c_J = 0, S_J = [0; R]. The numbers of the
-// general loop below, without its products by I and 0.
+// general loop below without its products by I and 0 (R, ω, S_J exactly; R q to round-off, as the compiler may
+// contract it into multiply-adds differently there).
 void computeCartesianRootKinematics(const VirtualBody& vb, KinematicsData& k, const State& state) {
   const Vector3d q = state.q.head<3>();
   Vector3d qd = state.qd.head<3>();

@@ -752,15 +752,24 @@ z_stream& deflaterFor(Compression c, const std::string& path) {
 }
 }  // namespace
 
-PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
-                                    const std::string& units, Compression compression) {
+namespace {
+// A packed dataset's description, before its chunks: the chunk shape of a trajectory dataset unless it is empty.
+PackedDataset startPacked(const std::string& path, const std::vector<hsize_t>& dims, const std::string& units,
+                          Compression compression) {
   PackedDataset p;
   p.path = path;
   p.dims = dims;
   p.units = units;
   p.compression = compression;
+  if (count(dims) != 0) p.chunk = trajectoryChunk(dims);
+  return p;
+}
+}  // namespace
+
+PackedDataset packCompressedDoubles(const std::string& path, const std::vector<hsize_t>& dims, const double* data,
+                                    const std::string& units, Compression compression) {
+  PackedDataset p = startPacked(path, dims, units, compression);
   if (count(dims) == 0) return p;
-  p.chunk = trajectoryChunk(dims);
   hsize_t row = 1;  // elements per row
   for (std::size_t k = 1; k < dims.size(); ++k) row *= dims[k];
   const hsize_t chunk_rows = p.chunk[0], chunk_elems = chunk_rows * row;
@@ -833,13 +842,8 @@ PackedDataset packColumns(const std::string& path, const std::vector<hsize_t>& d
       for (hsize_t j = 0; j < width; ++j) gathered[r * width + j] = *element(r, j);
     return packCompressedDoubles(path, dims, gathered.data(), units, compression);
   }
-  PackedDataset p;
-  p.path = path;
-  p.dims = dims;
-  p.units = units;
-  p.compression = compression;
+  PackedDataset p = startPacked(path, dims, units, compression);
   if (count(dims) == 0) return p;
-  p.chunk = trajectoryChunk(dims);
   const hsize_t chunk_rows = p.chunk[0];
   for (hsize_t r0 = 0; r0 < n; r0 += chunk_rows) {
     std::vector<hsize_t> off(dims.size(), 0);

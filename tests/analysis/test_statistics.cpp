@@ -227,8 +227,9 @@ TEST(Statistics, EnvelopeBySelectionIsTheSortedRuleToTheBit) {
 
 TEST(Statistics, EnvelopeBySampleIsTheRunMajorKernelToTheBit) {
   // The study's envelopes gather each sample's runs side by side (computeEnvelopeBySample); the same values
-  // laid out run-major give computeEnvelope's numbers exactly (n, mean, std, every quantile), NaN and ties
-  // included, for several run counts; the output's memory is reused from a larger call to a smaller one.
+  // laid out run-major (computeEnvelope, which transposes them into that kernel) give the same numbers exactly
+  // (n, mean, std, every quantile), NaN and ties included, for several run counts, while the output's memory is
+  // reused from a larger call to a smaller one (every entry rewritten, none left from the larger call).
   std::mt19937_64 g(7);
   Envelope by_sample;
   for (std::size_t runs : {300u, 0u, 1u, 5u, 200u}) {

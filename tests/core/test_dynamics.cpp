@@ -116,8 +116,10 @@ TEST(Dynamics, Fig14bTreeAgreesBothWays) {
 
 // A model that is one cartesian root takes the special cases at the top of computeKinematics_BaseToTip and
 // computeAccelerations_Articulated. The same root with a child (an euler VGC, every component locked, no body on it)
-// takes the general loop and recursion and must give the same kinematics (exactly: the special case only drops
-// products by I and 0) and the same q̈ (to round-off), and the explicit Kane solve the same q̈: three rigid bodies off
+// takes the general loop and recursion and must give the same kinematics (R, ω, r_a, S_J, c_J exactly: the special
+// case only drops products by I and 0; r_h = R q, p and v to round-off, since the compiler may contract R q into
+// multiply-adds differently in the two places) and the same q̈ (to round-off), and the explicit Kane solve the same
+// q̈: three rigid bodies off
 // the origin with inertia, apparent mass, a mount, an applied load, every pattern of locks, random states.
 TEST(Dynamics, CartesianRootSpecialCaseIsTheGeneralPass) {
   double worst = 0.0;
@@ -144,8 +146,10 @@ TEST(Dynamics, CartesianRootSpecialCaseIsTheGeneralPass) {
       evaluate(one, d1, s1, Solver::Articulated);
       evaluate(two, d2, s2, Solver::Articulated);
       const auto &k1 = d1.kin, &k2 = d2.kin;
-      EXPECT_TRUE(k1.R[0] == k2.R[0] && k1.p[0] == k2.p[0] && k1.v[0] == k2.v[0] && k1.w[0] == k2.w[0]);
-      EXPECT_TRUE(k1.r_a[0] == k2.r_a[0] && k1.r_h[0] == k2.r_h[0] && k1.S_J[0] == k2.S_J[0] && k1.c_J[0] == k2.c_J[0]);
+      EXPECT_TRUE(k1.R[0] == k2.R[0] && k1.w[0] == k2.w[0] && k1.r_a[0] == k2.r_a[0] && k1.S_J[0] == k2.S_J[0] &&
+                  k1.c_J[0] == k2.c_J[0]);
+      EXPECT_TRUE(matricesNear(k1.r_h[0], k2.r_h[0], test::kRoundoff) && matricesNear(k1.p[0], k2.p[0], test::kRoundoff) &&
+                  matricesNear(k1.v[0], k2.v[0], test::kRoundoff));
       EXPECT_EQ(k1.cos_singular[0], k2.cos_singular[0]);
       const Eigen::VectorXd qdd = d1.dyn.qdd;
       EXPECT_TRUE(matricesNear(qdd, d2.dyn.qdd.head<3>(), test::kRoundoff));
