@@ -10,6 +10,7 @@
 
 #include "montecarlo/io/h5.hpp"
 #include "montecarlo/io/study_layout.hpp"
+#include "montecarlo/sample_store.hpp"
 
 namespace ppsim::analysis {
 
@@ -118,9 +119,11 @@ void listSignals(hid_t loc, const std::string& prefix, std::vector<std::string>&
   }
 }
 
-// Every kept dataset is read once (its run's group opened once for all its signals), into one buffer reused
-// over the runs and signals, and scattered sample-major (each sample's runs side by side) for the envelope
-// kernel; the time grid is the longest run's, found by the datasets' shapes, so only that `t` is read.
+// Every kept run's samples are taken from the store of the runs this process wrote (montecarlo/sample_store.hpp),
+// else read from the file: each dataset once (its run's group opened once for all its signals, and only for a run
+// not held), into one buffer reused over the runs and signals, and scattered sample-major (each sample's runs side
+// by side) for the envelope kernel. Either way the kernel sees the same doubles in the same order. The time grid
+// is the longest run's, found by the datasets' shapes, so only that `t` is read.
 void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
   using namespace layout;
   if (!h5::exists(file, kTrajectories)) return;
@@ -135,22 +138,40 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
   std::sort(runs.begin(), runs.end());
   if (runs.empty()) return;
   const std::size_t K = runs.size();
-  std::vector<h5::Handle> groups;
-  groups.reserve(K);
-  for (std::size_t r : runs) groups.push_back(h5::openGroup(file, trajectoryGroup(r)));
+  const SampleStore* store = SampleStore::attachedTo(file);
+  std::vector<const std::vector<h5::PackedDataset>*> held(K, nullptr);
+  std::vector<h5::Handle> groups(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    if (store) held[k] = store->find(runs[k]);
+    // The first run's group lists the signals, held or not.
+    if (!held[k] || k == 0) groups[k] = h5::openGroup(file, trajectoryGroup(runs[k]));
+  }
   h5::Handle env = h5::makeGroup(file, kStatisticsEnvelopes);
   // The common grid t_k = t_0 + k·dt: the longest run's (the first of them).
   std::size_t longest = 0, T = 0;
   for (std::size_t k = 0; k < K; ++k) {
-    const std::vector<hsize_t> d = h5::shapeOf(groups[k].id(), kTrajectoryTime);
-    const std::size_t n = d.empty() ? 0 : static_cast<std::size_t>(d[0]);
+    std::size_t n = 0;
+    if (held[k]) {
+      const h5::PackedDataset* p = SampleStore::dataset(*held[k], kTrajectoryTime);
+      n = p && !p->dims.empty() ? static_cast<std::size_t>(p->dims[0]) : 0;
+    } else {
+      const std::vector<hsize_t> d = h5::shapeOf(groups[k].id(), kTrajectoryTime);
+      n = d.empty() ? 0 : static_cast<std::size_t>(d[0]);
+    }
     if (n > T) {
       T = n;
       longest = k;
     }
   }
   std::vector<double> t;
-  if (T > 0) t = h5::readDoubles(file, trajectoryGroup(runs[longest]) + "/" + kTrajectoryTime);
+  if (T > 0) {
+    if (held[longest]) {
+      t.resize(T);
+      copyStoredValues(*SampleStore::dataset(*held[longest], kTrajectoryTime), t.data());
+    } else {
+      t = h5::readDoubles(file, trajectoryGroup(runs[longest]) + "/" + kTrajectoryTime);
+    }
+  }
   h5::writeDoubles(env.id(), kEnvelopeTime, {T}, t.data(), "s");
   std::vector<double> run_index;
   for (std::size_t r : runs) run_index.push_back(static_cast<double>(r));
@@ -169,6 +190,18 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
     staged.clear();
     for (std::size_t k = 0; k < K; ++k) {
       start[k] = staged.size();
+      if (held[k]) {
+        const h5::PackedDataset* p = SampleStore::dataset(*held[k], sig);
+        present[k] = p != nullptr;
+        if (!p) continue;
+        std::size_t size = 1;
+        for (hsize_t x : p->dims) size *= static_cast<std::size_t>(x);
+        comps = p->dims.size() > 1 ? p->dims[1] : 1;
+        if (k == 0) unit = p->units;
+        staged.resize(start[k] + size);
+        if (size > 0) copyStoredValues(*p, staged.data() + start[k]);
+        continue;
+      }
       present[k] = h5::exists(groups[k].id(), sig);
       if (!present[k]) continue;
       const h5::Handle d = h5::openDataset(groups[k].id(), sig);

@@ -12,6 +12,7 @@ add_library(ppsim_montecarlo
   merge.cpp
   mpi.cpp
   run_codec.cpp
+  sample_store.cpp
   sampler.cpp
   study.cpp
   study_file.cpp)

@@ -147,6 +147,7 @@ PreparedStudy prepareStudy(const StudyDefinition& def, const StudyOptions& opt, 
   p.settings.ranks = ranks;
   p.settings.shard = opt.shard;
   p.settings.shards = opt.shards;
+  p.settings.sample_store_bytes = opt.envelope_memory;
   p.lock = h5::FileLock::acquire(opt.out);  // before looking at the file: --force never removes a file in use
   const bool exists = std::filesystem::exists(opt.out);
   if (exists && opt.resume) {

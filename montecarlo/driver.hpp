@@ -37,6 +37,9 @@ struct StudyOptions {
   bool progress = true;
   std::size_t shard = 0, shards = 0;  // 1 <= shard <= shards; 0: the whole study
   StudyFinishStep finish_step;        // run on the file when the study is complete (statistics)
+  // The kept samples of this session's runs held in memory for the envelopes, up to this many bytes (more
+  // runs are read back from the file): montecarlo/sample_store.hpp.
+  std::size_t envelope_memory = SampleStore::kDefaultBudget;
 };
 
 // Whether run i belongs to shard k of N (round robin: i mod N = k − 1, so every shard gets runs from the

@@ -20,6 +20,7 @@
 #include "core/model.hpp"
 #include "montecarlo/io/h5.hpp"
 #include "montecarlo/io/study_layout.hpp"
+#include "montecarlo/sample_store.hpp"
 #include "montecarlo/study.hpp"
 
 namespace ppsim {
@@ -37,6 +38,7 @@ struct StudyFileSettings {
   int threads = 1;
   int ranks = 1;                      // MPI ranks of the session
   std::size_t shard = 0, shards = 0;  // a shard k of N (montecarlo/driver.hpp inShard); 0: the whole study
+  std::size_t sample_store_bytes = SampleStore::kDefaultBudget;  // the kept samples held for the envelopes [bytes]
 };
 
 // The /meta text of a shard ("k/N"), "" for a whole study.
@@ -61,6 +63,8 @@ class StudyFile {
   void finish(const std::string& finished_utc, const StudyFinishStep& step);
   hid_t id() const { return file_.id(); }
   const std::vector<std::string>& keytimeNames() const { return keytime_names_; }
+  // The kept samples of the runs this object wrote, held for the envelopes (montecarlo/sample_store.hpp).
+  const SampleStore& samples() const { return samples_; }
 
  private:
   StudyFile() = default;
@@ -71,6 +75,7 @@ class StudyFile {
   h5::Handle file_;
   const StudyDefinition* def_ = nullptr;
   std::vector<std::string> keytime_names_;
+  SampleStore samples_{SampleStore::kDefaultBudget};
 };
 
 }  // namespace ppsim

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -15,7 +16,9 @@
 
 #include "analysis/statistics.hpp"
 #include "core/errors.hpp"
+#include "analysis/study_statistics.hpp"
 #include "montecarlo/driver.hpp"
+#include "montecarlo/sample_store.hpp"
 #include "montecarlo/study.hpp"
 #include "montecarlo/study_file.hpp"
 #include "tests/support/study_compare.hpp"
@@ -619,4 +622,147 @@ seed = 7
                  wb = b.stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0);
   EXPECT_GT((wa - wb).norm(), 1e-6);
   EXPECT_EQ(wa, makeRunModel(def, drawRunInputs(def, 1), 1).stages[0].model.wind.at(Vector3d(0, 50, 0), 0.5, 50.0));
+}
+
+namespace {
+
+// Study `def` written through a StudyFile as the driver writes it (batches of two runs, runs 0 … keep−1 kept at
+// 50 Hz), its kept samples held up to `budget` bytes, and finished with the statistics. Returns the store as the
+// finish step found it attached to the file.
+struct StoreSeen {
+  bool attached = false;
+  std::size_t runs = 0, bytes = 0;
+};
+StoreSeen writeStudyWithStore(const StudyDefinition& def, const std::string& path, std::size_t budget, std::size_t keep) {
+  StudyFileSettings s;
+  s.keep_trajectories = static_cast<long>(keep);
+  s.trajectory_interval = 0.02;
+  s.sample_store_bytes = budget;
+  const std::unique_ptr<StudyFile> file = StudyFile::create(path, def, drawAllInputs(def), s, "2026-12-25T00:00:00Z");
+  std::vector<RunResult> batch;
+  for (std::size_t i = 0; i < def.runs; ++i) {
+    RunOptions ro;
+    ro.keep_trajectory = i < keep;
+    ro.trajectory_interval = s.trajectory_interval;
+    batch.push_back(executeRun(def, i, drawRunInputs(def, i), ro));
+    if (batch.size() == 2) {
+      file->writeBatch(batch);
+      batch.clear();
+    }
+  }
+  file->writeBatch(batch);
+  StoreSeen seen;
+  file->finish("2026-12-25T00:00:01Z", [&](hid_t f) {
+    const SampleStore* st = SampleStore::attachedTo(f);
+    seen.attached = st == &file->samples();
+    seen.runs = st ? st->runs() : 0;
+    seen.bytes = st ? st->bytes() : 0;
+    (void)analysis::writeStudyStatistics(f);
+  });
+  EXPECT_EQ(SampleStore::attachedTo(file->id()), nullptr);  // only while the finish step runs
+  return seen;
+}
+
+}  // namespace
+
+TEST(SampleStore, HoldsUncompressedChunksOnlyAndGivesBackTheirDoubles) {
+  // 1-D and [N, 3], one chunk and several (4096 rows a chunk, the edge one padded): the values come back as given.
+  for (std::size_t n : {1u, 1483u, 9000u})
+    for (std::size_t width : {1u, 3u}) {
+      std::vector<double> v(n * width);
+      for (std::size_t k = 0; k < v.size(); ++k) v[k] = std::sin(0.37 * static_cast<double>(k)) * 1e3 + 1e-9 * k;
+      std::vector<hsize_t> dims{n};
+      if (width > 1) dims.push_back(width);
+      std::vector<h5::PackedDataset> run{h5::packCompressedDoubles("bodies/b/x", dims, v.data(), "m", h5::Compression::None)};
+      SampleStore store(std::size_t{1} << 30);
+      ASSERT_TRUE(store.keep(7, run));
+      EXPECT_TRUE(run.empty());  // moved
+      const auto* held = store.find(7);
+      ASSERT_NE(held, nullptr);
+      const h5::PackedDataset* p = SampleStore::dataset(*held, "bodies/b/x");
+      ASSERT_NE(p, nullptr);
+      EXPECT_EQ(p->units, "m");
+      std::vector<double> back(v.size(), -1.0);
+      copyStoredValues(*p, back.data());
+      EXPECT_EQ(std::memcmp(back.data(), v.data(), v.size() * 8), 0) << n << " rows, width " << width;
+      EXPECT_EQ(SampleStore::dataset(*held, "bodies/b/y"), nullptr);
+      EXPECT_EQ(store.find(6), nullptr);
+    }
+  // Compressed chunks are not the doubles: not held, left where they were.
+  const std::vector<double> v(100, 1.5);
+  for (h5::Compression c : {h5::Compression::Rle, h5::Compression::Deflate}) {
+    std::vector<h5::PackedDataset> run{h5::packCompressedDoubles("x", {100}, v.data(), "m", c)};
+    SampleStore store(std::size_t{1} << 30);
+    EXPECT_FALSE(store.keep(0, run));
+    EXPECT_EQ(run.size(), 1u);
+    EXPECT_EQ(store.runs(), 0u);
+  }
+  // The budget: a run that does not fit is not held; one held again replaces itself.
+  std::vector<h5::PackedDataset> one{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
+  SampleStore probe(std::size_t{1} << 30);
+  ASSERT_TRUE(probe.keep(0, one));
+  const std::size_t per_run = probe.bytes();
+  EXPECT_GE(per_run, 800u);
+  SampleStore store(per_run * 2 + per_run / 2);
+  for (std::size_t r = 0; r < 5; ++r) {
+    std::vector<h5::PackedDataset> run{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
+    EXPECT_EQ(store.keep(r, run), r < 2) << r;
+    EXPECT_LE(store.bytes(), store.budget());
+  }
+  std::vector<h5::PackedDataset> again{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
+  EXPECT_TRUE(store.keep(1, again));
+  EXPECT_EQ(store.runs(), 2u);
+  EXPECT_EQ(store.bytes(), 2 * per_run);
+  SampleStore none(0);
+  std::vector<h5::PackedDataset> zero{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
+  EXPECT_FALSE(none.keep(0, zero));
+}
+
+TEST(Study, EnvelopesFromTheStoreEqualThoseReadBackToTheBitWhateverTheBudget) {
+  // The same study with every kept run held, none (a zero budget: everything read back) and two of six (the
+  // others read): the same file, /statistics/envelopes included, byte for byte.
+  const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 3, 9);
+  const std::string all = tmp("all.h5"), none = tmp("none.h5"), some = tmp("some.h5");
+  const StoreSeen a = writeStudyWithStore(def, all, SampleStore::kDefaultBudget, 6);
+  EXPECT_TRUE(a.attached);
+  EXPECT_EQ(a.runs, 6u);  // every kept run (all ok)
+  ASSERT_GT(a.bytes, 0u);
+  const StoreSeen n = writeStudyWithStore(def, none, 0, 6);
+  EXPECT_TRUE(n.attached);
+  EXPECT_EQ(n.runs, 0u);
+  const std::size_t per_run = a.bytes / a.runs, budget = per_run * 2 + per_run / 2;  // the runs are the same length
+  const StoreSeen s = writeStudyWithStore(def, some, budget, 6);
+  EXPECT_EQ(s.runs, 2u);
+  EXPECT_LE(s.bytes, budget);
+  {
+    OpenFile f(all);
+    EXPECT_EQ(h5::readDoubles(f.id(), "statistics/envelopes/runs"), (std::vector<double>{0, 1, 2, 3, 4, 5}));
+    EXPECT_GT(h5::listGroup(f.id(), "statistics/envelopes").size(), 2u);
+  }
+  EXPECT_TRUE(test::sameStudies(all, none, test::isWallTime));
+  EXPECT_TRUE(test::sameStudies(all, some, test::isWallTime));
+  // The driver's option: a study with the store equals one without, and a resumed one (its first session's runs
+  // read back, the second's held) equals both.
+  const std::string with = tmp("with.h5"), without = tmp("without.h5"), resumed = tmp("resumed.h5");
+  StudyOptions o = quietOptions(with, 2);
+  o.keep_trajectories = -1;
+  (void)runStudy(def, o);
+  o.out = without;
+  o.envelope_memory = 0;
+  (void)runStudy(def, o);
+  EXPECT_TRUE(test::sameStudies(with, without, test::isWallTime));
+  o.out = resumed;
+  o.envelope_memory = SampleStore::kDefaultBudget;
+  (void)runStudy(def, o);
+  {
+    h5::Handle f(H5Fopen(resumed.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    for (std::size_t i : {2u, 5u, 8u}) {
+      const std::uint8_t zero = 0;
+      h5::writeRows(f.id(), "status/code", h5::Type::U8, i, 1, &zero);
+    }
+    h5::removeLink(f.id(), "statistics");
+  }
+  o.resume = true;
+  EXPECT_EQ(runStudy(def, o).ran, 3u);
+  EXPECT_TRUE(test::sameStudies(with, resumed, test::isWallTime));
 }
