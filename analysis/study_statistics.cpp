@@ -139,7 +139,7 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
   if (runs.empty()) return;
   const std::size_t K = runs.size();
   const SampleStore* store = SampleStore::attachedTo(file);
-  std::vector<const std::vector<h5::PackedDataset>*> held(K, nullptr);
+  std::vector<const std::vector<SampleStore::Dataset>*> held(K, nullptr);
   std::vector<h5::Handle> groups(K);
   for (std::size_t k = 0; k < K; ++k) {
     if (store) held[k] = store->find(runs[k]);
@@ -152,7 +152,7 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
   for (std::size_t k = 0; k < K; ++k) {
     std::size_t n = 0;
     if (held[k]) {
-      const h5::PackedDataset* p = SampleStore::dataset(*held[k], kTrajectoryTime);
+      const SampleStore::Dataset* p = SampleStore::dataset(*held[k], kTrajectoryTime);
       n = p && !p->dims.empty() ? static_cast<std::size_t>(p->dims[0]) : 0;
     } else {
       const std::vector<hsize_t> d = h5::shapeOf(groups[k].id(), kTrajectoryTime);
@@ -166,8 +166,8 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
   std::vector<double> t;
   if (T > 0) {
     if (held[longest]) {
-      t.resize(T);
-      copyStoredValues(*SampleStore::dataset(*held[longest], kTrajectoryTime), t.data());
+      const SampleStore::Dataset* p = SampleStore::dataset(*held[longest], kTrajectoryTime);
+      t.assign(p->values, p->values + p->size);
     } else {
       t = h5::readDoubles(file, trajectoryGroup(runs[longest]) + "/" + kTrajectoryTime);
     }
@@ -191,15 +191,12 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
     for (std::size_t k = 0; k < K; ++k) {
       start[k] = staged.size();
       if (held[k]) {
-        const h5::PackedDataset* p = SampleStore::dataset(*held[k], sig);
+        const SampleStore::Dataset* p = SampleStore::dataset(*held[k], sig);
         present[k] = p != nullptr;
         if (!p) continue;
-        std::size_t size = 1;
-        for (hsize_t x : p->dims) size *= static_cast<std::size_t>(x);
         comps = p->dims.size() > 1 ? p->dims[1] : 1;
         if (k == 0) unit = p->units;
-        staged.resize(start[k] + size);
-        if (size > 0) copyStoredValues(*p, staged.data() + start[k]);
+        staged.insert(staged.end(), p->values, p->values + p->size);
         continue;
       }
       present[k] = h5::exists(groups[k].id(), sig);

@@ -1,5 +1,8 @@
 #include "montecarlo/sample_store.hpp"
 
+#include <sys/mman.h>
+
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <mutex>
@@ -8,6 +11,8 @@
 namespace ppsim {
 
 namespace {
+
+constexpr std::size_t kBlock = std::size_t{32} << 20;  // [bytes] mapped at a time
 
 std::mutex g_attached_mutex;
 std::vector<std::pair<hid_t, const SampleStore*>> g_attached;
@@ -42,44 +47,70 @@ bool holdsDoubles(const h5::PackedDataset& p) {
 
 }  // namespace
 
-bool SampleStore::keep(std::size_t run, std::vector<h5::PackedDataset>& packed) {
-  if (auto it = runs_.find(run); it != runs_.end()) {
-    bytes_ -= it->second.second;
-    runs_.erase(it);
+SampleStore::~SampleStore() {
+  for (const Block& b : blocks_) munmap(b.base, b.size);
+}
+
+double* SampleStore::allocate(std::size_t doubles) {
+  const std::size_t bytes = (doubles * 8 + 63) / 64 * 64;
+  if (bytes == 0) return nullptr;
+  if (blocks_.empty() || blocks_.back().size - blocks_.back().used < bytes) {
+    const std::size_t room = budget_ - mapped_;
+    const std::size_t size = std::min(room, std::max(kBlock, (bytes + 4095) / 4096 * 4096));
+    if (size < bytes) return nullptr;
+    void* p = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) return nullptr;
+#ifdef MADV_HUGEPAGE
+    madvise(p, size, MADV_HUGEPAGE);  // a hint: fewer page faults where the kernel has huge pages
+#endif
+    blocks_.push_back({static_cast<unsigned char*>(p), size, 0});
+    mapped_ += size;
   }
-  std::size_t bytes = 0;
+  Block& b = blocks_.back();
+  auto* at = reinterpret_cast<double*>(b.base + b.used);
+  b.used += bytes;
+  used_ += bytes;
+  return at;
+}
+
+bool SampleStore::keep(std::size_t run, const std::vector<h5::PackedDataset>& packed) {
+  runs_.erase(run);
+  std::size_t doubles = 0;
   for (const h5::PackedDataset& p : packed) {
     if (!holdsDoubles(p)) return false;
-    bytes += sizeof(h5::PackedDataset) + p.path.size() + p.units.size();
-    for (const auto& c : p.chunks) bytes += c.size() + sizeof(c);
+    doubles += elements(p.dims);
   }
-  if (bytes > budget_ || bytes_ + bytes > budget_) return false;
-  bytes_ += bytes;
-  runs_.emplace(run, std::make_pair(std::move(packed), bytes));
-  packed.clear();
+  // One allocation for the run (a run that does not fit leaves nothing behind).
+  double* to = allocate(std::max<std::size_t>(doubles, 1));
+  if (!to) return false;
+  std::vector<Dataset> held;
+  held.reserve(packed.size());
+  for (const h5::PackedDataset& p : packed) {
+    Dataset d{p.path, p.units, p.dims, to, elements(p.dims)};
+    std::size_t left = d.size * 8;
+    auto* bytes = reinterpret_cast<unsigned char*>(to);
+    for (const auto& c : p.chunks) {
+      const std::size_t n = std::min(left, c.size() - 4);
+      std::memcpy(bytes, c.data(), n);
+      bytes += n;
+      left -= n;
+    }
+    to += d.size;
+    held.push_back(std::move(d));
+  }
+  runs_.emplace(run, std::move(held));
   return true;
 }
 
-const std::vector<h5::PackedDataset>* SampleStore::find(std::size_t run) const {
+const std::vector<SampleStore::Dataset>* SampleStore::find(std::size_t run) const {
   const auto it = runs_.find(run);
-  return it == runs_.end() ? nullptr : &it->second.first;
+  return it == runs_.end() ? nullptr : &it->second;
 }
 
-const h5::PackedDataset* SampleStore::dataset(const std::vector<h5::PackedDataset>& run, const std::string& path) {
-  for (const h5::PackedDataset& p : run)
-    if (p.path == path) return &p;
+const SampleStore::Dataset* SampleStore::dataset(const std::vector<Dataset>& run, const std::string& path) {
+  for (const Dataset& d : run)
+    if (d.path == path) return &d;
   return nullptr;
-}
-
-void copyStoredValues(const h5::PackedDataset& p, double* out) {
-  std::size_t left = elements(p.dims) * 8;
-  auto* to = reinterpret_cast<unsigned char*>(out);
-  for (const auto& c : p.chunks) {
-    const std::size_t n = std::min(left, c.size() - 4);
-    std::memcpy(to, c.data(), n);
-    to += n;
-    left -= n;
-  }
 }
 
 const SampleStore* SampleStore::attachedTo(hid_t file) {

@@ -1,10 +1,13 @@
 // The kept trajectories of the runs written by this process, held in memory (up to a budget) for the
 // study's envelopes (/statistics/envelopes, analysis/study_statistics.cpp): the envelopes take a run's
 // samples from here when it is held and read them from the file otherwise (runs of an earlier session
-// after --resume, a merge, `ppsim report`). The store holds the packed chunks the file was written from,
-// moved out of the batch once it is on disk: only uncompressed chunks (their bytes are the doubles the
-// file holds, H5T_IEEE_F64LE on a little-endian host), so a value from here is the value read back, bit
-// for bit. A run whose chunks would take the store over its budget is simply not held.
+// after --resume, `ppsim report`). The store copies the doubles out of the packed chunks the file was written
+// from, once the batch is on disk: only uncompressed chunks (their bytes are the doubles the file holds,
+// H5T_IEEE_F64LE on a little-endian host), so a value from here is the value read back, bit for bit. A run
+// that would take the store over its budget is simply not held.
+// The copies go to large blocks mapped for the store (transparent huge pages where the kernel offers them),
+// not to the heap: the packed chunks are freed with their batch, so the next runs' chunks reuse that warm
+// memory (bench/README.md, "Session 10, envelopes from memory").
 #pragma once
 #include <hdf5.h>
 
@@ -20,16 +23,31 @@ namespace ppsim {
 class SampleStore {
  public:
   static constexpr std::size_t kDefaultBudget = std::size_t{512} << 20;  // [bytes]
-  explicit SampleStore(std::size_t budget_bytes) : budget_(budget_bytes) {}
+  // One held dataset: its path below the run's group ("bodies/payload/position"), units, shape and
+  // values (row-major, `size` doubles).
+  struct Dataset {
+    std::string path, units;
+    std::vector<hsize_t> dims;
+    const double* values = nullptr;
+    std::size_t size = 0;
+  };
 
-  // Holds run `run`'s datasets (moved out of `packed` on success) when every one is stored uncompressed and
-  // they fit the budget; otherwise leaves `packed` as it is and returns false. A run held before is replaced.
-  bool keep(std::size_t run, std::vector<h5::PackedDataset>& packed);
-  // The datasets of a held run (paths relative to its group), nullptr when it is not held.
-  const std::vector<h5::PackedDataset>* find(std::size_t run) const;
+  explicit SampleStore(std::size_t budget_bytes) : budget_(budget_bytes) {}
+  ~SampleStore();
+  SampleStore(const SampleStore&) = delete;
+  SampleStore& operator=(const SampleStore&) = delete;
+
+  // Copies run `run`'s datasets when every one is stored uncompressed and they fit the budget; returns
+  // whether it did. A run held before is dropped first (its memory stays counted).
+  bool keep(std::size_t run, const std::vector<h5::PackedDataset>& packed);
+  // The datasets of a held run, nullptr when it is not held.
+  const std::vector<Dataset>* find(std::size_t run) const;
   // The dataset at `path` of a held run, nullptr when absent.
-  static const h5::PackedDataset* dataset(const std::vector<h5::PackedDataset>& run, const std::string& path);
-  std::size_t bytes() const { return bytes_; }
+  static const Dataset* dataset(const std::vector<Dataset>& run, const std::string& path);
+  // The memory the store has mapped, never more than the budget [bytes].
+  std::size_t bytes() const { return mapped_; }
+  // The memory its held runs take [bytes].
+  std::size_t used() const { return used_; }
   std::size_t budget() const { return budget_; }
   std::size_t runs() const { return runs_.size(); }
 
@@ -48,11 +66,14 @@ class SampleStore {
   };
 
  private:
-  std::size_t budget_, bytes_ = 0;
-  std::map<std::size_t, std::pair<std::vector<h5::PackedDataset>, std::size_t>> runs_;  // run → datasets, bytes
+  struct Block {
+    unsigned char* base;
+    std::size_t size, used;
+  };
+  double* allocate(std::size_t doubles);  // nullptr when the budget has no room
+  std::size_t budget_, mapped_ = 0, used_ = 0;
+  std::vector<Block> blocks_;
+  std::map<std::size_t, std::vector<Dataset>> runs_;
 };
-
-// The values of a dataset the store holds, row-major (the product of its dims), into `out`.
-void copyStoredValues(const h5::PackedDataset& p, double* out);
 
 }  // namespace ppsim

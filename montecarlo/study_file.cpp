@@ -257,7 +257,7 @@ std::unique_ptr<StudyFile> StudyFile::create(const std::string& path, const Stud
   std::unique_ptr<StudyFile> sf(new StudyFile());
   sf->path_ = path;
   sf->def_ = &def;
-  sf->samples_ = SampleStore(settings.sample_store_bytes);
+  sf->samples_ = std::make_unique<SampleStore>(settings.sample_store_bytes);
   h5::Handle fapl = h5::makeFileAccess();
   sf->file_ = h5::Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id()), H5Fclose);
   if (sf->file_.id() < 0) h5::fail("reopen " + path);
@@ -271,7 +271,7 @@ std::unique_ptr<StudyFile> StudyFile::reopen(const std::string& path, const Stud
   std::unique_ptr<StudyFile> sf(new StudyFile());
   sf->path_ = path;
   sf->def_ = &def;
-  sf->samples_ = SampleStore(settings.sample_store_bytes);
+  sf->samples_ = std::make_unique<SampleStore>(settings.sample_store_bytes);
   try {
     sf->file_ = openStudy(path, StudyAccess::ReadWrite, " to resume");
   } catch (const ConfigError& e) {
@@ -437,9 +437,9 @@ void StudyFile::writeBatch(std::vector<RunResult>& batch) {
     h5::writeRows(f, layout::kStatusCode, h5::Type::U8, batch[a].index, code.size(), code.data());
   }
   closeAndReopen();  // flushes, and empties the metadata cache (which never evicts)
-  // The batch is on disk: its runs' kept samples move to the store the envelopes take them from.
-  for (RunResult& r : batch)
-    if (r.ok && r.has_trajectory) samples_.keep(r.index, r.packed);
+  // The batch is on disk: its runs' kept samples are copied to the store the envelopes take them from.
+  for (const RunResult& r : batch)
+    if (r.ok && r.has_trajectory) samples_->keep(r.index, r.packed);
 }
 
 void StudyFile::closeAndReopen() {
@@ -508,7 +508,7 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
     hsize_t size = 0;
     if (H5Fget_filesize(f, &size) < 0) h5::fail("get the size of " + path_);
     h5::reserveSpace(f, path_, (std::uint64_t{8} << 20) + size / 2);
-    const SampleStore::Attach attach(f, &samples_);
+    const SampleStore::Attach attach(f, samples_.get());
     step(f);
   }
   h5::Handle meta = h5::openGroup(f, layout::kMeta);

@@ -64,7 +64,7 @@ class StudyFile {
   hid_t id() const { return file_.id(); }
   const std::vector<std::string>& keytimeNames() const { return keytime_names_; }
   // The kept samples of the runs this object wrote, held for the envelopes (montecarlo/sample_store.hpp).
-  const SampleStore& samples() const { return samples_; }
+  const SampleStore& samples() const { return *samples_; }
 
  private:
   StudyFile() = default;
@@ -75,7 +75,7 @@ class StudyFile {
   h5::Handle file_;
   const StudyDefinition* def_ = nullptr;
   std::vector<std::string> keytime_names_;
-  SampleStore samples_{SampleStore::kDefaultBudget};
+  std::unique_ptr<SampleStore> samples_;
 };
 
 }  // namespace ppsim

@@ -631,7 +631,7 @@ namespace {
 // finish step found it attached to the file.
 struct StoreSeen {
   bool attached = false;
-  std::size_t runs = 0, bytes = 0;
+  std::size_t runs = 0, bytes = 0, used = 0;
 };
 StoreSeen writeStudyWithStore(const StudyDefinition& def, const std::string& path, std::size_t budget, std::size_t keep) {
   StudyFileSettings s;
@@ -657,6 +657,7 @@ StoreSeen writeStudyWithStore(const StudyDefinition& def, const std::string& pat
     seen.attached = st == &file->samples();
     seen.runs = st ? st->runs() : 0;
     seen.bytes = st ? st->bytes() : 0;
+    seen.used = st ? st->used() : 0;
     (void)analysis::writeStudyStatistics(f);
   });
   EXPECT_EQ(SampleStore::attachedTo(file->id()), nullptr);  // only while the finish step runs
@@ -673,49 +674,51 @@ TEST(SampleStore, HoldsUncompressedChunksOnlyAndGivesBackTheirDoubles) {
       for (std::size_t k = 0; k < v.size(); ++k) v[k] = std::sin(0.37 * static_cast<double>(k)) * 1e3 + 1e-9 * k;
       std::vector<hsize_t> dims{n};
       if (width > 1) dims.push_back(width);
-      std::vector<h5::PackedDataset> run{h5::packCompressedDoubles("bodies/b/x", dims, v.data(), "m", h5::Compression::None)};
+      const std::vector<h5::PackedDataset> run{
+          h5::packCompressedDoubles("t", {n}, v.data(), "s", h5::Compression::None),
+          h5::packCompressedDoubles("bodies/b/x", dims, v.data(), "m", h5::Compression::None)};
       SampleStore store(std::size_t{1} << 30);
       ASSERT_TRUE(store.keep(7, run));
-      EXPECT_TRUE(run.empty());  // moved
       const auto* held = store.find(7);
       ASSERT_NE(held, nullptr);
-      const h5::PackedDataset* p = SampleStore::dataset(*held, "bodies/b/x");
+      const SampleStore::Dataset* p = SampleStore::dataset(*held, "bodies/b/x");
       ASSERT_NE(p, nullptr);
       EXPECT_EQ(p->units, "m");
-      std::vector<double> back(v.size(), -1.0);
-      copyStoredValues(*p, back.data());
-      EXPECT_EQ(std::memcmp(back.data(), v.data(), v.size() * 8), 0) << n << " rows, width " << width;
+      EXPECT_EQ(p->dims, dims);
+      ASSERT_EQ(p->size, v.size());
+      EXPECT_EQ(std::memcmp(p->values, v.data(), v.size() * 8), 0) << n << " rows, width " << width;
+      const SampleStore::Dataset* t = SampleStore::dataset(*held, "t");
+      ASSERT_NE(t, nullptr);
+      EXPECT_EQ(std::memcmp(t->values, v.data(), n * 8), 0);
       EXPECT_EQ(SampleStore::dataset(*held, "bodies/b/y"), nullptr);
       EXPECT_EQ(store.find(6), nullptr);
     }
-  // Compressed chunks are not the doubles: not held, left where they were.
-  const std::vector<double> v(100, 1.5);
+  // Compressed chunks are not the doubles: not held.
+  const std::vector<double> v(100000, 1.5);
   for (h5::Compression c : {h5::Compression::Rle, h5::Compression::Deflate}) {
-    std::vector<h5::PackedDataset> run{h5::packCompressedDoubles("x", {100}, v.data(), "m", c)};
     SampleStore store(std::size_t{1} << 30);
-    EXPECT_FALSE(store.keep(0, run));
-    EXPECT_EQ(run.size(), 1u);
+    EXPECT_FALSE(store.keep(0, {h5::packCompressedDoubles("x", {100}, v.data(), "m", c)}));
     EXPECT_EQ(store.runs(), 0u);
+    EXPECT_EQ(store.find(0), nullptr);
   }
-  // The budget: a run that does not fit is not held; one held again replaces itself.
-  std::vector<h5::PackedDataset> one{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
-  SampleStore probe(std::size_t{1} << 30);
-  ASSERT_TRUE(probe.keep(0, one));
-  const std::size_t per_run = probe.bytes();
-  EXPECT_GE(per_run, 800u);
-  SampleStore store(per_run * 2 + per_run / 2);
+  // The budget bounds the memory mapped: runs of 800 kB into 2 MB, two held, the others not; one held again
+  // replaces itself.
+  const std::vector<h5::PackedDataset> one{h5::packCompressedDoubles("x", {100000}, v.data(), "m", h5::Compression::None)};
+  SampleStore store(std::size_t{2} << 20);
   for (std::size_t r = 0; r < 5; ++r) {
-    std::vector<h5::PackedDataset> run{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
-    EXPECT_EQ(store.keep(r, run), r < 2) << r;
+    EXPECT_EQ(store.keep(r, one), r < 2) << r;
     EXPECT_LE(store.bytes(), store.budget());
+    EXPECT_LE(store.used(), store.bytes());
   }
-  std::vector<h5::PackedDataset> again{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
-  EXPECT_TRUE(store.keep(1, again));
   EXPECT_EQ(store.runs(), 2u);
-  EXPECT_EQ(store.bytes(), 2 * per_run);
+  EXPECT_NE(store.find(1), nullptr);
+  EXPECT_EQ(store.find(2), nullptr);
+  EXPECT_FALSE(store.keep(1, one));  // dropped, and no room for it again (its memory stays counted)
+  EXPECT_EQ(store.find(1), nullptr);
+  EXPECT_EQ(store.runs(), 1u);
   SampleStore none(0);
-  std::vector<h5::PackedDataset> zero{h5::packCompressedDoubles("x", {100}, v.data(), "m", h5::Compression::None)};
-  EXPECT_FALSE(none.keep(0, zero));
+  EXPECT_FALSE(none.keep(0, one));
+  EXPECT_EQ(none.bytes(), 0u);
 }
 
 TEST(Study, EnvelopesFromTheStoreEqualThoseReadBackToTheBitWhateverTheBudget) {
@@ -730,7 +733,7 @@ TEST(Study, EnvelopesFromTheStoreEqualThoseReadBackToTheBitWhateverTheBudget) {
   const StoreSeen n = writeStudyWithStore(def, none, 0, 6);
   EXPECT_TRUE(n.attached);
   EXPECT_EQ(n.runs, 0u);
-  const std::size_t per_run = a.bytes / a.runs, budget = per_run * 2 + per_run / 2;  // the runs are the same length
+  const std::size_t per_run = a.used / a.runs, budget = per_run * 2 + per_run / 2;  // the runs are the same length
   const StoreSeen s = writeStudyWithStore(def, some, budget, 6);
   EXPECT_EQ(s.runs, 2u);
   EXPECT_LE(s.bytes, budget);
