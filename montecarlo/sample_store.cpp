@@ -75,6 +75,7 @@ double* SampleStore::allocate(std::size_t doubles) {
 
 bool SampleStore::keep(std::size_t run, const std::vector<h5::PackedDataset>& packed) {
   runs_.erase(run);
+  if (packed.empty()) return false;  // nothing kept (its group in the file is empty too)
   std::size_t doubles = 0;
   for (const h5::PackedDataset& p : packed) {
     if (!holdsDoubles(p)) return false;
