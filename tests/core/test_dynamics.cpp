@@ -119,8 +119,8 @@ TEST(Dynamics, Fig14bTreeAgreesBothWays) {
 // takes the general loop and recursion and must give the same kinematics (R, ω, r_a, S_J, c_J exactly: the special
 // case only drops products by I and 0; r_h = R q, p and v to round-off, since the compiler may contract R q into
 // multiply-adds differently in the two places) and the same q̈ (to round-off), and the explicit Kane solve the same
-// q̈: three rigid bodies off
-// the origin with inertia, apparent mass, a mount, an applied load, every pattern of locks, random states.
+// q̈: three rigid bodies off the origin with inertia, apparent mass in a wind with a rate, a mount, an applied load,
+// every pattern of locks, random states.
 TEST(Dynamics, CartesianRootSpecialCaseIsTheGeneralPass) {
   double worst = 0.0;
   for (int locks = 0; locks < 7; ++locks) {  // all three locked is below
@@ -131,6 +131,11 @@ TEST(Dynamics, CartesianRootSpecialCaseIsTheGeneralPass) {
     one.vbodies[0].attach = locks % 2 ? Vector3d(0.5, -1.0, 2.0) : Vector3d::Zero();
     for (int c = 0; c < 3; ++c) one.vbodies[0].locked[static_cast<std::size_t>(c)] = (locks >> c) & 1;
     one = withLoads(one);
+    // A wind with a rate along the path (a gust, a profile): the apparent mass's velocity force M_a ẇ, which with
+    // ω = 0 is the whole of the bias force the special case sums itself (without wind it is zero).
+    one.wind.constant = Vector3d(2.0, 0.0, 1.0);
+    one.wind.profile = WindProfile({{-5.0, 0.0, 0.0}, {5.0, 30.0, -20.0}});
+    one.wind.gusts.emplace_back(0.0, 1.0, Vector3d(5.0, -2.0, 3.0));
     Model two = one;
     two.vbodies.push_back({"still", 0, Vector3d(0.2, 0.1, -0.3), VgcType::Euler, {true, true, true}, Matrix3d::Identity()});
     two.finalize();
@@ -145,6 +150,9 @@ TEST(Dynamics, CartesianRootSpecialCaseIsTheGeneralPass) {
       Data d1(one), d2(two);
       evaluate(one, d1, s1, Solver::Articulated);
       evaluate(two, d2, s2, Solver::Articulated);
+      double fluid = 0.0;  // the apparent mass's velocity force is really there
+      for (const Vector6d& aw : d1.body.added_wrench) fluid = std::max(fluid, aw.tail<3>().norm());
+      EXPECT_GT(fluid, 1.0);
       const auto &k1 = d1.kin, &k2 = d2.kin;
       EXPECT_TRUE(k1.R[0] == k2.R[0] && k1.w[0] == k2.w[0] && k1.r_a[0] == k2.r_a[0] && k1.S_J[0] == k2.S_J[0] &&
                   k1.c_J[0] == k2.c_J[0]);
