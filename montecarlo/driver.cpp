@@ -249,6 +249,7 @@ void BatchWriter::flushLocked(bool force) {
     return;
   try {
     file_.writeBatch(pending_);
+    rep_.batches += !pending_.empty();
     on_disk_ += pending_.size();  // only what the file holds now
     pending_.clear();
     pending_bytes_ = 0;
@@ -276,6 +277,7 @@ void BatchWriter::close() {
     throw std::runtime_error(opt_.out + ": writing a batch failed: " + e.what() + "; the file holds the " +
                              std::to_string(on_disk_) + " runs finished before: make room, then finish the study with --resume");
   }
+  rep_.batches += !pending_.empty();
   on_disk_ += pending_.size();
   pending_.clear();
   pending_bytes_ = 0;

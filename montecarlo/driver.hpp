@@ -52,6 +52,7 @@ struct StudyReport {
   double wall_time = 0.0;              // [s] of this session
   double run_seconds = 0.0;            // [s] the runs' own wall times, summed (the parallel part)
   double writer_seconds = 0.0;         // [s] in the writer's critical section (the serial part)
+  std::size_t batches = 0;             // batches of finished runs written this session (the last one included)
   std::vector<double> thread_cpu;      // [s] CPU time of each thread in the parallel part (a load-independent
                                        // measure of balance: on idle cores the parallel part takes the largest)
   double serial_cpu = 0.0;             // [s] CPU time of the session outside the parallel part (with MPI: rank 0's

@@ -181,7 +181,7 @@ TEST(Study, AKeptRunPacksTheSameChunksWithTheMemoryOfEarlierRunsAsOnAFreshThread
 
 TEST(Study, BatchesCutByTheirTrajectoryBytesGiveTheSameFile) {
   // flush_bytes: a batch as soon as its kept trajectories reach that many bytes (here every run) against one
-  // batch for the whole study: the same file, every dataset (wall times aside).
+  // batch for the whole study: twelve batches against one, and the same file, every dataset (wall times aside).
   const StudyDefinition def = makeStudy(kMc + "bungee.toml", kMc + "bungee.disp.toml", 3, 12);
   const std::string a = tmp("a.h5"), b = tmp("b.h5");
   StudyOptions oa = quietOptions(a, 1), ob = quietOptions(b, 1);
@@ -189,8 +189,11 @@ TEST(Study, BatchesCutByTheirTrajectoryBytesGiveTheSameFile) {
   oa.keep_trajectories = ob.keep_trajectories = -1;
   oa.flush_bytes = 1;
   ob.flush_bytes = std::numeric_limits<std::size_t>::max();
-  EXPECT_EQ(runStudy(def, oa).ok, 12u);
-  EXPECT_EQ(runStudy(def, ob).ok, 12u);
+  const StudyReport ra = runStudy(def, oa), rb = runStudy(def, ob);
+  EXPECT_EQ(ra.ok, 12u);
+  EXPECT_EQ(rb.ok, 12u);
+  EXPECT_EQ(ra.batches, 12u);  // every run's trajectory is over one byte
+  EXPECT_EQ(rb.batches, 1u);   // by runs (256) or by time (1e9 s) none is due before the end
   EXPECT_TRUE(test::sameStudies(a, b, test::isWallTime));
 }
 
