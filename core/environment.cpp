@@ -178,8 +178,8 @@ double findUs1976TableDensity(double altitude) {
   static const Us1976DensityTable table;
   const double h = findGeopotentialAltitude(altitude);
   const double x = (h - kDensityStart) * (1.0 / kDensitySegment);
-  // Within the range x ∈ [3.98, 361.4); a product that rounds across a segment's edge takes the neighbour's series
-  // a hair beyond its end, where it is as exact (at a layer base the two layers' ρ agree).
+  // Within the range x ∈ [0.98, 360.41] (H from −5003.9 m' to 84852.05 m'); a product that rounds across a segment's
+  // edge takes the neighbour's series a hair beyond its end, where it is as exact (at a layer base the two layers' ρ agree).
   const auto j = std::min(static_cast<std::size_t>(x), table.segments.size() - 1);
   const double s = h - (kDensityStart + (static_cast<double>(j) + 0.5) * kDensitySegment);
   const DensityCoefficients& c = table.segments[j];

@@ -390,7 +390,7 @@ bool readRawChunks(hid_t dset, const std::vector<hsize_t>& dims, const std::stri
     offset[0] = r0;
     hsize_t size = 0;
     if (H5Dget_chunk_storage_size(dset, offset.data(), &size) < 0) failRead(dset, what);
-    if (size != bytes + 4) return false;  // not a chunk of ours (nothing copied yet: H5Dread reads it all)
+    if (size != bytes + 4) return false;  // not a chunk of ours: H5Dread reads it all (over any copied)
     raw.resize(size);
     std::uint32_t mask = 0;
     if (H5Dread_chunk(dset, H5P_DEFAULT, offset.data(), &mask, raw.data()) < 0) failRead(dset, what);
