@@ -42,8 +42,15 @@ if(PPSIM_NATIVE)
     endif()
   endif()
 endif()
+# The UBSan checks a sanitizer build leaves out, as a comma-separated list (scripts/test: "alignment,null,object-size,
+# pointer-overflow"). Given here rather than in CMAKE_CXX_FLAGS: GCC applies -fsanitize and -fno-sanitize in their
+# order on the command line, and CMAKE_CXX_FLAGS come before -fsanitize=undefined, which would turn them back on.
+set(PPSIM_SANITIZE_SKIP "" CACHE STRING "UBSan checks left out of the PPSIM_SANITIZE build (-fno-sanitize=...)")
 if(PPSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  if(PPSIM_SANITIZE_SKIP)
+    add_compile_options(-fno-sanitize=${PPSIM_SANITIZE_SKIP})
+  endif()
   add_link_options(-fsanitize=address,undefined)
   # The instrumented code makes GCC report false -Wmaybe-uninitialized positives inside libstdc++'s <regex>
   # (std::regex in tests/cli/test_mc_cli.cpp, test_cluster_cli.cpp); the other builds keep the warning.
