@@ -72,6 +72,31 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# The executables link HDF5's static library (Debian's libhdf5-dev ships it): the shared libhdf5_serial needs 35
+# other shared libraries (libcurl for its S3 driver, and through it TLS, Kerberos, LDAP, ...) that ppsim never calls
+# but every process loads and relocates at start: 13 ms of CPU of the 25 a `ppsim` start cost (bench/README.md,
+# "Session 11, start-up"). The static archive brings only the objects ppsim calls (libsz, libz, libm besides).
+# The installed package (find_package(ppsim)) keeps hdf5::hdf5, whichever library its consumer's HDF5 gives.
+option(PPSIM_STATIC_HDF5 "Link the executables with HDF5's static library where it exists" ON)
+add_library(ppsim_hdf5 INTERFACE)
+set_target_properties(ppsim_hdf5 PROPERTIES EXPORT_NAME hdf5)
+set(PPSIM_HDF5_LINKED "hdf5::hdf5 (shared)")
+if(PPSIM_STATIC_HDF5 AND HDF5_C_LIBRARY_hdf5)
+  get_filename_component(_ppsim_hdf5_dir "${HDF5_C_LIBRARY_hdf5}" DIRECTORY)
+  get_filename_component(_ppsim_hdf5_name "${HDF5_C_LIBRARY_hdf5}" NAME_WE)
+  find_library(PPSIM_HDF5_STATIC_LIBRARY NAMES ${_ppsim_hdf5_name}.a PATHS "${_ppsim_hdf5_dir}" NO_DEFAULT_PATH)
+  find_library(PPSIM_SZIP_LIBRARY NAMES sz)
+endif()
+if(PPSIM_STATIC_HDF5 AND PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY)
+  set(PPSIM_HDF5_LINKED "${PPSIM_HDF5_STATIC_LIBRARY}")
+  target_include_directories(ppsim_hdf5 INTERFACE $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)
+  target_link_libraries(ppsim_hdf5 INTERFACE $<BUILD_INTERFACE:${PPSIM_HDF5_STATIC_LIBRARY}> $<BUILD_INTERFACE:${PPSIM_SZIP_LIBRARY}>
+                                             $<BUILD_INTERFACE:ZLIB::ZLIB> $<BUILD_INTERFACE:${CMAKE_DL_LIBS}> $<BUILD_INTERFACE:m>
+                                             $<INSTALL_INTERFACE:hdf5::hdf5>)
+else()
+  target_link_libraries(ppsim_hdf5 INTERFACE hdf5::hdf5)
+endif()
+message(STATUS "ppsim: HDF5 ${PPSIM_HDF5_LINKED}")
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Boost 1.70 REQUIRED)
@@ -88,11 +113,12 @@ foreach(lib sundials_cvode sundials_nvecserial sundials_sunlinsoldense sundials_
 endforeach()
 # Ceres Solver (Debian libceres-dev) for `ppsim calibrate`, linked by ppsim::calibrate alone.
 find_package(Ceres REQUIRED)
-# MPI (OpenMPI or another) for `mpirun -np N ppsim mc …`: on by default when CMake finds it.
-find_package(MPI COMPONENTS CXX QUIET)
-option(PPSIM_WITH_MPI "Build ppsim mc with MPI (distributed studies)" ${MPI_CXX_FOUND})
-if(PPSIM_WITH_MPI AND NOT MPI_CXX_FOUND)
-  message(FATAL_ERROR "PPSIM_WITH_MPI is ON but no MPI for C++ was found (Debian: libopenmpi-dev openmpi-bin)")
+# MPI (OpenMPI or another) for `mpirun -np N ppsim mc …`: on by default when CMake finds it. Its C interface: the
+# C++ bindings (libmpi_cxx, deprecated since MPI 2.2) are not used, and not loaded at each start.
+find_package(MPI COMPONENTS C QUIET)
+option(PPSIM_WITH_MPI "Build ppsim mc with MPI (distributed studies)" ${MPI_C_FOUND})
+if(PPSIM_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "PPSIM_WITH_MPI is ON but no MPI for C was found (Debian: libopenmpi-dev openmpi-bin)")
 endif()
 message(STATUS "ppsim: MPI ${PPSIM_WITH_MPI}")
 
@@ -106,7 +132,7 @@ add_subdirectory(app)
 # install() and export(): find_package(ppsim) in a program that embeds the simulator (tests/install/ builds one).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS ppsim_core ppsim_config ppsim_io ppsim_montecarlo ppsim_analysis ppsim_calibrate EXPORT ppsimTargets
+install(TARGETS ppsim_core ppsim_config ppsim_hdf5 ppsim_io ppsim_montecarlo ppsim_analysis ppsim_calibrate EXPORT ppsimTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS ppsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY core montecarlo analysis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}

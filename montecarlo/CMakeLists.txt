@@ -23,6 +23,7 @@ target_link_libraries(ppsim_montecarlo PUBLIC ppsim::config ppsim::io Boost::hea
 target_compile_definitions(ppsim_montecarlo PRIVATE EIGEN_DONT_PARALLELIZE)
 if(PPSIM_WITH_MPI)
   target_sources(ppsim_montecarlo PRIVATE mpi_driver.cpp)
-  target_link_libraries(ppsim_montecarlo PRIVATE MPI::MPI_CXX)
-  target_compile_definitions(ppsim_montecarlo PRIVATE PPSIM_HAVE_MPI=1)
+  target_link_libraries(ppsim_montecarlo PRIVATE MPI::MPI_C)
+  # mpi.h without its C++ bindings (OpenMPI, MPICH).
+  target_compile_definitions(ppsim_montecarlo PRIVATE PPSIM_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()

@@ -160,6 +160,14 @@ set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTH
 # No executable makes the loader search the current directory for its libraries (CMakeLists.txt, the RUNPATH).
 add_test(NAME Build.RunpathHasNoEmptyEntry COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/check_runpath.sh
          $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view>)
+# ppsim starts without the shared HDF5's 35 libraries when the static one was found (CMakeLists.txt).
+if(PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY AND PPSIM_STATIC_HDF5)
+  set(_ppsim_static_hdf5 ON)
+else()
+  set(_ppsim_static_hdf5 OFF)
+endif()
+add_test(NAME Build.PpsimLinksHdf5Statically COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/check_needed.sh
+         ${_ppsim_static_hdf5} $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view>)
 
 # The layers of DESIGN.md: every #include goes downward (scripts/check_layers), and the check catches what it must.
 add_test(NAME Layers.IncludesGoDownward COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers ${PROJECT_SOURCE_DIR})
