@@ -220,23 +220,29 @@ bool sameBits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
     if (!sameBits(a[i], b[i])) return false;
   return true;
 }
+// The structured bindings name every member: a member added to CanopyState, DiscreteState or State without a
+// comparison here is a compile error (the number of names must equal the number of members).
 bool sameCanopy(const CanopyState& a, const CanopyState& b) {
-  return a.phase == b.phase && a.segment == b.segment && sameBits(a.inflation_start, b.inflation_start) &&
-         sameBits(a.start_airspeed, b.start_airspeed) && sameBits(a.fill_start, b.fill_start) &&
-         sameBits(a.fill_time, b.fill_time) && sameBits(a.fill_from, b.fill_from) && sameBits(a.fill_length, b.fill_length) &&
-         sameBits(a.fill_origin, b.fill_origin) && sameBits(a.fill_speed, b.fill_speed);
+  const auto& [phase, inflation_start, start_airspeed, segment, fill_start, fill_time, fill_from, fill_length, fill_origin,
+               fill_speed] = a;
+  return phase == b.phase && segment == b.segment && sameBits(inflation_start, b.inflation_start) &&
+         sameBits(start_airspeed, b.start_airspeed) && sameBits(fill_start, b.fill_start) && sameBits(fill_time, b.fill_time) &&
+         sameBits(fill_from, b.fill_from) && sameBits(fill_length, b.fill_length) && sameBits(fill_origin, b.fill_origin) &&
+         sameBits(fill_speed, b.fill_speed);
 }
 // Every field of a State that evaluate() reads, bit for bit.
 bool sameState(const State& a, const State& b) {
-  const DiscreteState &da = a.discrete, &db = b.discrete;
-  if (!sameBits(a.t, b.t) || !sameBits(a.q, b.q) || !sameBits(a.qd, b.qd) || !sameBits(a.fill_distance, b.fill_distance) ||
-      da.line_cut != db.line_cut || da.deployment_done != db.deployment_done || da.event_time.size() != db.event_time.size() ||
-      da.canopies.size() != db.canopies.size())
+  const auto& [t, q, qd, fill_distance, discrete] = a;
+  const auto& [line_cut, event_time, canopies, deployment_done] = discrete;
+  const DiscreteState& db = b.discrete;
+  if (!sameBits(t, b.t) || !sameBits(q, b.q) || !sameBits(qd, b.qd) || !sameBits(fill_distance, b.fill_distance) ||
+      line_cut != db.line_cut || deployment_done != db.deployment_done || event_time.size() != db.event_time.size() ||
+      canopies.size() != db.canopies.size())
     return false;
-  for (std::size_t e = 0; e < da.event_time.size(); ++e)
-    if (!sameBits(da.event_time[e], db.event_time[e])) return false;
-  for (std::size_t p = 0; p < da.canopies.size(); ++p)
-    if (!sameCanopy(da.canopies[p], db.canopies[p])) return false;
+  for (std::size_t e = 0; e < event_time.size(); ++e)
+    if (!sameBits(event_time[e], db.event_time[e])) return false;
+  for (std::size_t p = 0; p < canopies.size(); ++p)
+    if (!sameCanopy(canopies[p], db.canopies[p])) return false;
   return true;
 }
 
