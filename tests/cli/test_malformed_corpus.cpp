@@ -152,8 +152,9 @@ TEST(MalformedCorpus, ForeignAndDamagedStudyFilesAreExitTwoNamingTheFile) {
       const CliResult r = runPpsim(cmd);
       EXPECT_EQ(r.code, 2) << cmd << "\n" << r.err;
       EXPECT_NE(r.err.find(f), std::string::npos) << cmd << ": the message does not name the file:\n" << r.err;
-      if (!word.empty() && cmd.rfind("report", 0) != 0)
+      if (!word.empty() && cmd.rfind("report", 0) != 0) {
         EXPECT_NE(r.err.find(word), std::string::npos) << cmd << ": expected '" << word << "' in:\n" << r.err;
+      }
       EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << cmd << "\n" << r.err;
     }
   }

@@ -674,7 +674,8 @@ TEST(SampleStore, HoldsUncompressedChunksOnlyAndGivesBackTheirDoubles) {
   for (std::size_t n : {1u, 1483u, 9000u})
     for (std::size_t width : {1u, 3u}) {
       std::vector<double> v(n * width);
-      for (std::size_t k = 0; k < v.size(); ++k) v[k] = std::sin(0.37 * static_cast<double>(k)) * 1e3 + 1e-9 * k;
+      for (std::size_t k = 0; k < v.size(); ++k)
+        v[k] = std::sin(0.37 * static_cast<double>(k)) * 1e3 + 1e-9 * static_cast<double>(k);
       std::vector<hsize_t> dims{n};
       if (width > 1) dims.push_back(width);
       const std::vector<h5::PackedDataset> run{
