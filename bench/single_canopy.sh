@@ -7,8 +7,9 @@
 # MAX_STEP=1000 bench/single_canopy.sh sets simulation.max_step in the copy of the config that is run (for a
 # ppsim whose dopri5 still caps the step by default). COMPRESSION=rle (or none, deflate) passes
 # --compression to ppsim mc (unset: the ppsim's default, for a ppsim without the option too).
-# Compute is user + system CPU time (/usr/bin/time), best of the repetitions: on a shared machine the
-# wall time also counts the waits for a core.
+# Compute is user + system CPU time (bench/cpu_time.py: getrusage, to the microsecond; /usr/bin/time's 10 ms
+# steps were ±0.05 ms a run here), best of the repetitions: on a shared machine the wall time also counts the
+# waits for a core.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
@@ -31,10 +32,10 @@ for keep in none 100 all; do
   cpu[$keep]=1e9
   for r in $(seq "$reps"); do
     rm -f "$out/study.h5"
-    /usr/bin/time -f "%U %S" -o "$out/time.txt" "$ppsim" mc "$cfg" --dispersions "$disp" --runs "$runs" --seed 1 \
+    bench/cpu_time.py "$out/time.txt" "$ppsim" mc "$cfg" --dispersions "$disp" --runs "$runs" --seed 1 \
       --out "$out/study.h5" --threads 1 --keep-trajectories "$keep" --progress-seconds 1000 \
-      ${COMPRESSION:+--compression "$COMPRESSION"} >/dev/null 2>&1
-    c=$(awk '{print $1 + $2}' "$out/time.txt")
+      ${COMPRESSION:+--compression "$COMPRESSION"}
+    c=$(cat "$out/time.txt")
     cpu[$keep]=$(awk -v a="${cpu[$keep]}" -v b="$c" 'BEGIN {print (b < a) ? b : a}')
   done
   size[$keep]=$(stat -c %s "$out/study.h5")
