@@ -10,7 +10,9 @@ import sys
 
 if len(sys.argv) < 3:
     sys.exit("usage: cpu_time.py OUT COMMAND...")
-code = subprocess.run(sys.argv[2:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+# close_fds=False lets subprocess use posix_spawn (vfork): a forked copy of this interpreter would add its own
+# page-table copy, some milliseconds, to the child's time.
+code = subprocess.run(sys.argv[2:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, close_fds=False).returncode
 r = resource.getrusage(resource.RUSAGE_CHILDREN)
 with open(sys.argv[1], "w") as f:
     f.write(f"{r.ru_utime + r.ru_stime:.6f}\n")
