@@ -234,4 +234,61 @@ void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t
   }
 }
 
+namespace {
+
+// Sample i's finite values of each of the `comps` components (Comps of them when Comps > 0, comps otherwise)
+// over the runs, in run order, into cols[c·runs …), their counts into m[c].
+template <std::size_t Comps>
+void gatherSample(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t i, std::size_t comps,
+                  double* cols, std::size_t* m) {
+  const std::size_t C = Comps > 0 ? Comps : comps, at = i * C;
+  for (std::size_t c = 0; c < C; ++c) m[c] = 0;
+  for (std::size_t k = 0; k < runs; ++k) {
+    const double* p = data[k];
+    if (!p) continue;
+    const std::size_t size = sizes[k];
+    if (at + C <= size) {
+      for (std::size_t c = 0; c < C; ++c) {
+        const double x = p[at + c];
+        if (std::isfinite(x)) cols[c * runs + m[c]++] = x;
+      }
+    } else {
+      for (std::size_t c = 0; c < C && at + c < size; ++c) {
+        const double x = p[at + c];
+        if (std::isfinite(x)) cols[c * runs + m[c]++] = x;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void computeEnvelopeOfRuns(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t samples,
+                           std::size_t comps, double* n, double* mean, double* std, double* quantiles) {
+  const std::size_t L = kQuantileLevels.size();
+#pragma omp parallel
+  {
+    std::vector<double> cols(runs * comps);
+    std::vector<std::size_t> m(comps);
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < samples; ++i) {
+      if (comps == 1)
+        gatherSample<1>(data, sizes, runs, i, comps, cols.data(), m.data());
+      else if (comps == 3)
+        gatherSample<3>(data, sizes, runs, i, comps, cols.data(), m.data());
+      else
+        gatherSample<0>(data, sizes, runs, i, comps, cols.data(), m.data());
+      n[i] = 0.0;
+      for (std::size_t c = 0; c < comps; ++c) {
+        const std::size_t j = i * comps + c;
+        const Moments mo = computeMoments(cols.data() + c * runs, m[c]);
+        n[i] = static_cast<double>(mo.n);
+        mean[j] = mo.mean;
+        std[j] = mo.std;
+        selectQuantiles(cols.data() + c * runs, m[c], kQuantileLevels.data(), L, quantiles + j * L);
+      }
+    }
+  }
+}
+
 }  // namespace ppsim::analysis

@@ -119,11 +119,12 @@ void listSignals(hid_t loc, const std::string& prefix, std::vector<std::string>&
   }
 }
 
-// Every kept run's samples are taken from the store of the runs this process wrote (montecarlo/sample_store.hpp),
-// else read from the file: each dataset once (its run's group opened once for all its signals, and only for a run
-// not held), into one buffer reused over the runs and signals, and scattered sample-major (each sample's runs side
-// by side) for the envelope kernel. Either way the kernel sees the same doubles in the same order. The time grid
-// is the longest run's, found by the datasets' shapes, so only that `t` is read.
+// Every kept run's samples are taken from the store of the runs this process wrote (montecarlo/sample_store.hpp)
+// where they lie, else read from the file: each dataset once (its run's group opened once for all its signals, and
+// only for a run not held), into one buffer reused over the runs and signals. The envelope kernel gathers each
+// sample's runs from those places (computeEnvelopeOfRuns), without a copy of the held runs or a sample-major
+// transpose. Either way the kernel sees the same doubles in the same order. The time grid is the longest run's,
+// found by the datasets' shapes, so only that `t` is read.
 void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
   using namespace layout;
   if (!h5::exists(file, kTrajectories)) return;
@@ -179,24 +180,28 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
   std::vector<std::string> signals;
   listSignals(groups.front().id(), "", signals);
   const std::size_t L = kQuantileLevels.size();
-  std::vector<std::size_t> start(K + 1);
+  std::vector<std::size_t> start(K), sizes(K);
+  std::vector<const double*> data(K);
   std::vector<char> present(K);
-  std::vector<double> staged, values;
-  Envelope e;
+  std::vector<double> staged, n, mean, sd, q;
   for (const std::string& sig : signals) {
     std::size_t comps = 1;
     std::string unit = "1";
-    // Each run's dataset opened and read once, one after the other into one buffer (kept for the next signal).
+    // A held run's samples are read where the store has them; the others' datasets opened and read once each,
+    // one after the other into one buffer (kept for the next signal).
     staged.clear();
     for (std::size_t k = 0; k < K; ++k) {
       start[k] = staged.size();
+      data[k] = nullptr;
+      sizes[k] = 0;
       if (held[k]) {
         const SampleStore::Dataset* p = SampleStore::dataset(*held[k], sig);
         present[k] = p != nullptr;
         if (!p) continue;
         comps = p->dims.size() > 1 ? p->dims[1] : 1;
         if (k == 0) unit = p->units;
-        staged.insert(staged.end(), p->values, p->values + p->size);
+        data[k] = p->values;
+        sizes[k] = p->size;
         continue;
       }
       present[k] = h5::exists(groups[k].id(), sig);
@@ -208,31 +213,17 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
       comps = dims.size() > 1 ? dims[1] : 1;  // the last run's, as every run's read before
       if (k == 0) unit = h5::readStringAttribute(d.id(), kUnits);
       staged.resize(start[k] + size);
+      sizes[k] = size;
       if (size > 0) h5::readDoublesInto(d.id(), "/" + trajectoryGroup(runs[k]) + "/" + sig, staged.data() + start[k]);
     }
-    start[K] = staged.size();
-    // values[(c·T + i)·K + k]: component c of sample i of run k (NaN past a run's end or without the signal).
-    values.assign(comps * T * K, kNaN);
-    for (std::size_t k = 0; k < K; ++k) {
-      if (!present[k]) continue;
-      const double* data = staged.data() + start[k];
-      const std::size_t size = start[k + 1] - start[k];
-      for (std::size_t c = 0; c < comps; ++c)
-        for (std::size_t i = 0; i < T; ++i) {
-          const std::size_t at = i * comps + c;
-          if (at < size) values[(c * T + i) * K + k] = data[at];
-        }
-    }
-    std::vector<double> n(T), mean(T * comps), sd(T * comps), q(T * comps * L);
-    for (std::size_t c = 0; c < comps; ++c) {
-      computeEnvelopeBySample(values.data() + c * T * K, K, T, e);
-      for (std::size_t i = 0; i < T; ++i) {
-        n[i] = e.n[i];
-        mean[i * comps + c] = e.mean[i];
-        sd[i * comps + c] = e.std[i];
-        for (std::size_t l = 0; l < L; ++l) q[(i * comps + c) * L + l] = e.quantiles[i * L + l];
-      }
-    }
+    for (std::size_t k = 0; k < K; ++k)  // the staged runs' places, now that the buffer no longer moves
+      if (!held[k] && present[k]) data[k] = staged.data() + start[k];
+    // Component c of sample i of run k at data[k][i·comps + c] (NaN past a run's end or without the signal).
+    n.resize(T);
+    mean.resize(T * comps);
+    sd.resize(T * comps);
+    q.resize(T * comps * L);
+    computeEnvelopeOfRuns(data.data(), sizes.data(), K, T, comps, n.data(), mean.data(), sd.data(), q.data());
     h5::Handle g = h5::makeGroup(env.id(), sig);
     const bool vec = comps > 1;
     h5::writeDoubles(g.id(), kSummaryN, {T}, n.data(), "1");
