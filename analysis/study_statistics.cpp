@@ -125,7 +125,7 @@ void listSignals(hid_t loc, const std::string& prefix, std::vector<std::string>&
 // sample's runs from those places (computeEnvelopeOfRuns), without a copy of the held runs or a sample-major
 // transpose. Either way the kernel sees the same doubles in the same order. The time grid is the longest run's,
 // found by the datasets' shapes, so only that `t` is read.
-void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
+void writeEnvelopes(hid_t file, const SampleStore* store, const std::vector<std::uint8_t>& status, StudyStatistics& st) {
   using namespace layout;
   if (!h5::exists(file, kTrajectories)) return;
   std::vector<std::size_t> runs;
@@ -139,7 +139,6 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
   std::sort(runs.begin(), runs.end());
   if (runs.empty()) return;
   const std::size_t K = runs.size();
-  const SampleStore* store = SampleStore::attachedTo(file);
   std::vector<const std::vector<SampleStore::Dataset>*> held(K, nullptr);
   std::vector<h5::Handle> groups(K);
   for (std::size_t k = 0; k < K; ++k) {
@@ -238,7 +237,7 @@ void writeEnvelopes(hid_t file, const std::vector<std::uint8_t>& status, StudySt
 
 }  // namespace
 
-StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstrap) {
+StudyStatistics writeStudyStatistics(hid_t file, const SampleStore* samples, const BootstrapOptions& bootstrap) {
   StudyStatistics st;
   using namespace layout;
   const std::vector<std::uint8_t> status = h5::readU8(file, kStatusCode);
@@ -281,7 +280,7 @@ StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstr
   st.requirements = evaluateStudyRequirements(file);
   writeRequirements(file, st.requirements);
   st.sobol_quantities = writeSobolIndices(file, bootstrap);
-  writeEnvelopes(file, status, st);
+  writeEnvelopes(file, samples, status, st);
   return st;
 }
 

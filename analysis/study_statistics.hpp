@@ -11,6 +11,10 @@
 #include "analysis/requirements.hpp"
 #include "analysis/statistics.hpp"
 
+namespace ppsim {
+class SampleStore;  // montecarlo/sample_store.hpp
+}
+
 namespace ppsim::analysis {
 
 struct ColumnSummary {
@@ -26,7 +30,9 @@ struct StudyStatistics {
   std::vector<RequirementResult> requirements;  // the dispersion file's [[requirement]]s (/statistics/requirements)
 };
 
-// Reads the study in `file` and (re)writes its /statistics group.
-StudyStatistics writeStudyStatistics(hid_t file, const BootstrapOptions& bootstrap = {});
+// Reads the study in `file` and (re)writes its /statistics group. The envelopes take a kept run's samples from
+// `samples` where it holds the run (the store of the runs this process wrote: the finish step's, StudyFile::finish)
+// and read them from the file otherwise; nullptr: everything from the file. The same numbers either way.
+StudyStatistics writeStudyStatistics(hid_t file, const SampleStore* samples, const BootstrapOptions& bootstrap = {});
 
 }  // namespace ppsim::analysis

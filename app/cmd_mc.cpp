@@ -163,7 +163,9 @@ int mcStudy(const McArgs& a, bool quiet) {
   checkRequirementNames(def);
   checkSamplingRuns(def);
   analysis::StudyStatistics statistics;  // written into the file by the driver when the study is complete
-  opt.finish_step = [&statistics](hid_t file) { statistics = analysis::writeStudyStatistics(file); };
+  opt.finish_step = [&statistics](hid_t file, const SampleStore* samples) {
+    statistics = analysis::writeStudyStatistics(file, samples);
+  };
   const StudyReport rep = runStudy(def, opt);
   if (rep.rank > 0) return rep.exit_code;
   if (!quiet) {

@@ -29,7 +29,8 @@ int runMerge(const MergeArgs& a) {
   opt.force = a.force;
   opt.allow_incomplete = a.allow_incomplete;
   opt.threads = a.threads;
-  opt.finish_step = [](hid_t file) { analysis::writeStudyStatistics(file); };  // the statistics, as ppsim mc writes them
+  // The statistics, as ppsim mc writes them.
+  opt.finish_step = [](hid_t file, const SampleStore* samples) { analysis::writeStudyStatistics(file, samples); };
   const MergeReport rep = mergeShards(opt);
   if (!rep.complete) {
     std::fprintf(stderr, "ppsim merge: warning: %s lacks %zu of the %zu runs", a.out.c_str(), rep.missing_runs.size(), rep.runs);

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
-#include <mutex>
 #include <utility>
 
 namespace ppsim {
@@ -13,9 +12,6 @@ namespace ppsim {
 namespace {
 
 constexpr std::size_t kBlock = std::size_t{32} << 20;  // [bytes] mapped at a time
-
-std::mutex g_attached_mutex;
-std::vector<std::pair<hid_t, const SampleStore*>> g_attached;
 
 std::size_t elements(const std::vector<hsize_t>& dims) {
   std::size_t n = 1;
@@ -112,27 +108,6 @@ const SampleStore::Dataset* SampleStore::dataset(const std::vector<Dataset>& run
   for (const Dataset& d : run)
     if (d.path == path) return &d;
   return nullptr;
-}
-
-const SampleStore* SampleStore::attachedTo(hid_t file) {
-  std::lock_guard<std::mutex> lock(g_attached_mutex);
-  for (const auto& [f, s] : g_attached)
-    if (f == file) return s;
-  return nullptr;
-}
-
-SampleStore::Attach::Attach(hid_t file, const SampleStore* store) : file_(file) {
-  std::lock_guard<std::mutex> lock(g_attached_mutex);
-  g_attached.emplace_back(file, store);
-}
-
-SampleStore::Attach::~Attach() {
-  std::lock_guard<std::mutex> lock(g_attached_mutex);
-  for (auto it = g_attached.begin(); it != g_attached.end(); ++it)
-    if (it->first == file_) {
-      g_attached.erase(it);
-      break;
-    }
 }
 
 }  // namespace ppsim

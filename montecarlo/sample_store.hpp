@@ -51,20 +51,6 @@ class SampleStore {
   std::size_t budget() const { return budget_; }
   std::size_t runs() const { return runs_.size(); }
 
-  // The store of the study file `file` while an Attach for it lives (StudyFile::finish attaches its store
-  // around the finish step), nullptr otherwise.
-  static const SampleStore* attachedTo(hid_t file);
-  class Attach {
-   public:
-    Attach(hid_t file, const SampleStore* store);
-    ~Attach();
-    Attach(const Attach&) = delete;
-    Attach& operator=(const Attach&) = delete;
-
-   private:
-    hid_t file_;
-  };
-
  private:
   struct Block {
     unsigned char* base;

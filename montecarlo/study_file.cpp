@@ -508,8 +508,7 @@ void StudyFile::finish(const std::string& finished_utc, const StudyFinishStep& s
     hsize_t size = 0;
     if (H5Fget_filesize(f, &size) < 0) h5::fail("get the size of " + path_);
     h5::reserveSpace(f, path_, (std::uint64_t{8} << 20) + size / 2);
-    const SampleStore::Attach attach(f, samples_.get());
-    step(f);
+    step(f, samples_.get());
   }
   h5::Handle meta = h5::openGroup(f, layout::kMeta);
   h5::writeStringAttribute(meta.id(), layout::kMetaFinished, finished_utc);

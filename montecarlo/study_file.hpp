@@ -28,8 +28,9 @@ namespace ppsim {
 // A step run on the open study file once every run is in it, before the file is marked complete: the caller's
 // post-processing of the finished study. The app hands analysis::writeStudyStatistics (the /statistics group),
 // so montecarlo/ writes studies without depending on analysis/ and a study is never marked complete without
-// its statistics. Empty: no step.
-using StudyFinishStep = std::function<void(hid_t file)>;
+// its statistics. `samples` is the store of the kept runs this StudyFile wrote (StudyFile::samples(), for the
+// envelopes), valid for the call only. Empty: no step.
+using StudyFinishStep = std::function<void(hid_t file, const SampleStore* samples)>;
 
 struct StudyFileSettings {
   long keep_trajectories = 100;                         // runs 0 … K−1 keep theirs; -1 all
@@ -59,7 +60,8 @@ class StudyFile {
   // Writes finished runs (any order of indices), then flushes as described above.
   void writeBatch(std::vector<RunResult>& batch);
   // Puts the key-time columns in their canonical order (by the first run that reaches them, then by time
-  // in it, then by name), runs `step` (the statistics) and marks the study complete.
+  // in it, then by name), runs `step` (the statistics) on the file and this object's sample store, and marks the
+  // study complete.
   void finish(const std::string& finished_utc, const StudyFinishStep& step);
   hid_t id() const { return file_.id(); }
   const std::vector<std::string>& keytimeNames() const { return keytime_names_; }

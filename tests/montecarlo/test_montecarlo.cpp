@@ -631,7 +631,7 @@ namespace {
 
 // Study `def` written through a StudyFile as the driver writes it (batches of two runs, runs 0 … keep−1 kept at
 // 50 Hz), its kept samples held up to `budget` bytes, and finished with the statistics. Returns the store as the
-// finish step found it attached to the file.
+// finish step was handed it.
 struct StoreSeen {
   bool attached = false;
   std::size_t runs = 0, bytes = 0, used = 0;
@@ -655,15 +655,13 @@ StoreSeen writeStudyWithStore(const StudyDefinition& def, const std::string& pat
   }
   file->writeBatch(batch);
   StoreSeen seen;
-  file->finish("2026-12-25T00:00:01Z", [&](hid_t f) {
-    const SampleStore* st = SampleStore::attachedTo(f);
+  file->finish("2026-12-25T00:00:01Z", [&](hid_t f, const SampleStore* st) {
     seen.attached = st == &file->samples();
     seen.runs = st ? st->runs() : 0;
     seen.bytes = st ? st->bytes() : 0;
     seen.used = st ? st->used() : 0;
-    (void)analysis::writeStudyStatistics(f);
+    (void)analysis::writeStudyStatistics(f, st);
   });
-  EXPECT_EQ(SampleStore::attachedTo(file->id()), nullptr);  // only while the finish step runs
   return seen;
 }
 

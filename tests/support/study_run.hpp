@@ -7,8 +7,8 @@
 namespace ppsim::test {
 
 inline StudyFinishStep statisticsStep(analysis::StudyStatistics* keep = nullptr) {
-  return [keep](hid_t file) {
-    analysis::StudyStatistics s = analysis::writeStudyStatistics(file);
+  return [keep](hid_t file, const SampleStore* samples) {
+    analysis::StudyStatistics s = analysis::writeStudyStatistics(file, samples);
     if (keep) *keep = s;
   };
 }

@@ -121,7 +121,7 @@ inline void writeSyntheticStudy(const std::string& path, const SyntheticStudy& s
     for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(i);
     h5::writeDoubles(g.id(), "x", {x.size()}, x.data(), "1");
   }
-  if (s.statistics) analysis::writeStudyStatistics(f.id());
+  if (s.statistics) analysis::writeStudyStatistics(f.id(), nullptr);
   H5Fflush(f.id(), H5F_SCOPE_GLOBAL);
 }
 
