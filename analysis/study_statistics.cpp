@@ -106,15 +106,15 @@ void writePhaseDurations(hid_t file) {
   if (N > 0 && F > 0) h5::writeRows(file, kPhaseDuration, h5::Type::F64, 0, N, d.data());
 }
 
-// The dataset paths below a kept run, relative to it ("bodies/platform/position"), quaternions and the
-// parachutes' codes (reef stage, phase: categories, not quantities to average) left out.
+// The dataset paths below a kept run, relative to it ("bodies/platform/position"), that have an envelope
+// (SampleStore::isEnvelopeSignal: the store holds those): quaternions and the parachutes' codes (reef stage,
+// phase: categories, not quantities to average) left out.
 void listSignals(hid_t loc, const std::string& prefix, std::vector<std::string>& out) {
   for (const std::string& name : h5::listGroup(loc, prefix.empty() ? "." : prefix)) {
     const std::string path = prefix.empty() ? name : prefix + "/" + name;
     if (h5::isGroup(loc, path))
       listSignals(loc, path, out);
-    else if (name != layout::kTrajectoryTime && name != layout::kBodyQuaternion && name != layout::kParachuteReefStage &&
-             name != layout::kParachutePhase)
+    else if (SampleStore::isEnvelopeSignal(name))
       out.push_back(path);
   }
 }

@@ -7,6 +7,8 @@
 #include <cstring>
 #include <utility>
 
+#include "montecarlo/io/study_layout.hpp"
+
 namespace ppsim {
 
 namespace {
@@ -69,13 +71,31 @@ double* SampleStore::allocate(std::size_t doubles) {
   return at;
 }
 
+bool SampleStore::isEnvelopeSignal(std::string_view name) {
+  return name != layout::kTrajectoryTime && name != layout::kBodyQuaternion && name != layout::kParachuteReefStage &&
+         name != layout::kParachutePhase;
+}
+
+namespace {
+
+// Whether the store copies dataset `path` of a run: its time grid (the envelopes' lengths and grid) and its
+// envelope signals.
+bool copied(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  return path == layout::kTrajectoryTime ||
+         SampleStore::isEnvelopeSignal(slash == std::string::npos ? std::string_view(path)
+                                                                  : std::string_view(path).substr(slash + 1));
+}
+
+}  // namespace
+
 bool SampleStore::keep(std::size_t run, const std::vector<h5::PackedDataset>& packed) {
   runs_.erase(run);
   if (packed.empty()) return false;  // nothing kept (its group in the file is empty too)
   std::size_t doubles = 0;
   for (const h5::PackedDataset& p : packed) {
     if (!holdsDoubles(p)) return false;
-    doubles += elements(p.dims);
+    if (copied(p.path)) doubles += elements(p.dims);
   }
   // One allocation for the run (a run that does not fit leaves nothing behind).
   double* to = allocate(std::max<std::size_t>(doubles, 1));
@@ -83,6 +103,7 @@ bool SampleStore::keep(std::size_t run, const std::vector<h5::PackedDataset>& pa
   std::vector<Dataset> held;
   held.reserve(packed.size());
   for (const h5::PackedDataset& p : packed) {
+    if (!copied(p.path)) continue;
     Dataset d{p.path, p.units, p.dims, to, elements(p.dims)};
     std::size_t left = d.size * 8;
     auto* bytes = reinterpret_cast<unsigned char*>(to);

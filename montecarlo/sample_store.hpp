@@ -1,7 +1,8 @@
 // The kept trajectories of the runs written by this process, held in memory (up to a budget) for the
 // study's envelopes (/statistics/envelopes, analysis/study_statistics.cpp): the envelopes take a run's
 // samples from here when it is held and read them from the file otherwise (runs of an earlier session
-// after --resume, `ppsim report`). The store copies the doubles out of the packed chunks the file was written
+// after --resume, `ppsim report`). The store copies the doubles of the datasets the envelopes read (and the
+// time grid; not the quaternions nor the parachutes' codes) out of the packed chunks the file was written
 // from, once the batch is on disk: only uncompressed chunks (their bytes are the doubles the file holds,
 // H5T_IEEE_F64LE on a little-endian host), so a value from here is the value read back, bit for bit. A run
 // that would take the store over its budget is simply not held.
@@ -14,6 +15,7 @@
 #include <cstddef>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "montecarlo/io/h5.hpp"
@@ -37,9 +39,14 @@ class SampleStore {
   SampleStore(const SampleStore&) = delete;
   SampleStore& operator=(const SampleStore&) = delete;
 
-  // Copies run `run`'s datasets when every one is stored uncompressed and they fit the budget; returns
-  // whether it did. A run held before is dropped first (its memory stays counted).
+  // Copies run `run`'s time grid `t` and the datasets the envelopes read (isEnvelopeSignal; the others are not
+  // copied) when every dataset of the run is stored uncompressed and they fit the budget; returns whether it did.
+  // A run held before is dropped first (its memory stays counted).
   bool keep(std::size_t run, const std::vector<h5::PackedDataset>& packed);
+  // Whether the dataset named `name` (the last part of its path below the run's group) of a kept run has an
+  // envelope: every one but the time grid, the quaternions and the parachutes' codes (reef stage, phase:
+  // categories, not quantities to average). The one list the envelopes and the store share.
+  static bool isEnvelopeSignal(std::string_view name);
   // The datasets of a held run, nullptr when it is not held.
   const std::vector<Dataset>* find(std::size_t run) const;
   // The dataset at `path` of a held run, nullptr when absent.

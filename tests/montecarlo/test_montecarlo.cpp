@@ -675,11 +675,16 @@ TEST(SampleStore, HoldsUncompressedChunksOnlyAndGivesBackTheirDoubles) {
       for (std::size_t k = 0; k < v.size(); ++k) v[k] = std::sin(0.37 * static_cast<double>(k)) * 1e3 + 1e-9 * k;
       std::vector<hsize_t> dims{n};
       if (width > 1) dims.push_back(width);
+      // The quaternion and the parachute's codes have no envelope: not copied (nor counted).
       const std::vector<h5::PackedDataset> run{
           h5::packCompressedDoubles("t", {n}, v.data(), "s", h5::Compression::None),
-          h5::packCompressedDoubles("bodies/b/x", dims, v.data(), "m", h5::Compression::None)};
+          h5::packCompressedDoubles("bodies/b/quaternion", dims, v.data(), "1", h5::Compression::None),
+          h5::packCompressedDoubles("bodies/b/x", dims, v.data(), "m", h5::Compression::None),
+          h5::packCompressedDoubles("parachutes/p/phase", {n}, v.data(), "1", h5::Compression::None),
+          h5::packCompressedDoubles("parachutes/p/reef_stage", {n}, v.data(), "1", h5::Compression::None)};
       SampleStore store(std::size_t{1} << 30);
       ASSERT_TRUE(store.keep(7, run));
+      EXPECT_EQ(store.used(), (n + v.size()) * 8 / 64 * 64 + ((n + v.size()) * 8 % 64 ? 64 : 0));
       const auto* held = store.find(7);
       ASSERT_NE(held, nullptr);
       const SampleStore::Dataset* p = SampleStore::dataset(*held, "bodies/b/x");
@@ -692,6 +697,9 @@ TEST(SampleStore, HoldsUncompressedChunksOnlyAndGivesBackTheirDoubles) {
       ASSERT_NE(t, nullptr);
       EXPECT_EQ(std::memcmp(t->values, v.data(), n * 8), 0);
       EXPECT_EQ(SampleStore::dataset(*held, "bodies/b/y"), nullptr);
+      for (const char* not_held : {"bodies/b/quaternion", "parachutes/p/phase", "parachutes/p/reef_stage"})
+        EXPECT_EQ(SampleStore::dataset(*held, not_held), nullptr) << not_held;
+      EXPECT_EQ(held->size(), 2u);
       EXPECT_EQ(store.find(6), nullptr);
     }
   // Compressed chunks are not the doubles: not held.
