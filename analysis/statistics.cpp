@@ -156,6 +156,36 @@ double runsForStandardError(double std, double target) {
   return std::ceil((std / target) * (std / target));
 }
 
+namespace {
+
+// Puts the values at the ranks rank[a … b) (ascending, distinct, in [lo, hi)) of v where a sort of v puts them,
+// given that v[lo, hi) holds the values a sort puts there (in any order). The middle rank by nth_element, then
+// each side for its own ranks, so each level costs a pass over its part of the range instead of over all of it
+// above the last rank; a rank at either end of its range is the range's minimum or maximum, found by a scan.
+void selectRanks(double* v, std::size_t lo, std::size_t hi, const std::size_t* rank, std::size_t a, std::size_t b) {
+  while (a < b) {
+    if (rank[a] == lo) {
+      std::iter_swap(v + lo, std::min_element(v + lo, v + hi));
+      ++lo;
+      ++a;
+      continue;
+    }
+    if (rank[b - 1] + 1 == hi) {
+      std::iter_swap(v + hi - 1, std::max_element(v + lo, v + hi));
+      --hi;
+      --b;
+      continue;
+    }
+    const std::size_t mid = a + (b - a) / 2, r = rank[mid];
+    std::nth_element(v + lo, v + r, v + hi);
+    selectRanks(v, lo, r, rank, a, mid);
+    lo = r + 1;  // and the ranks above r
+    a = mid + 1;
+  }
+}
+
+}  // namespace
+
 void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t L, double* out) {
   if (n == 0) {
     std::fill(out, out + L, kNaN);
@@ -184,13 +214,9 @@ void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t
     add(k[l] + 1);
   }
   // Selection, not a sort: after nth_element at rank r everything left of r is <= v[r] <= everything right
-  // of it, so the next (larger) rank is selected in [r + 1, n) only. The values at the ranks are those a
-  // sort puts there.
-  std::size_t lo = 0;
-  for (std::size_t j = 0; j < R; ++j) {
-    std::nth_element(v + lo, v + rank[j], v + n);
-    lo = rank[j] + 1;
-  }
+  // of it, so the ranks below r are selected in [0, r) only and those above in [r + 1, n) (selectRanks). The
+  // values at the ranks are those a sort puts there, whatever the order they are selected in.
+  selectRanks(v, 0, n, rank.data(), 0, R);
   for (std::size_t l = 0; l < L; ++l) {  // quantileSorted's rule
     if (k[l] + 1 >= n) {
       out[l] = v[n - 1];  // n = 1 (or a level of 1): the largest value, at the selected rank n − 1

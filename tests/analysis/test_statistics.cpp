@@ -182,7 +182,7 @@ TEST(Statistics, EnvelopeBySelectionIsTheSortedRuleToTheBit) {
   // columns of every length from 0 to 300 runs, with NaN, ties, a constant column and a single value. Exact
   // equality: the selected ranks hold the values a sort puts there and the moments sum in the same order.
   std::mt19937_64 g(42);
-  for (std::size_t runs : {0u, 1u, 2u, 3u, 7u, 100u, 199u, 200u, 300u}) {
+  for (std::size_t runs : {0u, 1u, 2u, 3u, 4u, 7u, 100u, 199u, 200u, 300u, 1000u, 2001u}) {
     const std::size_t samples = 6;
     std::vector<double> v(runs * samples);
     for (std::size_t r = 0; r < runs; ++r)
