@@ -262,56 +262,44 @@ void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t
 
 namespace {
 
-// Sample i's finite values of each of the `comps` components (Comps of them when Comps > 0, comps otherwise)
-// over the runs, in run order, into cols[c·runs …), their counts into m[c].
-template <std::size_t Comps>
-void gatherSample(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t i, std::size_t comps,
-                  double* cols, std::size_t* m) {
-  const std::size_t C = Comps > 0 ? Comps : comps, at = i * C;
-  for (std::size_t c = 0; c < C; ++c) m[c] = 0;
-  for (std::size_t k = 0; k < runs; ++k) {
-    const double* p = data[k];
-    if (!p) continue;
-    const std::size_t size = sizes[k];
-    if (at + C <= size) {
-      for (std::size_t c = 0; c < C; ++c) {
-        const double x = p[at + c];
-        if (std::isfinite(x)) cols[c * runs + m[c]++] = x;
-      }
-    } else {
-      for (std::size_t c = 0; c < C && at + c < size; ++c) {
-        const double x = p[at + c];
-        if (std::isfinite(x)) cols[c * runs + m[c]++] = x;
-      }
-    }
-  }
-}
+// The samples computeEnvelopeOfRuns gathers at a time: a run's values for them are side by side (kBlock·comps
+// doubles, a cache line or a few), read once for all of them instead of once a sample.
+constexpr std::size_t kBlock = 8;
 
 }  // namespace
 
 void computeEnvelopeOfRuns(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t samples,
                            std::size_t comps, double* n, double* mean, double* std, double* quantiles) {
-  const std::size_t L = kQuantileLevels.size();
+  const std::size_t L = kQuantileLevels.size(), blocks = (samples + kBlock - 1) / kBlock;
 #pragma omp parallel
   {
-    std::vector<double> cols(runs * comps);
-    std::vector<std::size_t> m(comps);
+    // Column w = s·comps + c (component c of the block's sample s): its finite values over the runs, in run
+    // order, at cols[w·runs …), m[w] of them.
+    std::vector<double> cols(kBlock * comps * runs);
+    std::vector<std::size_t> m(kBlock * comps);
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < samples; ++i) {
-      if (comps == 1)
-        gatherSample<1>(data, sizes, runs, i, comps, cols.data(), m.data());
-      else if (comps == 3)
-        gatherSample<3>(data, sizes, runs, i, comps, cols.data(), m.data());
-      else
-        gatherSample<0>(data, sizes, runs, i, comps, cols.data(), m.data());
-      n[i] = 0.0;
-      for (std::size_t c = 0; c < comps; ++c) {
-        const std::size_t j = i * comps + c;
-        const Moments mo = computeMoments(cols.data() + c * runs, m[c]);
-        n[i] = static_cast<double>(mo.n);
-        mean[j] = mo.mean;
-        std[j] = mo.std;
-        selectQuantiles(cols.data() + c * runs, m[c], kQuantileLevels.data(), L, quantiles + j * L);
+    for (std::size_t blk = 0; blk < blocks; ++blk) {
+      const std::size_t i0 = blk * kBlock, i1 = std::min(samples, i0 + kBlock), j0 = i0 * comps, j1 = i1 * comps;
+      std::fill(m.begin(), m.end(), 0);
+      for (std::size_t k = 0; k < runs; ++k) {
+        const double* p = data[k];
+        if (!p) continue;
+        const std::size_t end = std::min(j1, sizes[k]);  // NaN past the run's end: left out
+        for (std::size_t j = j0; j < end; ++j) {
+          const double x = p[j];
+          if (std::isfinite(x)) cols[(j - j0) * runs + m[j - j0]++] = x;
+        }
+      }
+      for (std::size_t i = i0; i < i1; ++i) {
+        n[i] = 0.0;
+        for (std::size_t c = 0; c < comps; ++c) {
+          const std::size_t j = i * comps + c, w = j - j0;
+          const Moments mo = computeMoments(cols.data() + w * runs, m[w]);
+          n[i] = static_cast<double>(mo.n);
+          mean[j] = mo.mean;
+          std[j] = mo.std;
+          selectQuantiles(cols.data() + w * runs, m[w], kQuantileLevels.data(), L, quantiles + j * L);
+        }
       }
     }
   }
