@@ -156,6 +156,36 @@ double runsForStandardError(double std, double target) {
   return std::ceil((std / target) * (std / target));
 }
 
+namespace {
+
+// Puts the values at the ranks rank[a … b) (ascending, distinct, in [lo, hi)) of v where a sort of v puts them,
+// given that v[lo, hi) holds the values a sort puts there (in any order). The middle rank by nth_element, then
+// each side for its own ranks, so each level costs a pass over its part of the range instead of over all of it
+// above the last rank; a rank at either end of its range is the range's minimum or maximum, found by a scan.
+void selectRanks(double* v, std::size_t lo, std::size_t hi, const std::size_t* rank, std::size_t a, std::size_t b) {
+  while (a < b) {
+    if (rank[a] == lo) {
+      std::iter_swap(v + lo, std::min_element(v + lo, v + hi));
+      ++lo;
+      ++a;
+      continue;
+    }
+    if (rank[b - 1] + 1 == hi) {
+      std::iter_swap(v + hi - 1, std::max_element(v + lo, v + hi));
+      --hi;
+      --b;
+      continue;
+    }
+    const std::size_t mid = a + (b - a) / 2, r = rank[mid];
+    std::nth_element(v + lo, v + r, v + hi);
+    selectRanks(v, lo, r, rank, a, mid);
+    lo = r + 1;  // and the ranks above r
+    a = mid + 1;
+  }
+}
+
+}  // namespace
+
 void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t L, double* out) {
   if (n == 0) {
     std::fill(out, out + L, kNaN);
@@ -184,13 +214,9 @@ void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t
     add(k[l] + 1);
   }
   // Selection, not a sort: after nth_element at rank r everything left of r is <= v[r] <= everything right
-  // of it, so the next (larger) rank is selected in [r + 1, n) only. The values at the ranks are those a
-  // sort puts there.
-  std::size_t lo = 0;
-  for (std::size_t j = 0; j < R; ++j) {
-    std::nth_element(v + lo, v + rank[j], v + n);
-    lo = rank[j] + 1;
-  }
+  // of it, so the ranks below r are selected in [0, r) only and those above in [r + 1, n) (selectRanks). The
+  // values at the ranks are those a sort puts there, whatever the order they are selected in.
+  selectRanks(v, 0, n, rank.data(), 0, R);
   for (std::size_t l = 0; l < L; ++l) {  // quantileSorted's rule
     if (k[l] + 1 >= n) {
       out[l] = v[n - 1];  // n = 1 (or a level of 1): the largest value, at the selected rank n − 1
@@ -230,6 +256,51 @@ void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t
       e.mean[k] = mo.mean;
       e.std[k] = mo.std;
       selectQuantiles(col.data(), m, kQuantileLevels.data(), L, e.quantiles.data() + k * L);
+    }
+  }
+}
+
+namespace {
+
+// The samples computeEnvelopeOfRuns gathers at a time: a run's values for them are side by side (kBlock·comps
+// doubles, a cache line or a few), read once for all of them instead of once a sample.
+constexpr std::size_t kBlock = 8;
+
+}  // namespace
+
+void computeEnvelopeOfRuns(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t samples,
+                           std::size_t comps, double* n, double* mean, double* std, double* quantiles) {
+  const std::size_t L = kQuantileLevels.size(), blocks = (samples + kBlock - 1) / kBlock;
+#pragma omp parallel
+  {
+    // Column w = s·comps + c (component c of the block's sample s): its finite values over the runs, in run
+    // order, at cols[w·runs …), m[w] of them.
+    std::vector<double> cols(kBlock * comps * runs);
+    std::vector<std::size_t> m(kBlock * comps);
+#pragma omp for schedule(static)
+    for (std::size_t blk = 0; blk < blocks; ++blk) {
+      const std::size_t i0 = blk * kBlock, i1 = std::min(samples, i0 + kBlock), j0 = i0 * comps, j1 = i1 * comps;
+      std::fill(m.begin(), m.end(), 0);
+      for (std::size_t k = 0; k < runs; ++k) {
+        const double* p = data[k];
+        if (!p) continue;
+        const std::size_t end = std::min(j1, sizes[k]);  // NaN past the run's end: left out
+        for (std::size_t j = j0; j < end; ++j) {
+          const double x = p[j];
+          if (std::isfinite(x)) cols[(j - j0) * runs + m[j - j0]++] = x;
+        }
+      }
+      for (std::size_t i = i0; i < i1; ++i) {
+        n[i] = 0.0;
+        for (std::size_t c = 0; c < comps; ++c) {
+          const std::size_t j = i * comps + c, w = j - j0;
+          const Moments mo = computeMoments(cols.data() + w * runs, m[w]);
+          n[i] = static_cast<double>(mo.n);
+          mean[j] = mo.mean;
+          std[j] = mo.std;
+          selectQuantiles(cols.data() + w * runs, m[w], kQuantileLevels.data(), L, quantiles + j * L);
+        }
+      }
     }
   }
 }

@@ -5,17 +5,15 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
-#include <mutex>
 #include <utility>
+
+#include "montecarlo/io/study_layout.hpp"
 
 namespace ppsim {
 
 namespace {
 
 constexpr std::size_t kBlock = std::size_t{32} << 20;  // [bytes] mapped at a time
-
-std::mutex g_attached_mutex;
-std::vector<std::pair<hid_t, const SampleStore*>> g_attached;
 
 std::size_t elements(const std::vector<hsize_t>& dims) {
   std::size_t n = 1;
@@ -73,13 +71,31 @@ double* SampleStore::allocate(std::size_t doubles) {
   return at;
 }
 
+bool SampleStore::isEnvelopeSignal(std::string_view name) {
+  return name != layout::kTrajectoryTime && name != layout::kBodyQuaternion && name != layout::kParachuteReefStage &&
+         name != layout::kParachutePhase;
+}
+
+namespace {
+
+// Whether the store copies dataset `path` of a run: its time grid (the envelopes' lengths and grid) and its
+// envelope signals.
+bool copied(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  return path == layout::kTrajectoryTime ||
+         SampleStore::isEnvelopeSignal(slash == std::string::npos ? std::string_view(path)
+                                                                  : std::string_view(path).substr(slash + 1));
+}
+
+}  // namespace
+
 bool SampleStore::keep(std::size_t run, const std::vector<h5::PackedDataset>& packed) {
   runs_.erase(run);
   if (packed.empty()) return false;  // nothing kept (its group in the file is empty too)
   std::size_t doubles = 0;
   for (const h5::PackedDataset& p : packed) {
     if (!holdsDoubles(p)) return false;
-    doubles += elements(p.dims);
+    if (copied(p.path)) doubles += elements(p.dims);
   }
   // One allocation for the run (a run that does not fit leaves nothing behind).
   double* to = allocate(std::max<std::size_t>(doubles, 1));
@@ -87,6 +103,7 @@ bool SampleStore::keep(std::size_t run, const std::vector<h5::PackedDataset>& pa
   std::vector<Dataset> held;
   held.reserve(packed.size());
   for (const h5::PackedDataset& p : packed) {
+    if (!copied(p.path)) continue;
     Dataset d{p.path, p.units, p.dims, to, elements(p.dims)};
     std::size_t left = d.size * 8;
     auto* bytes = reinterpret_cast<unsigned char*>(to);
@@ -112,27 +129,6 @@ const SampleStore::Dataset* SampleStore::dataset(const std::vector<Dataset>& run
   for (const Dataset& d : run)
     if (d.path == path) return &d;
   return nullptr;
-}
-
-const SampleStore* SampleStore::attachedTo(hid_t file) {
-  std::lock_guard<std::mutex> lock(g_attached_mutex);
-  for (const auto& [f, s] : g_attached)
-    if (f == file) return s;
-  return nullptr;
-}
-
-SampleStore::Attach::Attach(hid_t file, const SampleStore* store) : file_(file) {
-  std::lock_guard<std::mutex> lock(g_attached_mutex);
-  g_attached.emplace_back(file, store);
-}
-
-SampleStore::Attach::~Attach() {
-  std::lock_guard<std::mutex> lock(g_attached_mutex);
-  for (auto it = g_attached.begin(); it != g_attached.end(); ++it)
-    if (it->first == file_) {
-      g_attached.erase(it);
-      break;
-    }
 }
 
 }  // namespace ppsim
