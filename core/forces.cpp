@@ -144,4 +144,15 @@ void computeForces(const Model& model, Data& data, const State& state) {
   applyDeployments(model, data, state);
 }
 
+void computeOutputForces(const Model& model, Data& data, const State& state) {
+  auto& fd = data.forces;
+  for (auto& w : fd.wrench) w.setZero();
+  fd.tau.setZero();
+  fd.potential = 0.0;
+  fd.power_nc = 0.0;
+  applyGravity(model, data);
+  for (int l = 0; l < static_cast<int>(model.lines.size()); ++l) applyLine(model, data, state, l);
+  applyContacts(model, data, state);  // its potential, after the lines' as in computeForces
+}
+
 }  // namespace ppsim

@@ -25,6 +25,11 @@ inline void addTorque(Data& data, int vbody, const Vector3d& torque) {
 // properties of `state` (updateBodyProperties, core/dynamics.hpp: the canopies' cache Data::canopies, which
 // the parachutes' force element reads; without it a canopy looks packed). evaluate() runs them in order.
 void computeForces(const Model& model, Data& data, const State& state);
+// What a trajectory row reads of the forces, as computeForces leaves it: the lines' lengths and tensions
+// (Eqs. 13-18) and the potential energy (gravity, elastic lines, contacts), summed in computeForces' order, so
+// bit-identical to its values. The aerodynamic, applied and deployment loads are left out, and with them the
+// wrenches and power_nc: not for the equations of motion.
+void computeOutputForces(const Model& model, Data& data, const State& state);
 
 // Eq. (13) with the tension-only rule of the Line docs: tension [N] for length ℓ and rate ℓ̇.
 double findLineTension(const Line& line, double length, double rate);

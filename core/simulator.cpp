@@ -522,13 +522,15 @@ void Simulator::run(Trajectory* traj, bool samples, std::vector<LinePeak>* peaks
     for (std::size_t l = 0; l < model_.lines.size(); ++l) (*peaks)[l].name = model_.lines[l].name;
     if (peaks->empty()) peaks = nullptr;  // no line: nothing to sample for
   }
-  // A row needs the kinematics, the body properties and the forces (tensions, energies, drag areas), not the
-  // accelerations: a sample skips the rest of evaluate() (the inertias and the solve).
+  // A row needs the kinematics, the body properties (drag areas) and the forces it records (line tensions, the
+  // potential energy), not the accelerations: a sample skips the aerodynamic loads and the rest of evaluate()
+  // (the inertias and the solve). Nothing reads data_ as a whole evaluation between here and the next step's
+  // derivatives (dataHoldsStateEvaluation holds only within step()).
   const auto evaluateRow = [&](const State& s) {
     ++other_evaluations_;
     computeKinematics_BaseToTip(model_, data_, s);
     updateBodyProperties(model_, data_, s);
-    computeForces(model_, data_, s);
+    computeOutputForces(model_, data_, s);
     if (peaks)
       for (std::size_t l = 0; l < peaks->size(); ++l)
         if (data_.forces.line_tension[l] > (*peaks)[l].tension) {

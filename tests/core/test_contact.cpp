@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -24,6 +25,7 @@
 #include "core/simulator.hpp"
 #include "tests/support/builders.hpp"
 #include "tests/support/compare.hpp"
+#include "tests/support/models.hpp"
 
 using namespace ppsim;
 using namespace ppsim::test;
@@ -550,3 +552,58 @@ INSTANTIATE_TEST_SUITE_P(Damping, ContactInflatingRun, ::testing::Values(0.0, 50
                          [](const ::testing::TestParamInfo<double>& p) { return p.param > 0.0 ? "Damped" : "Elastic"; });
 
 }  // namespace
+
+// ---- What a trajectory row reads of the forces (computeOutputForces, core/forces.hpp).
+
+// The Fig. 14b tree with taut and slack lines, contact spheres on the four mains (one cluster group), gravity and
+// drag on every canopy: the lines' lengths and tensions and the potential energy of computeOutputForces are those
+// of computeForces to the bit, on random states, with contacts and taut lines among them.
+TEST(OutputForces, RowsReadTheForcesOfComputeForcesToTheBit) {
+  Model m = makeFig14bTree();
+  std::vector<int> mains;
+  for (int k = 0; k < 4; ++k) {
+    const int b = m.findBody("canopy" + std::to_string(k + 1));
+    ASSERT_GE(b, 0);
+    m.bodies[b].contact_radius = 6.0;
+    m.bodies[b].contact_center = Vector3d(0.0, 3.0, 0.0);
+    mains.push_back(b);
+    BodyDrag d;
+    d.name = m.bodies[b].name;
+    d.vbody = m.bodies[b].vbody;
+    d.point = Vector3d(0.0, 3.0, 0.0);
+    d.drag_area = 300.0;
+    m.drags.push_back(d);
+  }
+  m.contacts.push_back(makeContact("cluster", mains, 3.0e3, 40.0, 1.5));
+  m.finalize();
+  Data full(m), rows(m);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> stretch(0.97, 1.03);
+  int taut = 0, touching = 0;
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    State s = makeRandomState(m, seed);
+    for (int i = 2; i < m.numVirtualBodies(); ++i) s.q[3 * i + 1] = 10.0 * stretch(rng);  // d about the lines' l0
+    for (Data* d : {&full, &rows}) {
+      computeKinematics_BaseToTip(m, *d, s);
+      updateBodyProperties(m, *d, s);
+    }
+    computeForces(m, full, s);
+    computeOutputForces(m, rows, s);
+    for (std::size_t l = 0; l < m.lines.size(); ++l) {
+      EXPECT_EQ(rows.forces.line_length[l], full.forces.line_length[l]) << "seed " << seed << " line " << l;
+      EXPECT_EQ(rows.forces.line_tension[l], full.forces.line_tension[l]) << "seed " << seed << " line " << l;
+      taut += full.forces.line_tension[l] > 0.0;
+    }
+    EXPECT_EQ(rows.forces.potential, full.forces.potential) << "seed " << seed;
+    // The contact's share of the potential: the full potential less gravity's and the lines'.
+    Model mc = m;
+    mc.contacts.clear();
+    Data dc(mc);
+    computeKinematics_BaseToTip(mc, dc, s);
+    updateBodyProperties(mc, dc, s);
+    computeForces(mc, dc, s);
+    touching += full.forces.potential != dc.forces.potential;
+  }
+  EXPECT_GT(taut, 20) << "too few taut lines: the test would not see the lines";
+  EXPECT_GT(touching, 3) << "too few states with canopies in contact: the test would not see the contacts";
+}
