@@ -4,6 +4,10 @@
 #include <cmath>
 #include <sstream>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "core/apparent_mass.hpp"
 #include "core/deployment.hpp"
 #include "core/errors.hpp"
@@ -25,6 +29,17 @@ namespace {
   std::ostringstream os;
   os << "virtual body " << describeDof(model, dof) << " at t = " << t << " s: " << why;
   throw SimulationError(os.str());
+}
+
+// p[0] = a, p[1] = b as one 16-byte store: GCC builds Eigen::Vector2d(a, 0.0) on the stack (two stores, then a
+// packet load across them, which stalls store forwarding).
+inline void storePair(double* p, double a, double b) {
+#if defined(__SSE2__)
+  _mm_storeu_pd(p, _mm_set_pd(b, a));
+#else
+  p[0] = a;
+  p[1] = b;
+#endif
 }
 
 // Force transform of a wrench about the child origin to the parent origin: (n + r × f, f).
@@ -211,10 +226,113 @@ void updateBodyProperties(const Model& model, Data& data, const State& state) {
   updateCanopyContactSpheres(model, data, state);
 }
 
+namespace {
+
+// computeBodyInertias for the bodies of virtual body i when none has apparent mass (Mt = m I): the sums held in
+// scalars and M_J stored once, in the pairs of elements that Eigen reads back (no 3 × 3 temporaries on the stack:
+// a packet load across two narrower stores of them stalls store forwarding). The same sums as the general loop
+// below: R J Rᵀ = Σ_k J_kk r_k r_kᵀ for a diagonal J (r_k the columns of R), the point mass as m (|r|² I − r rᵀ)
+// and TR = S(Σ m r).
+void computeRigidBodyInertia(const Model& model, Data& data, int i) {
+  const auto& k = data.kin;
+  const Matrix3d& R = k.R[i];
+  const Vector3d& w = k.w[i];
+  const Vector3d& r_h = k.r_h[i];
+  double a00 = 0.0, a10 = 0.0, a20 = 0.0, a11 = 0.0, a21 = 0.0, a22 = 0.0;  // Jr + TL, lower triangle
+  double hx = 0.0, hy = 0.0, hz = 0.0, mt = 0.0;                            // Σ m r about J, Σ m
+  Vector3d n = Vector3d::Zero(), f = Vector3d::Zero();                      // velocity-product inertia wrench about the origin
+  for (int b : model.bodies_on[i]) {
+    const RealBody& rb = model.bodies[b];
+    const Matrix3d& J = rb.inertia;
+    if (!isZeroTensor(J)) {
+      Vector3d Jw;  // J ω in global axes
+      if (isDiagonalTensor(J)) {
+        for (int c = 0; c < 3; ++c) {
+          const Vector3d rc = R.col(c);
+          const double d = J(c, c);
+          const Vector3d drc = d * rc;
+          a00 += drc.x() * rc.x();
+          a10 += drc.y() * rc.x();
+          a20 += drc.z() * rc.x();
+          a11 += drc.y() * rc.y();
+          a21 += drc.z() * rc.y();
+          a22 += drc.z() * rc.z();
+        }
+        const Vector3d wb = R.transpose() * w;
+        Jw.noalias() = R * J.diagonal().cwiseProduct(wb);
+      } else {
+        const Matrix3d Jg = rotateTensor(R, J);
+        a00 += Jg(0, 0);
+        a10 += Jg(1, 0);
+        a20 += Jg(2, 0);
+        a11 += Jg(1, 1);
+        a21 += Jg(2, 1);
+        a22 += Jg(2, 2);
+        Jw.noalias() = Jg * w;
+      }
+      n += w.cross(Jw);  // Eq. (8): the gyroscopic ω × (J ω)
+    }
+    const double m = data.body.mass[b];
+    mt += m;
+    const bool at_origin = rb.com.x() == 0.0 && rb.com.y() == 0.0 && rb.com.z() == 0.0;
+    const Vector3d rc = at_origin ? Vector3d::Zero() : Vector3d(R * rb.com);
+    const Vector3d r = rc + r_h;
+    const Vector3d mr = m * r;
+    const double rr = mr.dot(r);
+    a00 += rr - mr.x() * r.x();
+    a10 -= mr.y() * r.x();
+    a20 -= mr.z() * r.x();
+    a11 += rr - mr.y() * r.y();
+    a21 -= mr.z() * r.y();
+    a22 += rr - mr.z() * r.z();
+    hx += mr.x();
+    hy += mr.y();
+    hz += mr.z();
+    if (!at_origin) {  // Eq. (7) velocity term at P: m ω × (ω × r_c)
+      const Vector3d fc = m * w.cross(w.cross(rc));
+      n += rc.cross(fc);
+      f += fc;
+    }
+  }
+  // M_J = [[Jr + TL, S(h)], [−S(h), m I]], column by column
+  double* M = data.dyn.M_J[i].data();
+  storePair(M + 0, a00, a10);
+  storePair(M + 2, a20, 0.0);
+  storePair(M + 4, -hz, hy);
+  storePair(M + 6, a10, a11);
+  storePair(M + 8, a21, hz);
+  storePair(M + 10, 0.0, -hx);
+  storePair(M + 12, a20, a21);
+  storePair(M + 14, a22, -hy);
+  storePair(M + 16, hx, 0.0);
+  storePair(M + 18, 0.0, hz);
+  storePair(M + 20, -hy, mt);
+  storePair(M + 22, 0.0, 0.0);
+  storePair(M + 24, -hz, 0.0);
+  storePair(M + 26, hx, 0.0);
+  storePair(M + 28, mt, 0.0);
+  storePair(M + 30, hy, -hx);
+  storePair(M + 32, 0.0, 0.0);
+  storePair(M + 34, 0.0, mt);
+  double* bias = data.dyn.bias[i].data();
+  storePair(bias + 0, n.x(), n.y());
+  storePair(bias + 2, n.z(), f.x());
+  storePair(bias + 4, f.y(), f.z());
+}
+
+}  // namespace
+
 void computeBodyInertias(const Model& model, Data& data) {
   const auto& k = data.kin;
   auto& dy = data.dyn;
   for (int i = 0; i < model.numVirtualBodies(); ++i) {
+    bool apparent = false;
+    for (int b : model.bodies_on[i])
+      apparent = apparent || !isZeroTensor(data.body.added_mass[b]) || !isZeroTensor(data.body.added_inertia[b]);
+    if (!apparent) {
+      computeRigidBodyInertia(model, data, i);
+      continue;
+    }
     const Matrix3d& R = k.R[i];
     const Vector3d& w = k.w[i];
     // M_J = Σ Tᵀ Mt T + diag(J + J_a, 0) = [[Jr + TL, TR], [TRᵀ, Mt]] about the joint point J_i (offsets
