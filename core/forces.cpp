@@ -62,21 +62,24 @@ namespace {
 void applyGravity(const Model& model, Data& data) {
   const auto& k = data.kin;
   const bool inverse_square = model.gravity_model.kind == GravityModel::Kind::InverseSquare;
+  double potential = data.forces.potential;  // summed here: addPointForce's stores may alias it
   for (std::size_t i = 0; i < model.bodies.size(); ++i) {
     const RealBody& b = model.bodies[i];
     const double mass = data.body.mass[i];
-    const Vector3d r = k.R[b.vbody] * b.com;
+    const bool at_origin = b.com.x() == 0.0 && b.com.y() == 0.0 && b.com.z() == 0.0;
+    const Vector3d r = at_origin ? Vector3d::Zero() : Vector3d(k.R[b.vbody] * b.com);
     const Vector3d p = k.p[b.vbody] + r;
     if (inverse_square) {  // μ/(R + h)^2 along −Y, potential −μ m/(R + h)
       const double rr = model.gravity_model.radius + model.atmosphere.findAltitude(p.y());
       addPointForce(data, b.vbody, r, mass * model.gravity_model.at(p, model.atmosphere.findAltitude(p.y())));
-      data.forces.potential -= model.gravity_model.mu * mass / rr;
+      potential -= model.gravity_model.mu * mass / rr;
     } else {
       const Vector3d f = mass * model.gravity;
       addPointForce(data, b.vbody, r, f);
-      data.forces.potential -= f.dot(p);
+      potential -= f.dot(p);
     }
   }
+  data.forces.potential = potential;
 }
 
 void applyLine(const Model& model, Data& data, const State& state, int l) {

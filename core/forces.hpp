@@ -12,9 +12,13 @@ namespace ppsim {
 // generalized forces as α_Pᵀ F = α_iᵀ F + β_iᵀ (r × F); here it is accumulated as a wrench about the origin.
 inline void addPointForce(Data& data, int vbody, const Vector3d& r, const Vector3d& force) {
   if (vbody < 0) return;  // the ground takes it
+  // Added as the pairs (0, 1), (2, 3), (4, 5) that the solvers read back as packets (a packet load across two
+  // narrower stores stalls store forwarding).
+  const Vector3d n = r.cross(force);
   auto& w = data.forces.wrench[vbody];
-  w.head<3>() += r.cross(force);
-  w.tail<3>() += force;
+  w.segment<2>(0) += Eigen::Vector2d(n.x(), n.y());
+  w.segment<2>(2) += Eigen::Vector2d(n.z(), force.x());
+  w.segment<2>(4) += Eigen::Vector2d(force.y(), force.z());
 }
 inline void addTorque(Data& data, int vbody, const Vector3d& torque) {
   if (vbody < 0) return;
