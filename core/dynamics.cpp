@@ -96,21 +96,21 @@ inline Vector6d shiftMotion(const Vector6d& a, const Vector3d& r) {
   return out;
 }
 
-// Dinv = adj(D) / det(D) for a symmetric 3 × 3 D. Returns false when a pivot of D = L diag(d) Lᵀ is ≤ tol,
-// i.e. D is not safely positive definite: with the leading principal minors m_k, d_k = m_k / m_{k−1}.
-inline bool invertSymmetric3(const Matrix3d& D, double tol, Matrix3d& Dinv) {
+// D⁻¹ = s adj(D), s = 1 / det(D), for a symmetric 3 × 3 D: adj(D) does not wait for the division, so products by
+// D⁻¹ can be formed as (· adj) s while it runs. Returns false when a pivot of D = L diag(d) Lᵀ is ≤ tol, i.e. D is
+// not safely positive definite: with the leading principal minors m_k, d_k = m_k / m_{k−1}.
+inline bool invertSymmetric3(const Matrix3d& D, double tol, Matrix3d& adj, double& s) {
   const double a = D(0, 0), b = D(1, 0), c = D(2, 0), d = D(1, 1), e = D(2, 1), f = D(2, 2);
   const double A = d * f - e * e, B = c * e - b * f, C = b * e - c * d;  // first column of adj(D)
   const double m2 = a * d - b * b, det = a * A + b * B + c * C;
-  if (a <= tol || m2 <= tol * a || det <= tol * m2) return false;
-  const double s = 1.0 / det;
-  Dinv(0, 0) = s * A;
-  Dinv(1, 0) = Dinv(0, 1) = s * B;
-  Dinv(2, 0) = Dinv(0, 2) = s * C;
-  Dinv(1, 1) = s * (a * f - c * c);
-  Dinv(2, 1) = Dinv(1, 2) = s * (b * c - a * e);
-  Dinv(2, 2) = s * m2;
-  return true;
+  adj(0, 0) = A;
+  adj(1, 0) = adj(0, 1) = B;
+  adj(2, 0) = adj(0, 2) = C;
+  adj(1, 1) = a * f - c * c;
+  adj(2, 1) = adj(1, 2) = b * c - a * e;
+  adj(2, 2) = m2;
+  s = 1.0 / det;
+  return !(a <= tol || m2 <= tol * a || det <= tol * m2);
 }
 
 // The blocks of Tᵀ Mt T, T = [−S(r), I] (v_P = v − r × ω for a point P at r from the reference point):
@@ -154,7 +154,8 @@ inline void setInertiaBlocks(Matrix6d& M, const Matrix3d& A, const Matrix3d& B, 
 // Table 7.1 pass 2's D_i⁻¹, the locked coordinates of the joint made unit rows of D (q̈_c = 0, decoupled; their
 // u_c zeroed). A joint with a free coordinate whose D is singular (or zero) throws, naming the coordinate of D's
 // weakest direction; an all-locked joint never does.
-inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d& u, Matrix3d& Dinv, double t) {
+// D⁻¹ = s adj (invertSymmetric3).
+inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d& u, Matrix3d& adj, double& s, double t) {
   const VirtualBody& vb = model.vbodies[i];
   double scale = 0.0;
   for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
@@ -164,7 +165,7 @@ inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d&
       u(c) = 0.0;
     }
   const bool all_locked = vb.locked[0] && vb.locked[1] && vb.locked[2];
-  const bool invertible = invertSymmetric3(D, 1e-12 * scale, Dinv);
+  const bool invertible = invertSymmetric3(D, 1e-12 * scale, adj, s);
   if (!all_locked && (!invertible || scale == 0.0)) {
     int worst = 0;
     Eigen::SelfAdjointEigenSolver<Matrix3d> es(D);
@@ -201,7 +202,10 @@ void computeAccelerations_CartesianRoot(const Model& model, Data& data, double t
   Matrix3d D;  // D = S_Jᵀ U
   for (int c = 0; c < 3; ++c)
     for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).tail<3>().dot(MS.col(c));
-  invertJointInertia(model, 0, D, u, dy.Dinv[0], t);
+  Matrix3d adj;
+  double s = 0.0;
+  invertJointInertia(model, 0, D, u, adj, s, t);
+  dy.Dinv[0] = s * adj;
   const Matrix3d& Dinv = dy.Dinv[0];
   const Vector3d qdd = Dinv * u;  // Table 7.1 pass 3 with a'_i = c_J = 0
   dy.A_J[0].head<3>().setZero();
@@ -472,15 +476,18 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     for (int c = 0; c < 3; ++c)
       for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(Uc[c].segment<3>(half[r]));
     for (int c = 0; c < 3; ++c) U.col(c) = Uc[c];
-    invertJointInertia(model, i, D, u, dy.Dinv[i], t);
-    const Matrix3d& Dinv = dy.Dinv[i];
+    Matrix3d adj;  // D⁻¹ = s adj
+    double s = 0.0;
+    invertJointInertia(model, i, D, u, adj, s, t);
+    dy.Dinv[i] = s * adj;
     const int par = vb.parent;
     if (par < 0) continue;
     // What the subtree passes on through the joint: Iaa = Ia − U D⁻¹ Uᵀ, paa = pa + Iaa c + U D⁻¹ u.
     // Table 7.1 pass 2, if λ(i) ≠ 0: I^a = I^A_i − U_i D_i⁻¹ U_iᵀ;  p^a = p^A_i + I^a c_i + U_i D_i⁻¹ u_i
     const Vector3d r = k.r_a[i] + k.r_h[par];
-    Matrix63d K;  // U D⁻¹
-    K.noalias() = U * Dinv;
+    Matrix63d K;  // U D⁻¹ = (U adj) s
+    K.noalias() = U * adj;
+    K *= s;
     Matrix6d Iaa;
     if (vb.type == VgcType::Euler && !vb.locked[0] && !vb.locked[1] && !vb.locked[2]) {
       // A free spherical joint (S_J = [W; 0], W invertible) passes on no moment about J:
