@@ -492,9 +492,15 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     if (vb.type == VgcType::Euler && !vb.locked[0] && !vb.locked[1] && !vb.locked[2]) {
       // A free spherical joint (S_J = [W; 0], W invertible) passes on no moment about J:
       // Iaa = [[0, 0], [0, C − Bᵀ A⁻¹ B]] for Ia = [[A, B], [Bᵀ, C]].
+      // Its columns stored in the pairs that addShiftedInertia reads back.
       Iaa.leftCols<3>().setZero();
-      Iaa.topRightCorner<3, 3>().setZero();
-      for (int j = 3; j < 6; ++j) Iaa.col(j).tail<3>().noalias() = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
+      for (int j = 3; j < 6; ++j) {
+        const Vector3d c = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
+        double* col = Iaa.col(j).data();
+        storePair(col, 0.0, 0.0);
+        storePair(col + 2, 0.0, c.x());
+        storePair(col + 4, c.y(), c.z());
+      }
     } else {
       for (int j = 0; j < 6; ++j) Iaa.col(j).noalias() = Ia.col(j) - K * U.row(j).transpose();
     }
