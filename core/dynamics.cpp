@@ -79,7 +79,7 @@ inline void addShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r
 // parent += Xᵀ I X for X = [[1, 0], [−S(r), 1]]: an inertia about the child point seen about the parent
 // point, r from the parent point to the child point. Column by column (6-vectors): I X differs from I in
 // its left columns, by −I_right S(r); Xᵀ then adds S(r) (bottom half) to the top half of every column.
-inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3d& r) {
+__attribute__((always_inline)) inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3d& r) {
   Vector6d col[6];
   col[0] = I.col(0) + r.y() * I.col(5) - r.z() * I.col(4);
   col[1] = I.col(1) + r.z() * I.col(3) - r.x() * I.col(5);
