@@ -1,5 +1,6 @@
 #include "core/kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace ppsim {
@@ -52,14 +53,30 @@ inline SinCos findSinCos(double a) {
 inline bool isIdentity(const Matrix3d& m) { return (m.array() == Matrix3d::Identity().array()).all(); }
 
 // Table 2 for one virtual body; also the cosine that vanishes at its coordinate singularity.
+// The sines and cosines of a joint's angles (findJointSinCos): sc[c] for angle q[c]; the others unset.
+struct JointSinCos {
+  SinCos sc[3];
+};
+
+inline JointSinCos findJointSinCos(VgcType type, const double* q) {
+  JointSinCos j{};
+  if (type == VgcType::Cable) {
+    j.sc[0] = findSinCos(q[0]);
+    j.sc[2] = findSinCos(q[2]);
+  } else if (type == VgcType::Euler) {
+    for (int c = 0; c < 3; ++c) j.sc[c] = findSinCos(q[c]);
+  }
+  return j;
+}
+
 inline JointTerms computeJointTermsAndSingularCos(const VirtualBody& vb, const Vector3d& q, const Vector3d& qd,
-                                                  double& cos_singular) {
+                                                  const JointSinCos& jsc, double& cos_singular) {
   JointTerms j;
   cos_singular = 1.0;
   switch (vb.type) {
     case VgcType::Cable: {  // q = (γ, d, ϑ), R_J = Rz(ϑ)Rx(γ), h = (0, d, 0)
-      const auto [sg, cg] = findSinCos(q[0]);
-      const auto [st, ct] = findSinCos(q[2]);
+      const auto [sg, cg] = jsc.sc[0];
+      const auto [st, ct] = jsc.sc[2];
       j.RJ << ct, -st * cg, st * sg, st, ct * cg, -ct * sg, 0, sg, cg;
       j.h = Vector3d(0.0, q[1], 0.0);
       j.HO << 1, 0, 0, 0, 0, sg, 0, 0, cg;
@@ -69,9 +86,9 @@ inline JointTerms computeJointTermsAndSingularCos(const VirtualBody& vb, const V
       break;
     }
     case VgcType::Euler: {  // q = (γ, φ, ϑ), R_J = Ry(φ)Rz(ϑ)Rx(γ), h = 0
-      const auto [sg, cg] = findSinCos(q[0]);
-      const auto [sp, cp] = findSinCos(q[1]);
-      const auto [st, ct] = findSinCos(q[2]);
+      const auto [sg, cg] = jsc.sc[0];
+      const auto [sp, cp] = jsc.sc[1];
+      const auto [st, ct] = jsc.sc[2];
       const double gd = qd[0], td = qd[2];
       // Ry(φ)Rz(ϑ) = [[cφ cϑ, −cφ sϑ, sφ], [sϑ, cϑ, 0], [−sφ cϑ, sφ sϑ, cφ]], then · Rx(γ)
       j.RJ << cp * ct, -cp * st * cg + sp * sg, cp * st * sg + sp * cg,  //
@@ -107,7 +124,7 @@ inline JointTerms computeJointTermsAndSingularCos(const VirtualBody& vb, const V
 
 JointTerms computeJointTerms(const VirtualBody& vb, const Vector3d& q, const Vector3d& qd) {
   double cos_singular = 1.0;
-  return computeJointTermsAndSingularCos(vb, q, qd, cos_singular);
+  return computeJointTermsAndSingularCos(vb, q, qd, findJointSinCos(vb.type, q.data()), cos_singular);
 }
 
 namespace {
@@ -211,7 +228,15 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     computeCartesianRootKinematics(model.vbodies[0], k, state);
     return;
   }
+  // The joints' sines and cosines first, a block of bodies at a time: they depend on q alone, so computed ahead of
+  // the walk down the tree their latency chains (the series in findSinCos) overlap instead of holding up each joint.
+  constexpr int kBlock = 16;
+  JointSinCos jsc[kBlock];
   for (int i = 0; i < n; ++i) {
+    if (i % kBlock == 0)
+      for (int j = i; j < std::min(n, i + kBlock); ++j)
+        jsc[j - i] = findJointSinCos(model.vbodies[j].type, state.q.data() + 3 * j);
+    const JointSinCos& sc = jsc[i % kBlock];
     const VirtualBody& vb = model.vbodies[i];
     const int par = vb.parent;
     const Vector3d q = state.q.segment<3>(3 * i);
@@ -225,8 +250,8 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
     Matrix3d& R = k.R[i];
     RelativeMotion rel;
     if (vb.type == VgcType::Cable) {  // Table 2 written out: no JointTerms, R = R_p M Rz(ϑ) Rx(γ) by columns
-      const auto [sg, cg] = findSinCos(q[0]);
-      const auto [st, ct] = findSinCos(q[2]);
+      const auto [sg, cg] = sc.sc[0];
+      const auto [st, ct] = sc.sc[2];
       k.cos_singular[i] = cg;
       for (int c = 0; c < 3; ++c)
         if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
@@ -243,7 +268,7 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
       rel.v.noalias() = R * qd;
       computeCartesianMotionSubspace(vb, R, k.S_J[i]);
     } else {  // euler
-      const JointTerms jt = computeJointTermsAndSingularCos(vb, q, qd, k.cos_singular[i]);
+      const JointTerms jt = computeJointTermsAndSingularCos(vb, q, qd, sc, k.cos_singular[i]);
       for (int c = 0; c < 3; ++c)
         if (vb.locked[c]) qd[c] = 0.0;  // a locked column of H^Ω, H^h is zero: its rate plays no part
       R.noalias() = Rp * jt.RJ;
