@@ -232,6 +232,13 @@ void updateBodyProperties(const Model& model, Data& data, const State& state) {
 
 namespace {
 
+// (x, y, z) += a × b
+inline void addCross(double& x, double& y, double& z, const Vector3d& a, const Vector3d& b) {
+  x += a.y() * b.z() - a.z() * b.y();
+  y += a.z() * b.x() - a.x() * b.z();
+  z += a.x() * b.y() - a.y() * b.x();
+}
+
 // computeBodyInertias for the bodies of virtual body i when none has apparent mass (Mt = m I): the sums held in
 // scalars and M_J stored once, in the pairs of elements that Eigen reads back (no 3 × 3 temporaries on the stack:
 // a packet load across two narrower stores of them stalls store forwarding). The same sums as the general loop
@@ -244,7 +251,9 @@ void computeRigidBodyInertia(const Model& model, Data& data, int i) {
   const Vector3d& r_h = k.r_h[i];
   double a00 = 0.0, a10 = 0.0, a20 = 0.0, a11 = 0.0, a21 = 0.0, a22 = 0.0;  // Jr + TL, lower triangle
   double hx = 0.0, hy = 0.0, hz = 0.0, mt = 0.0;                            // Σ m r about J, Σ m
-  Vector3d n = Vector3d::Zero(), f = Vector3d::Zero();                      // velocity-product inertia wrench about the origin
+  // The velocity-product inertia wrench about the origin, (n, f), in scalars too (as Eigen 3-vectors they stayed on
+  // the stack, and the reads of their halves stalled).
+  double nx = 0.0, ny = 0.0, nz = 0.0, fx = 0.0, fy = 0.0, fz = 0.0;
   for (int b : model.bodies_on[i]) {
     const RealBody& rb = model.bodies[b];
     const Matrix3d& J = rb.inertia;
@@ -274,7 +283,7 @@ void computeRigidBodyInertia(const Model& model, Data& data, int i) {
         a22 += Jg(2, 2);
         Jw.noalias() = Jg * w;
       }
-      n += w.cross(Jw);  // Eq. (8): the gyroscopic ω × (J ω)
+      addCross(nx, ny, nz, w, Jw);  // Eq. (8): the gyroscopic ω × (J ω)
     }
     const double m = data.body.mass[b];
     mt += m;
@@ -294,8 +303,10 @@ void computeRigidBodyInertia(const Model& model, Data& data, int i) {
     hz += mr.z();
     if (!at_origin) {  // Eq. (7) velocity term at P: m ω × (ω × r_c)
       const Vector3d fc = m * w.cross(w.cross(rc));
-      n += rc.cross(fc);
-      f += fc;
+      addCross(nx, ny, nz, rc, fc);
+      fx += fc.x();
+      fy += fc.y();
+      fz += fc.z();
     }
   }
   // M_J = [[Jr + TL, S(h)], [−S(h), m I]], column by column
@@ -319,9 +330,9 @@ void computeRigidBodyInertia(const Model& model, Data& data, int i) {
   storePair(M + 32, 0.0, 0.0);
   storePair(M + 34, 0.0, mt);
   double* bias = data.dyn.bias[i].data();
-  storePair(bias + 0, n.x(), n.y());
-  storePair(bias + 2, n.z(), f.x());
-  storePair(bias + 4, f.y(), f.z());
+  storePair(bias + 0, nx, ny);
+  storePair(bias + 2, nz, fx);
+  storePair(bias + 4, fy, fz);
 }
 
 }  // namespace
