@@ -52,23 +52,30 @@ inline SinCos findSinCos(double a) {
 // Exact test: a mount left at its default costs no 3 × 3 product.
 inline bool isIdentity(const Matrix3d& m) { return (m.array() == Matrix3d::Identity().array()).all(); }
 
-// Table 2 for one virtual body; also the cosine that vanishes at its coordinate singularity.
-// The sines and cosines of a joint's angles (findJointSinCos): sc[c] for angle q[c]; the others unset.
+// The sines and cosines of a joint's angles (findJointSinCos): sc[c] for angle q[c]; (0, 1) for a length.
 struct JointSinCos {
   SinCos sc[3];
 };
 
 inline JointSinCos findJointSinCos(VgcType type, const double* q) {
-  JointSinCos j{};
-  if (type == VgcType::Cable) {
-    j.sc[0] = findSinCos(q[0]);
-    j.sc[2] = findSinCos(q[2]);
-  } else if (type == VgcType::Euler) {
-    for (int c = 0; c < 3; ++c) j.sc[c] = findSinCos(q[c]);
+  JointSinCos j;  // each entry set once
+  switch (type) {
+    case VgcType::Cable:
+      j.sc[0] = findSinCos(q[0]);
+      j.sc[1] = {0.0, 1.0};
+      j.sc[2] = findSinCos(q[2]);
+      break;
+    case VgcType::Euler:
+      for (int c = 0; c < 3; ++c) j.sc[c] = findSinCos(q[c]);
+      break;
+    case VgcType::Cartesian:
+      for (int c = 0; c < 3; ++c) j.sc[c] = {0.0, 1.0};
+      break;
   }
   return j;
 }
 
+// Table 2 for one virtual body; also the cosine that vanishes at its coordinate singularity.
 inline JointTerms computeJointTermsAndSingularCos(const VirtualBody& vb, const Vector3d& q, const Vector3d& qd,
                                                   const JointSinCos& jsc, double& cos_singular) {
   JointTerms j;
@@ -176,10 +183,13 @@ inline RelativeMotion computeCableJoint(const VirtualBody& vb, const Matrix3d& R
   R.col(0) = c0;
   R.col(1) = c1;
   R.col(2) = c2;
-  SJ.setZero();
-  if (!vb.locked[0]) SJ.col(0).head<3>() = c0;
-  if (!vb.locked[1]) SJ.col(1).tail<3>() = c1;
-  if (!vb.locked[2]) SJ.col(2).head<3>() = axis;
+  const Vector3d zero = Vector3d::Zero();  // every half written once (SJ.setZero() became a `rep stos` in the portable build)
+  SJ.col(0).head<3>() = vb.locked[0] ? zero : c0;
+  SJ.col(0).tail<3>() = zero;
+  SJ.col(1).head<3>() = zero;
+  SJ.col(1).tail<3>() = vb.locked[1] ? zero : c1;
+  SJ.col(2).head<3>() = vb.locked[2] ? zero : axis;
+  SJ.col(2).tail<3>() = zero;
   return m;
 }
 
