@@ -4,6 +4,10 @@
 #include <cmath>
 #include <sstream>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "core/apparent_mass.hpp"
 #include "core/deployment.hpp"
 #include "core/errors.hpp"
@@ -25,6 +29,17 @@ namespace {
   std::ostringstream os;
   os << "virtual body " << describeDof(model, dof) << " at t = " << t << " s: " << why;
   throw SimulationError(os.str());
+}
+
+// p[0] = a, p[1] = b as one 16-byte store: GCC builds Eigen::Vector2d(a, 0.0) on the stack (two stores, then a
+// packet load across them, which stalls store forwarding).
+inline void storePair(double* p, double a, double b) {
+#if defined(__SSE2__)
+  _mm_storeu_pd(p, _mm_set_pd(b, a));
+#else
+  p[0] = a;
+  p[1] = b;
+#endif
 }
 
 // Force transform of a wrench about the child origin to the parent origin: (n + r × f, f).
@@ -64,7 +79,7 @@ inline void addShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r
 // parent += Xᵀ I X for X = [[1, 0], [−S(r), 1]]: an inertia about the child point seen about the parent
 // point, r from the parent point to the child point. Column by column (6-vectors): I X differs from I in
 // its left columns, by −I_right S(r); Xᵀ then adds S(r) (bottom half) to the top half of every column.
-inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3d& r) {
+__attribute__((always_inline)) inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3d& r) {
   Vector6d col[6];
   col[0] = I.col(0) + r.y() * I.col(5) - r.z() * I.col(4);
   col[1] = I.col(1) + r.z() * I.col(3) - r.x() * I.col(5);
@@ -81,21 +96,21 @@ inline Vector6d shiftMotion(const Vector6d& a, const Vector3d& r) {
   return out;
 }
 
-// Dinv = adj(D) / det(D) for a symmetric 3 × 3 D. Returns false when a pivot of D = L diag(d) Lᵀ is ≤ tol,
-// i.e. D is not safely positive definite: with the leading principal minors m_k, d_k = m_k / m_{k−1}.
-inline bool invertSymmetric3(const Matrix3d& D, double tol, Matrix3d& Dinv) {
+// D⁻¹ = s adj(D), s = 1 / det(D), for a symmetric 3 × 3 D: adj(D) does not wait for the division, so products by
+// D⁻¹ can be formed as (· adj) s while it runs. Returns false when a pivot of D = L diag(d) Lᵀ is ≤ tol, i.e. D is
+// not safely positive definite: with the leading principal minors m_k, d_k = m_k / m_{k−1}.
+inline bool invertSymmetric3(const Matrix3d& D, double tol, Matrix3d& adj, double& s) {
   const double a = D(0, 0), b = D(1, 0), c = D(2, 0), d = D(1, 1), e = D(2, 1), f = D(2, 2);
   const double A = d * f - e * e, B = c * e - b * f, C = b * e - c * d;  // first column of adj(D)
   const double m2 = a * d - b * b, det = a * A + b * B + c * C;
-  if (a <= tol || m2 <= tol * a || det <= tol * m2) return false;
-  const double s = 1.0 / det;
-  Dinv(0, 0) = s * A;
-  Dinv(1, 0) = Dinv(0, 1) = s * B;
-  Dinv(2, 0) = Dinv(0, 2) = s * C;
-  Dinv(1, 1) = s * (a * f - c * c);
-  Dinv(2, 1) = Dinv(1, 2) = s * (b * c - a * e);
-  Dinv(2, 2) = s * m2;
-  return true;
+  adj(0, 0) = A;
+  adj(1, 0) = adj(0, 1) = B;
+  adj(2, 0) = adj(0, 2) = C;
+  adj(1, 1) = a * f - c * c;
+  adj(2, 1) = adj(1, 2) = b * c - a * e;
+  adj(2, 2) = m2;
+  s = 1.0 / det;
+  return !(a <= tol || m2 <= tol * a || det <= tol * m2);
 }
 
 // The blocks of Tᵀ Mt T, T = [−S(r), I] (v_P = v − r × ω for a point P at r from the reference point):
@@ -139,7 +154,8 @@ inline void setInertiaBlocks(Matrix6d& M, const Matrix3d& A, const Matrix3d& B, 
 // Table 7.1 pass 2's D_i⁻¹, the locked coordinates of the joint made unit rows of D (q̈_c = 0, decoupled; their
 // u_c zeroed). A joint with a free coordinate whose D is singular (or zero) throws, naming the coordinate of D's
 // weakest direction; an all-locked joint never does.
-inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d& u, Matrix3d& Dinv, double t) {
+// D⁻¹ = s adj (invertSymmetric3).
+inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d& u, Matrix3d& adj, double& s, double t) {
   const VirtualBody& vb = model.vbodies[i];
   double scale = 0.0;
   for (int c = 0; c < 3; ++c) scale = std::max(scale, std::abs(D(c, c)));
@@ -149,7 +165,7 @@ inline void invertJointInertia(const Model& model, int i, Matrix3d& D, Vector3d&
       u(c) = 0.0;
     }
   const bool all_locked = vb.locked[0] && vb.locked[1] && vb.locked[2];
-  const bool invertible = invertSymmetric3(D, 1e-12 * scale, Dinv);
+  const bool invertible = invertSymmetric3(D, 1e-12 * scale, adj, s);
   if (!all_locked && (!invertible || scale == 0.0)) {
     int worst = 0;
     Eigen::SelfAdjointEigenSolver<Matrix3d> es(D);
@@ -186,7 +202,10 @@ void computeAccelerations_CartesianRoot(const Model& model, Data& data, double t
   Matrix3d D;  // D = S_Jᵀ U
   for (int c = 0; c < 3; ++c)
     for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).tail<3>().dot(MS.col(c));
-  invertJointInertia(model, 0, D, u, dy.Dinv[0], t);
+  Matrix3d adj;
+  double s = 0.0;
+  invertJointInertia(model, 0, D, u, adj, s, t);
+  dy.Dinv[0] = s * adj;
   const Matrix3d& Dinv = dy.Dinv[0];
   const Vector3d qdd = Dinv * u;  // Table 7.1 pass 3 with a'_i = c_J = 0
   dy.A_J[0].head<3>().setZero();
@@ -211,10 +230,124 @@ void updateBodyProperties(const Model& model, Data& data, const State& state) {
   updateCanopyContactSpheres(model, data, state);
 }
 
+namespace {
+
+// (x, y, z) += a × b
+inline void addCross(double& x, double& y, double& z, const Vector3d& a, const Vector3d& b) {
+  x += a.y() * b.z() - a.z() * b.y();
+  y += a.z() * b.x() - a.x() * b.z();
+  z += a.x() * b.y() - a.y() * b.x();
+}
+
+// computeBodyInertias for the bodies of virtual body i when none has apparent mass (Mt = m I): the sums held in
+// scalars and M_J stored once, in the pairs of elements that Eigen reads back (no 3 × 3 temporaries on the stack:
+// a packet load across two narrower stores of them stalls store forwarding). The same sums as the general loop
+// below: R J Rᵀ = Σ_k J_kk r_k r_kᵀ for a diagonal J (r_k the columns of R), the point mass as m (|r|² I − r rᵀ)
+// and TR = S(Σ m r).
+void computeRigidBodyInertia(const Model& model, Data& data, int i) {
+  const auto& k = data.kin;
+  const Matrix3d& R = k.R[i];
+  const Vector3d& w = k.w[i];
+  const Vector3d& r_h = k.r_h[i];
+  double a00 = 0.0, a10 = 0.0, a20 = 0.0, a11 = 0.0, a21 = 0.0, a22 = 0.0;  // Jr + TL, lower triangle
+  double hx = 0.0, hy = 0.0, hz = 0.0, mt = 0.0;                            // Σ m r about J, Σ m
+  // The velocity-product inertia wrench about the origin, (n, f), in scalars too (as Eigen 3-vectors they stayed on
+  // the stack, and the reads of their halves stalled).
+  double nx = 0.0, ny = 0.0, nz = 0.0, fx = 0.0, fy = 0.0, fz = 0.0;
+  for (int b : model.bodies_on[i]) {
+    const RealBody& rb = model.bodies[b];
+    const Matrix3d& J = rb.inertia;
+    if (!isZeroTensor(J)) {
+      Vector3d Jw;  // J ω in global axes
+      if (isDiagonalTensor(J)) {
+        for (int c = 0; c < 3; ++c) {
+          const Vector3d rc = R.col(c);
+          const double d = J(c, c);
+          const Vector3d drc = d * rc;
+          a00 += drc.x() * rc.x();
+          a10 += drc.y() * rc.x();
+          a20 += drc.z() * rc.x();
+          a11 += drc.y() * rc.y();
+          a21 += drc.z() * rc.y();
+          a22 += drc.z() * rc.z();
+        }
+        const Vector3d wb = R.transpose() * w;
+        Jw.noalias() = R * J.diagonal().cwiseProduct(wb);
+      } else {
+        const Matrix3d Jg = rotateTensor(R, J);
+        a00 += Jg(0, 0);
+        a10 += Jg(1, 0);
+        a20 += Jg(2, 0);
+        a11 += Jg(1, 1);
+        a21 += Jg(2, 1);
+        a22 += Jg(2, 2);
+        Jw.noalias() = Jg * w;
+      }
+      addCross(nx, ny, nz, w, Jw);  // Eq. (8): the gyroscopic ω × (J ω)
+    }
+    const double m = data.body.mass[b];
+    mt += m;
+    const bool at_origin = rb.com.x() == 0.0 && rb.com.y() == 0.0 && rb.com.z() == 0.0;
+    const Vector3d rc = at_origin ? Vector3d::Zero() : Vector3d(R * rb.com);
+    const Vector3d r = rc + r_h;
+    const Vector3d mr = m * r;
+    const double rr = mr.dot(r);
+    a00 += rr - mr.x() * r.x();
+    a10 -= mr.y() * r.x();
+    a20 -= mr.z() * r.x();
+    a11 += rr - mr.y() * r.y();
+    a21 -= mr.z() * r.y();
+    a22 += rr - mr.z() * r.z();
+    hx += mr.x();
+    hy += mr.y();
+    hz += mr.z();
+    if (!at_origin) {  // Eq. (7) velocity term at P: m ω × (ω × r_c)
+      const Vector3d fc = m * w.cross(w.cross(rc));
+      addCross(nx, ny, nz, rc, fc);
+      fx += fc.x();
+      fy += fc.y();
+      fz += fc.z();
+    }
+  }
+  // M_J = [[Jr + TL, S(h)], [−S(h), m I]], column by column
+  double* M = data.dyn.M_J[i].data();
+  storePair(M + 0, a00, a10);
+  storePair(M + 2, a20, 0.0);
+  storePair(M + 4, -hz, hy);
+  storePair(M + 6, a10, a11);
+  storePair(M + 8, a21, hz);
+  storePair(M + 10, 0.0, -hx);
+  storePair(M + 12, a20, a21);
+  storePair(M + 14, a22, -hy);
+  storePair(M + 16, hx, 0.0);
+  storePair(M + 18, 0.0, hz);
+  storePair(M + 20, -hy, mt);
+  storePair(M + 22, 0.0, 0.0);
+  storePair(M + 24, -hz, 0.0);
+  storePair(M + 26, hx, 0.0);
+  storePair(M + 28, mt, 0.0);
+  storePair(M + 30, hy, -hx);
+  storePair(M + 32, 0.0, 0.0);
+  storePair(M + 34, 0.0, mt);
+  double* bias = data.dyn.bias[i].data();
+  storePair(bias + 0, nx, ny);
+  storePair(bias + 2, nz, fx);
+  storePair(bias + 4, fy, fz);
+}
+
+}  // namespace
+
 void computeBodyInertias(const Model& model, Data& data) {
   const auto& k = data.kin;
   auto& dy = data.dyn;
   for (int i = 0; i < model.numVirtualBodies(); ++i) {
+    bool apparent = false;
+    for (int b : model.bodies_on[i])
+      apparent = apparent || !isZeroTensor(data.body.added_mass[b]) || !isZeroTensor(data.body.added_inertia[b]);
+    if (!apparent) {
+      computeRigidBodyInertia(model, data, i);
+      continue;
+    }
     const Matrix3d& R = k.R[i];
     const Vector3d& w = k.w[i];
     // M_J = Σ Tᵀ Mt T + diag(J + J_a, 0) = [[Jr + TL, TR], [TRᵀ, Mt]] about the joint point J_i (offsets
@@ -354,22 +487,31 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     for (int c = 0; c < 3; ++c)
       for (int r = c; r < 3; ++r) D(r, c) = D(c, r) = S.col(r).segment<3>(half[r]).dot(Uc[c].segment<3>(half[r]));
     for (int c = 0; c < 3; ++c) U.col(c) = Uc[c];
-    invertJointInertia(model, i, D, u, dy.Dinv[i], t);
-    const Matrix3d& Dinv = dy.Dinv[i];
+    Matrix3d adj;  // D⁻¹ = s adj
+    double s = 0.0;
+    invertJointInertia(model, i, D, u, adj, s, t);
+    dy.Dinv[i] = s * adj;
     const int par = vb.parent;
     if (par < 0) continue;
     // What the subtree passes on through the joint: Iaa = Ia − U D⁻¹ Uᵀ, paa = pa + Iaa c + U D⁻¹ u.
     // Table 7.1 pass 2, if λ(i) ≠ 0: I^a = I^A_i − U_i D_i⁻¹ U_iᵀ;  p^a = p^A_i + I^a c_i + U_i D_i⁻¹ u_i
     const Vector3d r = k.r_a[i] + k.r_h[par];
-    Matrix63d K;  // U D⁻¹
-    K.noalias() = U * Dinv;
+    Matrix63d K;  // U D⁻¹ = (U adj) s
+    K.noalias() = U * adj;
+    K *= s;
     Matrix6d Iaa;
     if (vb.type == VgcType::Euler && !vb.locked[0] && !vb.locked[1] && !vb.locked[2]) {
       // A free spherical joint (S_J = [W; 0], W invertible) passes on no moment about J:
       // Iaa = [[0, 0], [0, C − Bᵀ A⁻¹ B]] for Ia = [[A, B], [Bᵀ, C]].
+      // Its columns stored in the pairs that addShiftedInertia reads back.
       Iaa.leftCols<3>().setZero();
-      Iaa.topRightCorner<3, 3>().setZero();
-      for (int j = 3; j < 6; ++j) Iaa.col(j).tail<3>().noalias() = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
+      for (int j = 3; j < 6; ++j) {
+        const Vector3d c = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
+        double* col = Iaa.col(j).data();
+        storePair(col, 0.0, 0.0);
+        storePair(col + 2, 0.0, c.x());
+        storePair(col + 4, c.y(), c.z());
+      }
     } else {
       for (int j = 0; j < 6; ++j) Iaa.col(j).noalias() = Ia.col(j) - K * U.row(j).transpose();
     }
