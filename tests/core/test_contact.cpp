@@ -7,7 +7,9 @@
 // radius and rate against the Knacke curve in closed form, no push while packed, and momentum and the
 // work-energy balance while a growing sphere pushes its neighbour away).
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 
@@ -17,12 +19,14 @@
 #include "core/contact.hpp"
 #include "core/data.hpp"
 #include "core/dynamics.hpp"
+#include "core/errors.hpp"
 #include "core/forces.hpp"
 #include "core/initial.hpp"
 #include "core/kinematics.hpp"
 #include "core/model.hpp"
 #include "core/parachute.hpp"
 #include "core/simulator.hpp"
+#include "core/stages.hpp"
 #include "tests/support/builders.hpp"
 #include "tests/support/compare.hpp"
 #include "tests/support/models.hpp"
@@ -606,4 +610,183 @@ TEST(OutputForces, RowsReadTheForcesOfComputeForcesToTheBit) {
   }
   EXPECT_GT(taut, 20) << "too few taut lines: the test would not see the lines";
   EXPECT_GT(touching, 3) << "too few states with canopies in contact: the test would not see the contacts";
+}
+
+namespace {
+
+// The bits of a double (NaN included).
+bool sameDouble(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+// Steps `lm`'s model from its initial state to its end time (at most `max_steps` steps) and, at every step's end,
+// compares what a trajectory row reads of the forces (the lines' lengths and tensions, the potential energy) from
+// computeOutputForces with computeForces' (after the same kinematics and body properties), to the bit. Returns the
+// number of states compared (up to a SimulationError, which ends the run).
+int compareAlongRun(const Model& m, const SimulationSettings& settings, const State& initial, const std::string& what,
+                    int max_steps = 4000) {
+  Simulator sim(m, settings, initial);
+  Data full(m), rows(m);
+  int states = 0;
+  for (int k = 0; k < max_steps && !sim.ended() && sim.state().t < settings.end_time; ++k) {
+    try {
+      sim.step();
+    } catch (const SimulationError&) {  // a later stage from its own initial state, a failure the model cannot fly
+      break;                            // through: the states so far are compared
+    }
+    const State& s = sim.state();
+    for (Data* d : {&full, &rows}) {
+      computeKinematics_BaseToTip(m, *d, s);
+      updateBodyProperties(m, *d, s);
+    }
+    computeForces(m, full, s);
+    computeOutputForces(m, rows, s);
+    ++states;
+    for (std::size_t l = 0; l < m.lines.size(); ++l) {
+      EXPECT_TRUE(sameDouble(rows.forces.line_length[l], full.forces.line_length[l])) << what << " t " << s.t << " line " << l;
+      EXPECT_TRUE(sameDouble(rows.forces.line_tension[l], full.forces.line_tension[l])) << what << " t " << s.t << " line " << l;
+    }
+    EXPECT_TRUE(sameDouble(rows.forces.potential, full.forces.potential)) << what << " t " << s.t;
+    if (::testing::Test::HasFailure()) break;  // one state's report is enough
+  }
+  return states;
+}
+
+}  // namespace
+
+// Every model kind along its own run (not only random states): deployments paying out, parachutes inflating,
+// reefed and disreefed, with each failure mode, body aerodynamics, applied loads, canopy contact, the stages of a
+// staged model. A row's forces are computeForces' at each step's end, to the bit.
+TEST(OutputForces, RowsReadTheForcesOfComputeForcesAlongRunsOfEveryModelKind) {
+  const std::string dir = kSourceDir + "/configs/";
+  int states = 0;
+  // The shipped models, every stage of each (a plain model file is one stage), from the stage's own initial state.
+  for (const char* f :
+       {"hcads.toml", "examples/parachute_drop.toml", "examples/single_canopy_descent.toml", "examples/sling_swing.toml",
+        "examples/two_canopy_contact.toml", "examples/staged_release.toml", "validation/case_b_opening.toml"}) {
+    const StagedModel sm = loadStagedModelFile(dir + f);
+    for (std::size_t k = 0; k < sm.stages.size(); ++k)
+      states += compareAlongRun(sm.stages[k].model, sm.stages[k].settings, sm.stages[k].initial_state,
+                                std::string(f) + ", stage " + std::to_string(k));
+  }
+  {  // HCADS with each failure mode on every parachute
+    const StagedModel sm = loadStagedModelFile(dir + "hcads.toml");
+    for (ParachuteFailure fm : {ParachuteFailure::NoInflation, ParachuteFailure::SkipReef, ParachuteFailure::Partial})
+      for (std::size_t k = 0; k < sm.stages.size(); ++k) {
+        Model m = sm.stages[k].model;
+        for (Parachute& p : m.parachutes) {
+          p.failure = fm;
+          p.partial_fraction = 0.6;
+        }
+        states += compareAlongRun(m, sm.stages[k].settings, sm.stages[k].initial_state,
+                                  std::string("hcads, failure ") + parachuteFailureName(fm) + ", stage " + std::to_string(k));
+      }
+  }
+  {  // a deployment bag paying out its line, then the canopy it inflates (tests/core/test_deployment.cpp's)
+    const LoadedModel lm = loadModelString(R"(
+[simulation]
+end_time = 0.3
+step = 1e-4
+[environment]
+gravity = [0.0, -3.711, 0.0]
+atmosphere = "constant"
+density = 0.01
+[[virtual_body]]
+name = "lander"
+type = "cartesian"
+[[virtual_body]]
+name = "riser"
+parent = "lander"
+type = "cable"
+attach = [0.0, 1.0, 0.0]
+q = [0.0, 0.5, 0.0]
+qdot = [0.0, 35.0, 0.0]
+[[body]]
+name = "lander"
+virtual_body = "lander"
+mass = 800.0
+position = [0.0, 3000.0, 0.0]
+velocity = [0.0, -60.0, 0.0]
+[[body]]
+name = "bag"
+virtual_body = "riser"
+mass = 60.0
+[[line]]
+name = "riser"
+along = "riser"
+stiffness = 2.0e5
+damping = 500.0
+length = 20.5
+[[parachute]]
+name = "main"
+body = "bag"
+nominal_diameter = 14.0
+drag_area = 60.0
+fill_time = 0.5
+[[deployment]]
+name = "main_bag"
+bag = "bag"
+mass_per_length = 0.5
+line_length = 16.0
+canopy_length = 4.0
+inflate = "main"
+resistance = 50.0
+)",
+                                           "deploy");
+    ASSERT_EQ(lm.model.deployments.size(), 1u);
+    states += compareAlongRun(lm.model, lm.settings, lm.initial_state, "deployment");
+  }
+  {  // body aerodynamics (tests/core/test_body_aero.cpp's table) and two applied loads, on a body hanging from a line
+    LoadedModel lm = loadModelString(R"(
+[simulation]
+end_time = 1.0
+step = 1e-3
+[environment]
+atmosphere = "constant"
+density = 1.1
+[[virtual_body]]
+name = "position"
+type = "cartesian"
+[[virtual_body]]
+name = "rotation"
+parent = "position"
+type = "euler"
+[[body]]
+name = "payload"
+virtual_body = "rotation"
+mass = 120.0
+com = [0.2, -0.05, 0.1]
+inertia = [40.0, 55.0, 50.0]
+position = [0.0, 1000.0, 0.0]
+velocity = [40.0, -10.0, 3.0]
+attitude_deg = [10.0, 5.0, -8.0]
+body_rate_deg = [20.0, -10.0, 15.0]
+[body.aero]
+reference_area = 0.8
+reference_length = 1.5
+axis = [2.0, 0.4, -0.2]
+reference_point = [-0.3, 0.1, 0.05]
+alpha_deg = [0.0, 10.0, 30.0, 90.0, 150.0, 180.0]
+axial = [0.9, 0.95, 1.1, 0.4, -0.6, -0.8]
+normal = [0.0, 0.3, 0.9, 1.4, 0.8, 0.0]
+moment = [0.0, -0.08, -0.2, -0.1, 0.05, 0.0]
+cmq = -12.0
+clp = -0.4
+)",
+                                     "aero");
+    ASSERT_EQ(lm.model.body_aero.size(), 1u);
+    AppliedLoad thrust;
+    thrust.name = "thrust";
+    thrust.vbody = 1;
+    thrust.point = Vector3d(0.0, 0.3, 0.0);
+    thrust.force = Vector3d(0.0, 900.0, 50.0);
+    thrust.torque = Vector3d(5.0, 0.0, -3.0);
+    thrust.body_frame = true;
+    lm.model.loads.push_back(thrust);
+    AppliedLoad wind = thrust;
+    wind.name = "wind";
+    wind.body_frame = false;
+    wind.force = Vector3d(-200.0, 0.0, 0.0);
+    lm.model.loads.push_back(wind);
+    states += compareAlongRun(lm.model, lm.settings, lm.initial_state, "body aero and loads");
+  }
+  EXPECT_GT(states, 2000) << "too few states compared: the runs did not run";
 }
