@@ -263,8 +263,8 @@ TEST(Statistics, EnvelopeOfRunsInPlaceIsTheRunMajorKernelToTheBit) {
   // The study's envelopes read each run's samples where they lie (computeEnvelopeOfRuns: one array per run,
   // component c of sample i at i·comps + c). Against computeEnvelope on each component laid out run-major (NaN
   // past a run's end and for a run without the signal): the same n, mean, std and quantiles exactly, for 1, 2, 3
-  // and 4 components (the specialised gathers and the general one), runs of different lengths (one ending inside
-  // a sample's components), a run without the signal, NaN, infinities and ties.
+  // and 4 components (one gather for all: a block of 8 samples, or fewer at the end), runs of different lengths (one
+  // ending inside a sample's components), a run without the signal, NaN, infinities and ties.
   std::mt19937_64 g(11);
   const std::size_t L = kQuantileLevels.size();
   for (std::size_t comps : {1u, 2u, 3u, 4u})
