@@ -72,6 +72,10 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Boost 1.70 REQUIRED)
+find_package(ZLIB REQUIRED)
 # The executables link HDF5's static library (Debian's libhdf5-dev ships it): the shared libhdf5_serial needs 35
 # other shared libraries (libcurl for its S3 driver, and through it TLS, Kerberos, LDAP, ...) that ppsim never calls
 # but every process loads and relocates at start: 13 ms of CPU of the 25 a `ppsim` start cost (bench/README.md,
@@ -87,7 +91,17 @@ if(PPSIM_STATIC_HDF5 AND HDF5_C_LIBRARY_hdf5)
   find_library(PPSIM_HDF5_STATIC_LIBRARY NAMES ${_ppsim_hdf5_name}.a PATHS "${_ppsim_hdf5_dir}" NO_DEFAULT_PATH)
   find_library(PPSIM_SZIP_LIBRARY NAMES sz)
 endif()
+# The archive's own dependencies are those of Debian's serial build (libsz, libz, libdl, libm): a program linked
+# with them must build here, or the shared library is used (another HDF5 build may need others).
 if(PPSIM_STATIC_HDF5 AND PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY)
+  include(CheckCSourceCompiles)
+  set(CMAKE_REQUIRED_INCLUDES ${HDF5_INCLUDE_DIRS})
+  set(CMAKE_REQUIRED_LIBRARIES ${PPSIM_HDF5_STATIC_LIBRARY} ${PPSIM_SZIP_LIBRARY} ${ZLIB_LIBRARIES} ${CMAKE_DL_LIBS} m)
+  check_c_source_compiles("#include <hdf5.h>\nint main(void) { return H5open() < 0; }" PPSIM_HDF5_STATIC_LINKS)
+  unset(CMAKE_REQUIRED_INCLUDES)
+  unset(CMAKE_REQUIRED_LIBRARIES)
+endif()
+if(PPSIM_STATIC_HDF5 AND PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY AND PPSIM_HDF5_STATIC_LINKS)
   set(PPSIM_HDF5_LINKED "${PPSIM_HDF5_STATIC_LIBRARY}")
   target_include_directories(ppsim_hdf5 INTERFACE $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)
   target_link_libraries(ppsim_hdf5 INTERFACE $<BUILD_INTERFACE:${PPSIM_HDF5_STATIC_LIBRARY}> $<BUILD_INTERFACE:${PPSIM_SZIP_LIBRARY}>
@@ -97,10 +111,6 @@ else()
   target_link_libraries(ppsim_hdf5 INTERFACE hdf5::hdf5)
 endif()
 message(STATUS "ppsim: HDF5 ${PPSIM_HDF5_LINKED}")
-find_package(CLI11 REQUIRED)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
-find_package(Boost 1.70 REQUIRED)
-find_package(ZLIB REQUIRED)
 # SUNDIALS CVODE (Debian libsundials-dev) for integrator = "cvode" (core/cvode.cpp). Found by its libraries: the
 # Debian package's SUNDIALSConfig.cmake names targets of every optional module (PETSc, hypre) it was built with.
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h)

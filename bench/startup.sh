@@ -14,7 +14,10 @@ mean() {  # count, command... -> mean CPU seconds of the command
   local n=$1 sum=0
   shift
   for _ in $(seq "$n"); do
-    bench/cpu_time.py "$t" "$@" || true  # `ppsim --help` exits 2 without a subcommand
+    local code=0
+    bench/cpu_time.py "$t" "$@" || code=$?
+    # `ppsim --help` exits 0; anything else failing is not a timing
+    [ "$code" -eq 0 ] || { echo "bench/startup.sh: '$*' exited $code" >&2; exit 1; }
     sum=$(awk -v a="$sum" '{print a + $1}' "$t")
   done
   awk -v s="$sum" -v n="$n" 'BEGIN {printf "%.4f", s / n}'

@@ -221,7 +221,8 @@ bool sameBits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return true;
 }
 // The structured bindings name every member: a member added to CanopyState, DiscreteState or State without a
-// comparison here is a compile error (the number of names must equal the number of members).
+// comparison here is a compile error (the number of names must equal the number of members). They bind by
+// position: a reordering of two members of one type would compile, so the names here follow the declarations.
 bool sameCanopy(const CanopyState& a, const CanopyState& b) {
   const auto& [phase, inflation_start, start_airspeed, segment, fill_start, fill_time, fill_from, fill_length, fill_origin,
                fill_speed] = a;

@@ -161,7 +161,7 @@ set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTH
 add_test(NAME Build.RunpathHasNoEmptyEntry COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/check_runpath.sh
          $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view>)
 # ppsim starts without the shared HDF5's 35 libraries when the static one was found (CMakeLists.txt).
-if(PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY AND PPSIM_STATIC_HDF5)
+if(PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY AND PPSIM_STATIC_HDF5 AND PPSIM_HDF5_STATIC_LINKS)
   set(_ppsim_static_hdf5 ON)
 else()
   set(_ppsim_static_hdf5 OFF)
