@@ -129,9 +129,8 @@ void applyLoad(Data& data, const AppliedLoad& load) {
   data.forces.power_nc += f.dot(pk.v) + t.dot(k.w[load.vbody]);
 }
 
-}  // namespace
-
-void computeForces(const Model& model, Data& data, const State& state) {
+// The accumulators zeroed, then gravity and the lines: the first force elements of both passes below.
+void applyGravityAndLines(const Model& model, Data& data, const State& state) {
   auto& fd = data.forces;
   for (auto& w : fd.wrench) w.setZero();
   fd.tau.setZero();
@@ -139,6 +138,12 @@ void computeForces(const Model& model, Data& data, const State& state) {
   fd.power_nc = 0.0;
   applyGravity(model, data);
   for (int l = 0; l < static_cast<int>(model.lines.size()); ++l) applyLine(model, data, state, l);
+}
+
+}  // namespace
+
+void computeForces(const Model& model, Data& data, const State& state) {
+  applyGravityAndLines(model, data, state);
   for (const AppliedLoad& load : model.loads) applyLoad(data, load);
   applyBodyDrag(model, data, state);
   applyBodyAero(model, data, state);
@@ -148,13 +153,7 @@ void computeForces(const Model& model, Data& data, const State& state) {
 }
 
 void computeOutputForces(const Model& model, Data& data, const State& state) {
-  auto& fd = data.forces;
-  for (auto& w : fd.wrench) w.setZero();
-  fd.tau.setZero();
-  fd.potential = 0.0;
-  fd.power_nc = 0.0;
-  applyGravity(model, data);
-  for (int l = 0; l < static_cast<int>(model.lines.size()); ++l) applyLine(model, data, state, l);
+  applyGravityAndLines(model, data, state);
   applyContacts(model, data, state);  // its potential, after the lines' as in computeForces
 }
 

@@ -20,6 +20,7 @@
 #include "core/kinematics.hpp"
 #include "core/simulator.hpp"
 #include "tests/support/builders.hpp"
+#include "tests/support/files.hpp"
 
 using namespace ppsim;
 using namespace ppsim::test;
@@ -504,42 +505,7 @@ TEST(BodyAero, AtRestInAWindIsMovingAgainstItInStillAir) {
 // ---- The config section.
 
 TEST(BodyAeroConfig, LoadsTheTableAndAppliesItLikeTheCodeBuiltOne) {
-  const std::string cfg = R"(
-[simulation]
-end_time = 1.0
-step = 1e-3
-[environment]
-atmosphere = "constant"
-density = 1.1
-[[virtual_body]]
-name = "position"
-type = "cartesian"
-[[virtual_body]]
-name = "rotation"
-parent = "position"
-type = "euler"
-[[body]]
-name = "payload"
-virtual_body = "rotation"
-mass = 120.0
-com = [0.2, -0.05, 0.1]
-inertia = [40.0, 55.0, 50.0]
-position = [0.0, 1000.0, 0.0]
-velocity = [40.0, -10.0, 3.0]
-attitude_deg = [10.0, 5.0, -8.0]
-body_rate_deg = [20.0, -10.0, 15.0]
-[body.aero]
-reference_area = 0.8
-reference_length = 1.5
-axis = [2.0, 0.4, -0.2]
-reference_point = [-0.3, 0.1, 0.05]
-alpha_deg = [0.0, 10.0, 30.0, 90.0, 150.0, 180.0]
-axial = [0.9, 0.95, 1.1, 0.4, -0.6, -0.8]
-normal = [0.0, 0.3, 0.9, 1.4, 0.8, 0.0]
-moment = [0.0, -0.08, -0.2, -0.1, 0.05, 0.0]
-cmq = -12.0
-clp = -0.4
-)";
+  const std::string cfg = slurp(std::string(PPSIM_SOURCE_DIR) + "/tests/configs/good/body_aero_payload.toml");
   const LoadedModel lm = loadModelString(cfg, "aero");
   ASSERT_EQ(lm.model.body_aero.size(), 1u);
   EXPECT_TRUE(lm.model.drags.empty());

@@ -29,6 +29,7 @@
 #include "core/stages.hpp"
 #include "tests/support/builders.hpp"
 #include "tests/support/compare.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/models.hpp"
 
 using namespace ppsim;
@@ -680,98 +681,17 @@ TEST(OutputForces, RowsReadTheForcesOfComputeForcesAlongRunsOfEveryModelKind) {
                                   std::string("hcads, failure ") + parachuteFailureName(fm) + ", stage " + std::to_string(k));
       }
   }
-  {  // a deployment bag paying out its line, then the canopy it inflates (tests/core/test_deployment.cpp's)
-    const LoadedModel lm = loadModelString(R"(
-[simulation]
-end_time = 0.3
-step = 1e-4
-[environment]
-gravity = [0.0, -3.711, 0.0]
-atmosphere = "constant"
-density = 0.01
-[[virtual_body]]
-name = "lander"
-type = "cartesian"
-[[virtual_body]]
-name = "riser"
-parent = "lander"
-type = "cable"
-attach = [0.0, 1.0, 0.0]
-q = [0.0, 0.5, 0.0]
-qdot = [0.0, 35.0, 0.0]
-[[body]]
-name = "lander"
-virtual_body = "lander"
-mass = 800.0
-position = [0.0, 3000.0, 0.0]
-velocity = [0.0, -60.0, 0.0]
-[[body]]
-name = "bag"
-virtual_body = "riser"
-mass = 60.0
-[[line]]
-name = "riser"
-along = "riser"
-stiffness = 2.0e5
-damping = 500.0
-length = 20.5
-[[parachute]]
-name = "main"
-body = "bag"
-nominal_diameter = 14.0
-drag_area = 60.0
-fill_time = 0.5
-[[deployment]]
-name = "main_bag"
-bag = "bag"
-mass_per_length = 0.5
-line_length = 16.0
-canopy_length = 4.0
-inflate = "main"
-resistance = 50.0
-)",
-                                           "deploy");
+  {  // a deployment bag paying out its line, then the canopy it inflates (tests/configs/good/deployment_bag.toml, as in
+     // tests/core/test_deployment.cpp)
+    // The file's [[deployment]] is its last table: the line appended gives it a pay-out resistance.
+    const LoadedModel lm =
+        loadModelString(slurp(kSourceDir + "/tests/configs/good/deployment_bag.toml") + "resistance = 50.0\n", "deploy");
     ASSERT_EQ(lm.model.deployments.size(), 1u);
     states += compareAlongRun(lm.model, lm.settings, lm.initial_state, "deployment");
   }
-  {  // body aerodynamics (tests/core/test_body_aero.cpp's table) and two applied loads, on a body hanging from a line
-    LoadedModel lm = loadModelString(R"(
-[simulation]
-end_time = 1.0
-step = 1e-3
-[environment]
-atmosphere = "constant"
-density = 1.1
-[[virtual_body]]
-name = "position"
-type = "cartesian"
-[[virtual_body]]
-name = "rotation"
-parent = "position"
-type = "euler"
-[[body]]
-name = "payload"
-virtual_body = "rotation"
-mass = 120.0
-com = [0.2, -0.05, 0.1]
-inertia = [40.0, 55.0, 50.0]
-position = [0.0, 1000.0, 0.0]
-velocity = [40.0, -10.0, 3.0]
-attitude_deg = [10.0, 5.0, -8.0]
-body_rate_deg = [20.0, -10.0, 15.0]
-[body.aero]
-reference_area = 0.8
-reference_length = 1.5
-axis = [2.0, 0.4, -0.2]
-reference_point = [-0.3, 0.1, 0.05]
-alpha_deg = [0.0, 10.0, 30.0, 90.0, 150.0, 180.0]
-axial = [0.9, 0.95, 1.1, 0.4, -0.6, -0.8]
-normal = [0.0, 0.3, 0.9, 1.4, 0.8, 0.0]
-moment = [0.0, -0.08, -0.2, -0.1, 0.05, 0.0]
-cmq = -12.0
-clp = -0.4
-)",
-                                     "aero");
+  {  // body aerodynamics (tests/configs/good/body_aero_payload.toml, as in tests/core/test_body_aero.cpp) and two applied loads,
+     // on a body hanging from a line
+    LoadedModel lm = loadModelFile(kSourceDir + "/tests/configs/good/body_aero_payload.toml");
     ASSERT_EQ(lm.model.body_aero.size(), 1u);
     AppliedLoad thrust;
     thrust.name = "thrust";

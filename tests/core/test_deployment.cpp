@@ -17,6 +17,7 @@
 #include "core/simulator.hpp"
 #include "tests/support/builders.hpp"
 #include "tests/support/compare.hpp"
+#include "tests/support/files.hpp"
 
 using namespace ppsim;
 using ppsim::test::matricesNear;
@@ -432,62 +433,8 @@ TEST(Deployment, InflationStartsAtLineStretch) {
   }
 }
 
-const char* kConfig = R"(
-[simulation]
-end_time = 0.3
-step = 1e-4
-
-[environment]
-gravity = [0.0, -3.711, 0.0]
-atmosphere = "constant"
-density = 0.01
-
-[[virtual_body]]
-name = "lander"
-type = "cartesian"
-
-[[virtual_body]]
-name = "riser"
-parent = "lander"
-type = "cable"
-attach = [0.0, 1.0, 0.0]
-q = [0.0, 0.5, 0.0]
-qdot = [0.0, 35.0, 0.0]
-
-[[body]]
-name = "lander"
-virtual_body = "lander"
-mass = 800.0
-position = [0.0, 3000.0, 0.0]
-velocity = [0.0, -60.0, 0.0]
-
-[[body]]
-name = "bag"
-virtual_body = "riser"
-mass = 60.0
-
-[[line]]
-name = "riser"
-along = "riser"
-stiffness = 2.0e5
-damping = 500.0
-length = 20.5
-
-[[parachute]]
-name = "main"
-body = "bag"
-nominal_diameter = 14.0
-drag_area = 60.0
-fill_time = 0.5
-
-[[deployment]]
-name = "main_bag"
-bag = "bag"
-mass_per_length = 0.5
-line_length = 16.0
-canopy_length = 4.0
-inflate = "main"
-)";
+// tests/configs/good/deployment_bag.toml, also run by tests/core/test_contact.cpp.
+const std::string kConfig = slurp(std::string(PPSIM_SOURCE_DIR) + "/tests/configs/good/deployment_bag.toml");
 
 TEST(DeploymentConfig, LoadsWithTheDocumentedDefaults) {
   const LoadedModel lm = loadModelString(kConfig, "deploy");
