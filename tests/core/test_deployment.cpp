@@ -434,7 +434,7 @@ TEST(Deployment, InflationStartsAtLineStretch) {
 }
 
 // tests/configs/good/deployment_bag.toml, also run by tests/core/test_contact.cpp.
-const std::string kConfig = slurp(std::string(PPSIM_SOURCE_DIR) + "/tests/configs/good/deployment_bag.toml");
+const std::string kConfig = test::slurp(std::string(PPSIM_SOURCE_DIR) + "/tests/configs/good/deployment_bag.toml");
 
 TEST(DeploymentConfig, LoadsWithTheDocumentedDefaults) {
   const LoadedModel lm = loadModelString(kConfig, "deploy");
