@@ -388,14 +388,19 @@ TEST(McCli, AStudyInUseIsRefusedAndForceDoesNotRemoveIt) {
 // writer's pid and the writer finishes its study untouched; after it ended (its lock released), --resume
 // opens the file. A writer that finished before the second command ran (a fast machine) is retried.
 TEST(McCli, ASecondWriterIsRefusedWhileTheFirstRuns) {
-  const std::string f = tempPath("busy.h5"), err = tempPath("busy.log");
+  // The first writer's study must outlast two more ppsim starts (slow under AddressSanitizer): twice the
+  // runs of the signalled studies on one thread, about four times their wall time (session 11's speed-ups
+  // made the 2-thread study end first in a sanitizer build, five times out of five).
+  std::vector<std::string> busy = studyArgs(tempPath("busy.h5"), 2 * kTermRuns);
+  *(std::find(busy.begin(), busy.end(), "--threads") + 1) = "1";
+  const std::string f = tempPath("busy.h5"), err = tempPath("busy.log"), args = joined(busy);
   for (int attempt = 0; attempt < 5; ++attempt) {
     std::filesystem::remove(f);
-    const pid_t pid = test::spawnPpsim(studyArgs(f, kTermRuns), err);
+    const pid_t pid = test::spawnPpsim(busy, err);
     ASSERT_GT(pid, 0);
     ASSERT_GT(test::waitForFlushedRuns(pid, err), 0) << slurp(err);
-    const CliResult resume = runPpsim(joined(studyArgs(f, kTermRuns)) + " --resume -q");
-    const CliResult force = runPpsim(joined(studyArgs(f, kTermRuns)) + " --force -q");
+    const CliResult resume = runPpsim(args + " --resume -q");
+    const CliResult force = runPpsim(args + " --force -q");
     int status = 0;
     const bool still_running = waitpid(pid, &status, WNOHANG) == 0;
     if (still_running) waitpid(pid, &status, 0);
@@ -413,7 +418,7 @@ TEST(McCli, ASecondWriterIsRefusedWhileTheFirstRuns) {
       EXPECT_EQ(h5::readStringAttribute(meta.id(), "complete"), "true");
     }
     EXPECT_FALSE(std::filesystem::exists(f + ".lock")) << "the writer left its lock file";
-    const CliResult after = runPpsim(joined(studyArgs(f, kTermRuns)) + " --resume -q");
+    const CliResult after = runPpsim(args + " --resume -q");
     EXPECT_EQ(after.code, 0) << after.err;
     return;
   }
