@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
+#include "app/heap.hpp"
 #include "core/errors.hpp"
 #include "montecarlo/io/h5.hpp"
 
@@ -33,6 +34,7 @@ int runParsed(const std::vector<ppsim::cli::Command>& commands) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  ppsim::cli::configureHeap();  // before any thread: the heap on huge pages (app/heap.hpp)
   // No HDF5 clean-up at exit: every file is closed by its owner before main returns, and a file whose write
   // failed (a full disk) cannot be closed; HDF5's atexit would then crash on it (issue 14).
   H5dont_atexit();
@@ -44,10 +46,10 @@ int main(int argc, char** argv) {
                "al.)"};
   app.require_subcommand(1);
   // In this order in --help.
-  const std::vector<ppsim::cli::Command> commands{
-      ppsim::cli::addRunCommand(app),    ppsim::cli::addMcCommand(app),   ppsim::cli::addCompareCommand(app),
-      ppsim::cli::addCheckCommand(app),  ppsim::cli::addReportCommand(app), ppsim::cli::addMergeCommand(app),
-      ppsim::cli::addViewCommand(app),   ppsim::cli::addCalibrateCommand(app)};
+  const std::vector<ppsim::cli::Command> commands{ppsim::cli::addRunCommand(app),     ppsim::cli::addMcCommand(app),
+                                                  ppsim::cli::addCompareCommand(app), ppsim::cli::addCheckCommand(app),
+                                                  ppsim::cli::addReportCommand(app),  ppsim::cli::addMergeCommand(app),
+                                                  ppsim::cli::addViewCommand(app),    ppsim::cli::addCalibrateCommand(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
