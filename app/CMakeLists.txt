@@ -1,4 +1,4 @@
-add_executable(ppsim main.cpp heap.cpp cmd_run.cpp cmd_mc.cpp cmd_compare.cpp cmd_check.cpp cmd_report.cpp cmd_merge.cpp cmd_view.cpp
+add_executable(ppsim main.cpp process.cpp cmd_run.cpp cmd_mc.cpp cmd_compare.cpp cmd_check.cpp cmd_report.cpp cmd_merge.cpp cmd_view.cpp
                      cmd_calibrate.cpp)
 target_link_libraries(ppsim PRIVATE ppsim::core ppsim::montecarlo ppsim::analysis ppsim::calibrate CLI11::CLI11)
 # CLI11 is header-only and takes ~9 s to parse: once for all the subcommand files.

@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
-#include "app/heap.hpp"
+#include "app/process.hpp"
 #include "core/errors.hpp"
 #include "montecarlo/io/h5.hpp"
 
@@ -34,7 +34,7 @@ int runParsed(const std::vector<ppsim::cli::Command>& commands) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  ppsim::cli::configureHeap();  // before any thread: the heap on huge pages (app/heap.hpp)
+  ppsim::cli::configureHeap();  // before any thread: the heap on huge pages (app/process.hpp)
   // No HDF5 clean-up at exit: every file is closed by its owner before main returns, and a file whose write
   // failed (a full disk) cannot be closed; HDF5's atexit would then crash on it (issue 14).
   H5dont_atexit();

@@ -96,8 +96,8 @@ add_test(NAME Layout.PythonIsGenerated COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TA
 # The command line end to end (app/).
 ppsim_add_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli ppsim)
-# The heap on huge pages (app/heap.cpp, compiled in: app/ is no library).
-ppsim_add_test(test_heap cli/test_heap.cpp ${PROJECT_SOURCE_DIR}/app/heap.cpp)
+# The process-wide settings (app/process.cpp, compiled in: app/ is no library).
+ppsim_add_test(test_process cli/test_process.cpp ${PROJECT_SOURCE_DIR}/app/process.cpp)
 # The fuzzers' kept inputs (tests/fuzz/regressions/), through the fuzzers' own entry functions.
 ppsim_add_test(test_fuzz_regressions fuzz/test_fuzz_regressions.cpp)
 target_link_libraries(test_fuzz_regressions PRIVATE ppsim::montecarlo)

@@ -1,4 +1,9 @@
-// The process heap of ppsim on transparent huge pages (bench/README.md, "Session 12, the heap on huge pages").
+// Process-wide settings of ppsim, made before anything runs (bench/README.md, "Session 12, the heap on huge
+// pages" and "Session 12, OpenMP's idle threads"):
+// - the heap on transparent huge pages (configureHeap, below);
+// - OpenMP's idle threads sleep instead of spinning: process.cpp sets OMP_WAIT_POLICY=passive, unless the
+//   environment sets it, from the executable's .preinit_array, which the dynamic loader runs before any
+//   shared library's initializer (libgomp reads the variable in its own). Linked into ppsim only.
 #pragma once
 
 namespace ppsim::cli {

@@ -1,6 +1,6 @@
-// ppsim's heap on transparent huge pages (app/heap.hpp): the blocks a study allocates after configureHeap()
+// ppsim's heap on transparent huge pages (app/process.hpp): the blocks a study allocates after configureHeap()
 // lie in a mapping marked MADV_HUGEPAGE ("hg" in /proc/self/smaps), and PPSIM_HEAP=default leaves glibc as it is.
-// Each test runs in a process of its own (gtest_discover_tests), so the settings of one do not reach the other.
+// ctest runs each test in a process of its own (gtest_discover_tests).
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "app/heap.hpp"
+#include "app/process.hpp"
 
 namespace {
 
@@ -63,6 +63,19 @@ int blocksInHugePages() {
 
 }  // namespace
 
+// First in the file: run in one process (not through ctest), the tests run in this order, and this one must
+// see glibc's heap as the process started with it.
+TEST(Heap, PpsimHeapDefaultLeavesGlibcAsItIs) {
+#if defined(__GLIBC__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
+  ASSERT_EQ(setenv("PPSIM_HEAP", "default", 1), 0);
+  EXPECT_FALSE(ppsim::cli::configureHeap());
+  EXPECT_EQ(blocksInHugePages(), 0);
+  unsetenv("PPSIM_HEAP");
+#else
+  GTEST_SKIP() << "the heap is configured with glibc on Linux only";
+#endif
+}
+
 TEST(Heap, AStudysBlocksLieInAHugePageMapping) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "AddressSanitizer's allocator replaces glibc's heap";
@@ -72,15 +85,5 @@ TEST(Heap, AStudysBlocksLieInAHugePageMapping) {
   if (hugePagesOff()) GTEST_SKIP() << "transparent huge pages are off on this machine";
   ASSERT_TRUE(ppsim::cli::configureHeap());
   EXPECT_GE(blocksInHugePages(), 30);
-#endif
-}
-
-TEST(Heap, PpsimHeapDefaultLeavesGlibcAsItIs) {
-#if defined(__GLIBC__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
-  ASSERT_EQ(setenv("PPSIM_HEAP", "default", 1), 0);
-  EXPECT_FALSE(ppsim::cli::configureHeap());
-  EXPECT_EQ(blocksInHugePages(), 0);
-#else
-  GTEST_SKIP() << "the heap is configured with glibc on Linux only";
 #endif
 }

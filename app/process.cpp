@@ -1,4 +1,4 @@
-#include "app/heap.hpp"
+#include "app/process.hpp"
 
 #include <cstdint>
 #include <cstdlib>
@@ -11,6 +11,18 @@
 #endif
 
 namespace ppsim::cli {
+
+namespace {
+
+// A thread that waits for work spins by default (libgomp: ~300 000 polls at every end of a parallel region
+// before it sleeps), through the study's serial parts: the writer's close, the finish step between the
+// statistics' parallel loops. On a shared machine the spin takes a core from the threads that work.
+void preferPassiveWaits(int, char**, char**) { setenv("OMP_WAIT_POLICY", "passive", 0); }
+
+}  // namespace
+
+// ELF: the executable's pre-initializers run before the initializers of the shared libraries it loads.
+__attribute__((section(".preinit_array"), used)) void (*const kPreferPassiveWaits)(int, char**, char**) = preferPassiveWaits;
 
 bool configureHeap() {
 #if defined(__GLIBC__) && defined(__linux__)
