@@ -121,7 +121,8 @@ foreach(lib sundials_cvode sundials_nvecserial sundials_sunlinsoldense sundials_
   endif()
   list(APPEND SUNDIALS_LIBRARIES ${SUNDIALS_${lib}_LIBRARY})
 endforeach()
-# Ceres Solver (Debian libceres-dev) for `ppsim calibrate`, linked by ppsim::calibrate alone.
+# Ceres Solver (Debian libceres-dev) for `ppsim calibrate`, linked by ppsim::calibrate alone and so by the program
+# ppsim-calibrate that ppsim execs for that command (app/CMakeLists.txt), not by ppsim.
 find_package(Ceres REQUIRED)
 # MPI (OpenMPI or another) for `mpirun -np N ppsim mc …`: on by default when CMake finds it. Its C interface: the
 # C++ bindings (libmpi_cxx, deprecated since MPI 2.2) are not used, and not loaded at each start.
@@ -145,6 +146,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS ppsim_core ppsim_config ppsim_hdf5 ppsim_io ppsim_montecarlo ppsim_analysis ppsim_calibrate EXPORT ppsimTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS ppsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ppsim_calibrate_exe RUNTIME DESTINATION ${PPSIM_CALIBRATE_LIBEXEC_DIR})
 install(DIRECTORY core montecarlo analysis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp" PATTERN "report" EXCLUDE)
 install(DIRECTORY analysis/report/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ppsim/report

@@ -25,7 +25,8 @@ Command addReportCommand(CLI::App& app);
 Command addMergeCommand(CLI::App& app);
 // `ppsim view FILE.h5 -o drop.html [--run N]` (app/cmd_view.cpp): one run in 3-D, a self-contained page.
 Command addViewCommand(CLI::App& app);
-// `ppsim calibrate MODEL --tests T.csv --fit FIT.toml …` (app/cmd_calibrate.cpp): parameters fitted to drop tests.
-Command addCalibrateCommand(CLI::App& app);
+// `ppsim calibrate MODEL --tests T.csv --fit FIT.toml …` (app/cmd_calibrate.cpp): parameters fitted to drop tests,
+// by the program ppsim-calibrate (app/calibrate_main.cpp), which ppsim execs with its own `argv`.
+Command addCalibrateCommand(CLI::App& app, char** argv);
 
 }  // namespace ppsim::cli

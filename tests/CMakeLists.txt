@@ -118,6 +118,7 @@ gtest_discover_tests(test_no_malloc DISCOVERY_TIMEOUT 60)
 # `ppsim calibrate` (analysis/calibrate, app/cmd_calibrate): recovery, coverage, identifiability, bounds, bad input.
 ppsim_add_test(test_calibrate analysis/test_calibrate.cpp)
 target_link_libraries(test_calibrate PRIVATE ppsim::calibrate)
+target_compile_definitions(test_calibrate PRIVATE PPSIM_CALIBRATE_RELPATH="${PPSIM_CALIBRATE_RELPATH}")
 add_dependencies(test_calibrate ppsim)
 
 # `ppsim compare` and `ppsim check` (analysis/compare, check, baseline; app/cmd_compare, cmd_check).
@@ -159,15 +160,16 @@ set_tests_properties(Hcads.StudyEndToEnd PROPERTIES TIMEOUT 600 ENVIRONMENT PYTH
 
 # No executable makes the loader search the current directory for its libraries (CMakeLists.txt, the RUNPATH).
 add_test(NAME Build.RunpathHasNoEmptyEntry COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/check_runpath.sh
-         $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view>)
-# ppsim starts without the shared HDF5's 35 libraries when the static one was found (CMakeLists.txt).
+         $<TARGET_FILE:ppsim> $<TARGET_FILE:ppsim_calibrate_exe> $<TARGET_FILE:test_view>)
+# ppsim starts without the shared HDF5's 35 libraries when the static one was found (CMakeLists.txt), and without
+# Ceres Solver's 18: only ppsim-calibrate, which `ppsim calibrate` execs, links Ceres (app/CMakeLists.txt).
 if(PPSIM_HDF5_STATIC_LIBRARY AND PPSIM_SZIP_LIBRARY AND PPSIM_STATIC_HDF5 AND PPSIM_HDF5_STATIC_LINKS)
   set(_ppsim_static_hdf5 ON)
 else()
   set(_ppsim_static_hdf5 OFF)
 endif()
 add_test(NAME Build.PpsimLinksHdf5Statically COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/check_needed.sh
-         ${_ppsim_static_hdf5} $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view>)
+         ${_ppsim_static_hdf5} $<TARGET_FILE:ppsim> $<TARGET_FILE:test_view> --ceres $<TARGET_FILE:ppsim_calibrate_exe>)
 
 # The layers of DESIGN.md: every #include goes downward (scripts/check_layers), and the check catches what it must.
 add_test(NAME Layers.IncludesGoDownward COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers ${PROJECT_SOURCE_DIR})

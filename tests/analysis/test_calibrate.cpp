@@ -454,3 +454,42 @@ TEST(CalibrateCli, TheFittedModelAndTheDispersionFileWork) {
   EXPECT_NE(page.find("ILLUSTRATIVE"), std::string::npos);
   EXPECT_EQ(runPpsim("report " + study + " -o " + dir + " --calibration " + study).code, 2);  // a study is not a calibration
 }
+
+// ppsim itself does not link Ceres: `ppsim calibrate` execs ppsim-calibrate, found at PPSIM_CALIBRATE_RELPATH from
+// ppsim's own directory (app/cmd_calibrate.cpp). A ppsim without it (a copy of the executable alone) still lists and
+// explains the command, and running it says what is missing, exit 127; a file there that cannot run gives 126.
+TEST(CalibrateCli, AMissingOrBrokenCalibrationProgramIsReported) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(::testing::TempDir()) / "CalibrateCli_program";
+  fs::remove_all(root);
+  fs::create_directories(root / "bin");
+  fs::copy_file(ppsim::test::ppsimPath(), root / "bin/ppsim");
+  const std::string ppsim = (fs::canonical(root) / "bin/ppsim").string();
+  const auto top = ppsim::test::runShell(ppsim + " --help");
+  EXPECT_EQ(top.code, 0) << top.err;
+  EXPECT_NE(top.out.find("calibrate"), std::string::npos) << top.out;
+  const auto help = ppsim::test::runShell(ppsim + " calibrate --help");
+  EXPECT_EQ(help.code, 0) << help.err;
+  EXPECT_NE(help.out.find("--write-dispersions"), std::string::npos) << help.out;
+  const auto usage = ppsim::test::runShell(ppsim + " calibrate " + kContact + " --threads 0 --tests t.csv --fit f.toml");
+  EXPECT_EQ(usage.code, 2) << usage.err;  // the command line is still checked by ppsim itself
+  const std::string cmd = ppsim + " calibrate " + kContact + " --tests t.csv --fit f.toml";
+  const std::string program = (fs::path(ppsim).parent_path() / PPSIM_CALIBRATE_RELPATH).lexically_normal().string();
+  const auto missing = ppsim::test::runShell(cmd);
+  EXPECT_EQ(missing.code, 127) << missing.err;
+  EXPECT_NE(missing.err.find("ppsim: calibrate: the calibration program " + program + " is missing"), std::string::npos)
+      << missing.err;
+  fs::create_directories(fs::path(program).parent_path());
+  writeText(program, "not a program\n");
+  fs::permissions(program, fs::perms::owner_read | fs::perms::owner_write);
+  const auto not_executable = ppsim::test::runShell(cmd);
+  EXPECT_EQ(not_executable.code, 126) << not_executable.err;
+  EXPECT_NE(not_executable.err.find("cannot run the calibration program " + program + ": Permission denied"), std::string::npos)
+      << not_executable.err;
+  fs::permissions(program, fs::perms::owner_all);
+  const auto not_a_program = ppsim::test::runShell(cmd);
+  EXPECT_EQ(not_a_program.code, 126) << not_a_program.err;
+  EXPECT_NE(not_a_program.err.find("cannot run the calibration program " + program + ": Exec format error"), std::string::npos)
+      << not_a_program.err;
+  fs::remove_all(root);
+}

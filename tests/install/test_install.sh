@@ -9,6 +9,14 @@ cmake --install "$build" --prefix "$work/prefix" >/dev/null
 test -f "$work/prefix/lib/cmake/ppsim/ppsimConfig.cmake" || { echo "no ppsimConfig.cmake installed"; exit 1; }
 test -f "$work/prefix/include/core/config/config.hpp" || { echo "headers not installed"; exit 1; }
 test -x "$work/prefix/bin/ppsim" || { echo "ppsim not installed"; exit 1; }
+# `ppsim calibrate` execs libexec/ppsim/ppsim-calibrate, found from bin/ (app/cmd_calibrate.cpp): installed, and
+# reached from the installed ppsim (a missing tests file is its bad input, exit 2; a missing program would be 127).
+test -x "$work/prefix/libexec/ppsim/ppsim-calibrate" || { echo "ppsim-calibrate not installed"; exit 1; }
+code=0
+"$work/prefix/bin/ppsim" calibrate "$src/configs/hcads.toml" --tests "$work/no_tests.csv" --fit "$src/configs/hcads_calibration.toml" \
+  --out "$work/calib.h5" 2>"$work/calibrate.err" || code=$?
+[ "$code" -eq 2 ] && grep -q "no_tests.csv" "$work/calibrate.err" ||
+  { echo "the installed ppsim calibrate exited $code:"; cat "$work/calibrate.err"; exit 1; }
 cmake -S "$src/tests/install/consumer" -B "$work/consumer" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
 cmake --build "$work/consumer" >/dev/null
 model="$src/configs/examples/staged_release.toml"
