@@ -186,11 +186,40 @@ void selectRanks(double* v, std::size_t lo, std::size_t hi, const std::size_t* r
 
 }  // namespace
 
+namespace {
+
+// The type-7 rule's ranks and weights for n values (Hyndman & Fan 1996, definition 7): h = (n − 1)p, k = ⌊h⌋.
+void type7Ranks(std::size_t n, const double* levels, std::size_t L, std::size_t* k, double* frac) {
+  for (std::size_t l = 0; l < L; ++l) {
+    const double h = (static_cast<double>(n) - 1.0) * levels[l];
+    k[l] = static_cast<std::size_t>(std::floor(h));
+    frac[l] = h - static_cast<double>(k[l]);
+  }
+}
+
+// quantileSorted's rule, q = x_k + (h − k)(x_{k+1} − x_k), read from the n > 0 values at(i) that hold the sorted
+// values at the ranks k and k + 1 (all ranks when sorted, only those when selected).
+template <class At>
+void readType7(const At& at, std::size_t n, const std::size_t* k, const double* frac, std::size_t L, double* out) {
+  for (std::size_t l = 0; l < L; ++l) {
+    if (k[l] + 1 >= n) {
+      out[l] = at(n - 1);  // n = 1 (or a level of 1): the largest value, at rank n − 1
+      continue;
+    }
+    out[l] = at(k[l]) + frac[l] * (at(k[l] + 1) - at(k[l]));
+  }
+}
+
+}  // namespace
+
 void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t L, double* out) {
   if (n == 0) {
     std::fill(out, out + L, kNaN);
     return;
   }
+  std::array<std::size_t, kQuantileLevels.size()> k{};
+  std::array<double, kQuantileLevels.size()> frac{};
+  type7Ranks(n, levels, L, k.data(), frac.data());
   // The ranks the type-7 rule reads (k and k + 1 of each level), ascending and distinct: at most 2L.
   constexpr std::size_t kMaxRanks = 2 * kQuantileLevels.size();
   std::array<std::size_t, kMaxRanks> rank{};
@@ -204,12 +233,7 @@ void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t
     rank[at] = r;
     ++R;
   };
-  std::array<std::size_t, kQuantileLevels.size()> k{};
-  std::array<double, kQuantileLevels.size()> frac{};
   for (std::size_t l = 0; l < L; ++l) {
-    const double h = (static_cast<double>(n) - 1.0) * levels[l];
-    k[l] = static_cast<std::size_t>(std::floor(h));
-    frac[l] = h - static_cast<double>(k[l]);
     add(k[l]);
     add(k[l] + 1);
   }
@@ -217,13 +241,7 @@ void selectQuantiles(double* v, std::size_t n, const double* levels, std::size_t
   // of it, so the ranks below r are selected in [0, r) only and those above in [r + 1, n) (selectRanks). The
   // values at the ranks are those a sort puts there, whatever the order they are selected in.
   selectRanks(v, 0, n, rank.data(), 0, R);
-  for (std::size_t l = 0; l < L; ++l) {  // quantileSorted's rule
-    if (k[l] + 1 >= n) {
-      out[l] = v[n - 1];  // n = 1 (or a level of 1): the largest value, at the selected rank n − 1
-      continue;
-    }
-    out[l] = v[k[l]] + frac[l] * (v[k[l] + 1] - v[k[l]]);
-  }
+  readType7([v](std::size_t i) { return v[i]; }, n, k.data(), frac.data(), L, out);
 }
 
 Envelope computeEnvelope(const std::vector<double>& values, std::size_t runs, std::size_t samples) {
@@ -266,39 +284,98 @@ namespace {
 // doubles, a cache line or a few), read once for all of them instead of once a sample.
 constexpr std::size_t kBlock = 8;
 
+struct Ranked {
+  double x;
+  std::uint32_t run;
+};
+
+// Sorts a[0, n) by x, ascending, in O(n + inversions) when a is almost sorted (insertion sort, ties left where
+// they are); past `budget` element moves (the order changed much: a discontinuity, or no previous order) the
+// rest by std::sort. Either way the x's end up where any sort puts them.
+void sortAdaptive(Ranked* a, std::size_t n, std::size_t budget) {
+  std::size_t moves = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    const Ranked e = a[i];
+    std::size_t j = i;
+    for (; j > 0 && e.x < a[j - 1].x; --j) a[j] = a[j - 1];
+    a[j] = e;
+    moves += i - j;
+    if (moves > budget) {
+      std::sort(a, a + n, [](const Ranked& p, const Ranked& q) { return p.x < q.x; });
+      return;
+    }
+  }
+}
+
 }  // namespace
 
 void computeEnvelopeOfRuns(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t samples,
                            std::size_t comps, double* n, double* mean, double* std, double* quantiles) {
   const std::size_t L = kQuantileLevels.size(), blocks = (samples + kBlock - 1) / kBlock;
+  // Insertion moves allowed per value before a column is sorted afresh: the order at the previous sample is
+  // kept while it helps (a smooth signal's runs swap places a few at a time).
+  constexpr std::size_t kMovesPerValue = 4;
 #pragma omp parallel
   {
-    // Column w = s·comps + c (component c of the block's sample s): its finite values over the runs, in run
-    // order, at cols[w·runs …), m[w] of them.
+    // Column w = s·comps + c (component c of the block's sample s): each run's value at cols[w·runs + k], NaN
+    // where the run has none (computeMoments and the sort leave the non-finite values out, as the selection did).
     std::vector<double> cols(kBlock * comps * runs);
-    std::vector<std::size_t> m(kBlock * comps);
+    // Per component, the runs in the order of their values at this thread's previous sample (finite ones
+    // first); the current sample's finite values are gathered in that order and sorted from there.
+    std::vector<std::uint32_t> order(comps * runs), missing(runs);
+    std::vector<Ranked> sorted(runs);
+    for (std::size_t c = 0; c < comps; ++c)
+      for (std::size_t k = 0; k < runs; ++k) order[c * runs + k] = static_cast<std::uint32_t>(k);
+    std::size_t previous = samples;  // the sample `order` is of (none yet)
 #pragma omp for schedule(static)
     for (std::size_t blk = 0; blk < blocks; ++blk) {
       const std::size_t i0 = blk * kBlock, i1 = std::min(samples, i0 + kBlock), j0 = i0 * comps, j1 = i1 * comps;
-      std::fill(m.begin(), m.end(), 0);
       for (std::size_t k = 0; k < runs; ++k) {
         const double* p = data[k];
-        if (!p) continue;
-        const std::size_t end = std::min(j1, sizes[k]);  // NaN past the run's end: left out
-        for (std::size_t j = j0; j < end; ++j) {
-          const double x = p[j];
-          if (std::isfinite(x)) cols[(j - j0) * runs + m[j - j0]++] = x;
-        }
+        const std::size_t end = p ? std::min(j1, std::max(j0, sizes[k])) : j0;  // NaN past the run's end
+        for (std::size_t j = j0; j < end; ++j) cols[(j - j0) * runs + k] = p[j];
+        for (std::size_t j = end; j < j1; ++j) cols[(j - j0) * runs + k] = kNaN;
       }
       for (std::size_t i = i0; i < i1; ++i) {
+        const bool fresh = previous + 1 != i;  // no order of the sample before: a full sort
+        previous = i;
         n[i] = 0.0;
         for (std::size_t c = 0; c < comps; ++c) {
           const std::size_t j = i * comps + c, w = j - j0;
-          const Moments mo = computeMoments(cols.data() + w * runs, m[w]);
+          const double* col = cols.data() + w * runs;
+          const Moments mo = computeMoments(col, runs);  // the finite values in run order: the same sums
           n[i] = static_cast<double>(mo.n);
           mean[j] = mo.mean;
           std[j] = mo.std;
-          selectQuantiles(cols.data() + w * runs, m[w], kQuantileLevels.data(), L, quantiles + j * L);
+          std::uint32_t* ord = order.data() + c * runs;
+          std::size_t m = 0, gone = 0;
+          for (std::size_t t = 0; t < runs; ++t) {
+            const std::uint32_t k = ord[t];
+            const double x = col[k];
+            if (!std::isfinite(x)) {
+              missing[gone++] = k;
+              continue;
+            }
+            sorted[m++] = {x, k};
+          }
+          sortAdaptive(sorted.data(), m, fresh ? 0 : kMovesPerValue * m);
+          for (std::size_t t = 0; t < m; ++t) ord[t] = sorted[t].run;
+          std::copy(missing.begin(), missing.begin() + static_cast<std::ptrdiff_t>(gone), ord + m);
+          double* out = quantiles + j * L;
+          if (m == 0) {
+            std::fill(out, out + L, kNaN);
+            continue;
+          }
+          // The sorted values at the ranks are those the selection finds there, the same doubles but for the sign of a
+          // zero (−0 == +0: a sort and a selection may put either at a rank). That sign never reaches a quantile:
+          // with n > 1 (for levels below 1, k + 1 < n) the rule gives a + f(b − a), a <= b, f >= 0; with a and b both
+          // zeros b − a is −0 only for a = +0, so a + f(b − a) is +0 whatever their signs; with one zero, b − a
+          // is exact and the same for ±0 (b − ±0 = b, ±0 − a = −a), and a + f·b is f·b, or +0 when f·b = +0. With
+          // n = 1 there is one value. (Tested: Statistics.EnvelopeOfRunsReturnsTheSelectionsZero.)
+          std::array<std::size_t, kQuantileLevels.size()> rk{};
+          std::array<double, kQuantileLevels.size()> frac{};
+          type7Ranks(m, kQuantileLevels.data(), L, rk.data(), frac.data());
+          readType7([&](std::size_t r) { return sorted[r].x; }, m, rk.data(), frac.data(), L, out);
         }
       }
     }

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "analysis/statistics.hpp"
 
@@ -311,4 +313,113 @@ TEST(Statistics, EnvelopeOfRunsInPlaceIsTheRunMajorKernelToTheBit) {
         }
       }
     }
+}
+
+namespace {
+
+// computeEnvelopeOfRuns of `run` (component c of sample i at i·comps + c; an empty run: without the signal)
+// against computeEnvelope of each component laid out run-major, every number to the bit (NaN as NaN, −0 as −0).
+void expectEnvelopeOfRunsToTheBit(const std::vector<std::vector<double>>& run, std::size_t samples, std::size_t comps,
+                                  const std::string& what) {
+  const std::size_t runs = run.size(), L = kQuantileLevels.size();
+  std::vector<const double*> data(runs, nullptr);
+  std::vector<std::size_t> sizes(runs, 0);
+  for (std::size_t k = 0; k < runs; ++k)
+    if (!run[k].empty()) {
+      data[k] = run[k].data();
+      sizes[k] = run[k].size();
+    }
+  std::vector<double> n(samples, -1.0), mean(samples * comps, -1.0), sd(samples * comps, -1.0), q(samples * comps * L, -1.0);
+  computeEnvelopeOfRuns(data.data(), sizes.data(), runs, samples, comps, n.data(), mean.data(), sd.data(), q.data());
+  const auto bits = [](double a, double b) {
+    return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b) || (std::isnan(a) && std::isnan(b));
+  };
+  std::size_t wrong = 0;
+  for (std::size_t c = 0; c < comps; ++c) {
+    std::vector<double> run_major(runs * samples, kNaN);
+    for (std::size_t k = 0; k < runs; ++k)
+      for (std::size_t i = 0; i < samples; ++i)
+        if (i * comps + c < sizes[k]) run_major[k * samples + i] = run[k][i * comps + c];
+    const Envelope e = computeEnvelope(run_major, runs, samples);
+    for (std::size_t i = 0; i < samples; ++i) {
+      const std::size_t j = i * comps + c;
+      if (c + 1 == comps) {
+        EXPECT_EQ(n[i], e.n[i]) << what << ", sample " << i;
+      }
+      EXPECT_TRUE(bits(mean[j], e.mean[i])) << what << ", sample " << i << ", c " << c;
+      EXPECT_TRUE(bits(sd[j], e.std[i])) << what << ", sample " << i << ", c " << c;
+      for (std::size_t l = 0; l < L; ++l)
+        if (!bits(q[j * L + l], e.quantiles[i * L + l]) && ++wrong <= 10)
+          ADD_FAILURE() << what << ", sample " << i << ", c " << c << ", level " << l << ": " << q[j * L + l] << " instead of "
+                        << e.quantiles[i * L + l];
+    }
+  }
+  EXPECT_EQ(wrong, 0u) << what;
+}
+
+}  // namespace
+
+TEST(Statistics, EnvelopeOfRunsByThePreviousOrderIsTheSelectionToTheBit) {
+  // computeEnvelopeOfRuns sorts each sample's values from the runs' order at the sample before (insertion sort,
+  // a full sort past a budget of moves) instead of selecting the ranks afresh. Against the selection (computeEnvelope),
+  // to the bit, over 70 samples (several blocks of 8, the order carried from block to block): smooth random walks
+  // that swap a few runs a sample, an order that reverses (x → −x) and one that is shuffled (both past the budget),
+  // ties, NaN that comes and goes, runs that end early (one inside a sample's components) or have not the signal,
+  // and columns of −0 and +0 (equal, but the selection's zero is the one to return).
+  std::mt19937_64 g(2026);
+  const auto u = [&] { return static_cast<double>(g() >> 11) * 0x1.0p-53; };
+  const std::size_t samples = 70;
+  for (std::size_t comps : {1u, 3u})
+    for (std::size_t runs : {0u, 1u, 2u, 3u, 9u, 64u, 301u}) {
+      std::vector<std::vector<double>> run(runs);
+      std::vector<double> walk(runs * comps);
+      for (double& x : walk) x = u();
+      for (std::size_t k = 0; k < runs; ++k) {
+        if (runs > 3 && k == 2) continue;  // without the signal
+        std::size_t size = samples * comps;
+        if (runs > 3 && k % 5 == 4) size = (g() % samples) * comps;  // stopped early
+        if (runs > 3 && k == 3) size = 33 * comps + comps / 2;       // stopped inside a sample
+        run[k].resize(size);
+      }
+      for (std::size_t i = 0; i < samples; ++i)
+        for (std::size_t c = 0; c < comps; ++c) {
+          const std::size_t j = i * comps + c;
+          for (std::size_t k = 0; k < runs; ++k) {
+            double& wk = walk[k * comps + c];
+            wk += 0.02 * (u() - 0.5);  // a few neighbours swap places
+            double x = wk;
+            if (i >= 20 && i < 30) x = -wk;                                 // the order reverses at 20 and back at 30
+            if (i == 40) x = u();                                           // shuffled
+            if (i >= 44 && i < 47) x = std::round(8.0 * wk);                // ties
+            if (i >= 50 && i < 53 && (k + i) % 4 == 0) x = kNaN;            // not reached at some samples, then back
+            if (i == 55 || i == 56) x = (g() % 2 ? -0.0 : 0.0);             // zeros of both signs
+            if (i == 57) x = -0.0;                                          // one sign only
+            if (i == 58) x = (g() % 3 == 0 ? (g() % 2 ? -0.0 : 0.0) : wk);  // zeros among the values
+            if (i == 60 && k % 2 == 1) x = std::numeric_limits<double>::infinity();
+            if (j < run[k].size()) run[k][j] = x;
+          }
+        }
+      expectEnvelopeOfRunsToTheBit(run, samples, comps, std::to_string(comps) + " components, " + std::to_string(runs) + " runs");
+    }
+}
+
+TEST(Statistics, EnvelopeOfRunsReturnsTheSelectionsZero) {
+  // −0 and +0 compare equal: sorting from the previous order (here the runs' reverse order, the values at the
+  // samples before decreasing with the run) puts another of them at a rank than the selection on the values in
+  // run order does. The type-7 rule's a + f(b − a) gives the same number for either (statistics.cpp says why):
+  // columns of zeros of both signs, alone (every rank a zero, f = 0 at the median of an odd count) or with
+  // negative values (a zero and a value at the ranks), return the selection's numbers to the bit.
+  std::mt19937_64 g(5);
+  for (std::size_t runs : {2u, 3u, 4u, 5u, 17u, 200u, 301u}) {
+    const std::size_t samples = 40;
+    std::vector<std::vector<double>> run(runs, std::vector<double>(samples));
+    for (std::size_t k = 0; k < runs; ++k)
+      for (std::size_t i = 0; i < samples; ++i) {
+        double x = -static_cast<double>(k) - 0.01 * static_cast<double>(i);  // decreasing with the run
+        if (i % 3 == 1) x = (g() % 2 ? -0.0 : 0.0);
+        if (i % 3 == 2 && g() % 2) x = (g() % 2 ? -0.0 : 0.0);
+        run[k][i] = x;
+      }
+    expectEnvelopeOfRunsToTheBit(run, samples, 1, std::to_string(runs) + " runs");
+  }
 }
