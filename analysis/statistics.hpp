@@ -85,9 +85,11 @@ void computeEnvelopeBySample(const double* values, std::size_t runs, std::size_t
 // sample store without a copy): run k's sizes[k] doubles at data[k] (nullptr: the run has not the signal),
 // component c of sample i at i·comps + c, NaN past a run's end. Each sample's K values are gathered straight
 // from the runs into the thread's column, in run order (a block of samples at a time, each run's values for the
-// block read side by side), so every number is the one computeEnvelopeBySample gives on the sample-major layout
-// of the same values, to the bit. Writes n [samples] (the count of the last
-// component), mean and std [samples × comps] and quantiles [samples × comps × L], every entry.
+// block read side by side). The quantiles are read from the sample's values sorted from the runs' order at the
+// sample before (insertion sort, a full sort past a bound: O(n + inversions) for smooth signals) instead of
+// selected; every number is the one computeEnvelopeBySample gives on the sample-major layout of the same values,
+// to the bit. Writes n [samples] (the count of the last component), mean and std [samples × comps] and
+// quantiles [samples × comps × L], every entry.
 void computeEnvelopeOfRuns(const double* const* data, const std::size_t* sizes, std::size_t runs, std::size_t samples,
                            std::size_t comps, double* n, double* mean, double* std, double* quantiles);
 
