@@ -16,6 +16,7 @@
 #include "analysis/study_statistics.hpp"
 #include "app/commands.hpp"
 #include "app/option_checks.hpp"
+#include "app/process.hpp"
 #include "core/errors.hpp"
 #include "montecarlo/driver.hpp"
 #include "montecarlo/mpi.hpp"
@@ -118,7 +119,10 @@ int mcCommand(const McArgs& a) {
         " ranks; build with -DPPSIM_WITH_MPI=ON (Debian: libopenmpi-dev), or use --shard k/N for separate processes");
   }
   ppsim::mpi::Session session;
-  if (ppsim::mpi::worldRank() == 0) return mcStudy(a, a.quiet);
+  // Rank 0 prints its error before the session's MPI_Finalize, which waits for every rank: a rank that
+  // failed alike and returned could otherwise end the job (mpirun stops it at a rank's non-zero exit)
+  // before rank 0's message reached mpirun (MpiCli.BadInputUnderMpirunExitsTwoWithOneMessage, under load).
+  if (ppsim::mpi::worldRank() == 0) return ppsim::cli::runWithExitCodes([&] { return mcStudy(a, a.quiet); });
   try {
     return mcStudy(a, true);
   } catch (const ppsim::ConfigError&) {
