@@ -4,7 +4,9 @@
 #include <cmath>
 #include <sstream>
 
-#if defined(__SSE2__)
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#elif defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
@@ -76,16 +78,43 @@ inline void addShiftedMotion(Vector6d& out, const Vector6d& m, const Vector3d& r
   out.segment<2>(4) += Eigen::Vector2d(m[4] + wz * r.x() - wx * r.z(), m[5] + wx * r.y() - wy * r.x());
 }
 
+// out += (r × f, f): addShiftedWrench of the wrench (0, f).
+template <class Out>
+inline void addShiftedForce(Out&& out, const Vector3d& f, const Vector3d& r) {
+  const double fx = f.x(), fy = f.y(), fz = f.z();
+  out.template segment<2>(0) += Eigen::Vector2d(r.y() * fz - r.z() * fy, r.z() * fx - r.x() * fz);
+  out.template segment<2>(2) += Eigen::Vector2d(r.x() * fy - r.y() * fx, fx);
+  out.template segment<2>(4) += Eigen::Vector2d(fy, fz);
+}
+
+// Which columns of a 6 × 6 inertia are wanted: bit 0 the left (angular) three, bit 1 the right (linear) three.
+constexpr int kLeftColumns = 1, kRightColumns = 2, kAllColumns = 3;
+
 // parent += Xᵀ I X for X = [[1, 0], [−S(r), 1]]: an inertia about the child point seen about the parent
 // point, r from the parent point to the child point. Column by column (6-vectors): I X differs from I in
-// its left columns, by −I_right S(r); Xᵀ then adds S(r) (bottom half) to the top half of every column.
-__attribute__((always_inline)) inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3d& r) {
-  Vector6d col[6];
-  col[0] = I.col(0) + r.y() * I.col(5) - r.z() * I.col(4);
-  col[1] = I.col(1) + r.z() * I.col(3) - r.x() * I.col(5);
-  col[2] = I.col(2) + r.x() * I.col(4) - r.y() * I.col(3);
-  for (int j = 3; j < 6; ++j) col[j] = I.col(j);
-  for (int j = 0; j < 6; ++j) addShiftedWrench(parent.col(j), col[j], r);
+// its left columns, by −I_right S(r); Xᵀ then adds S(r) (bottom half) to the top half of every column. Only the
+// columns in `cols` (kLeftColumns, kRightColumns) of parent are updated.
+__attribute__((always_inline)) inline void addShiftedInertia(Matrix6d& parent, const Matrix6d& I, const Vector3d& r,
+                                                             int cols = kAllColumns) {
+  if (cols & kLeftColumns) {
+    Vector6d col[3];
+    col[0] = I.col(0) + r.y() * I.col(5) - r.z() * I.col(4);
+    col[1] = I.col(1) + r.z() * I.col(3) - r.x() * I.col(5);
+    col[2] = I.col(2) + r.x() * I.col(4) - r.y() * I.col(3);
+    for (int j = 0; j < 3; ++j) addShiftedWrench(parent.col(j), col[j], r);
+  }
+  if (cols & kRightColumns)
+    for (int j = 3; j < 6; ++j) addShiftedWrench(parent.col(j), I.col(j), r);
+}
+
+// The columns of I^A_i the recursion reads: all of them for a joint with a parent (I^a), only those of U = I^A S_J
+// for a root, the halves where its S_J has columns (a cartesian root: the right ones).
+inline int neededColumns(const Model& model, int i) {
+  const VirtualBody& vb = model.vbodies[i];
+  if (vb.parent >= 0) return kAllColumns;
+  int cols = 0;
+  for (int c = 0; c < 3; ++c) cols |= isAngularColumn(vb.type, c) ? kLeftColumns : kRightColumns;
+  return cols;
 }
 
 // Motion transform of a parent acceleration to the child point: (ω̇, a + ω̇ × r).
@@ -244,7 +273,7 @@ inline void addCross(double& x, double& y, double& z, const Vector3d& a, const V
 // a packet load across two narrower stores of them stalls store forwarding). The same sums as the general loop
 // below: R J Rᵀ = Σ_k J_kk r_k r_kᵀ for a diagonal J (r_k the columns of R), the point mass as m (|r|² I − r rᵀ)
 // and TR = S(Σ m r).
-void computeRigidBodyInertia(const Model& model, Data& data, int i) {
+void computeRigidBodyInertia(const Model& model, Data& data, int i, Matrix6d& M_J, Vector6d& bias_out) {
   const auto& k = data.kin;
   const Matrix3d& R = k.R[i];
   const Vector3d& w = k.w[i];
@@ -310,7 +339,7 @@ void computeRigidBodyInertia(const Model& model, Data& data, int i) {
     }
   }
   // M_J = [[Jr + TL, S(h)], [−S(h), m I]], column by column
-  double* M = data.dyn.M_J[i].data();
+  double* M = M_J.data();
   storePair(M + 0, a00, a10);
   storePair(M + 2, a20, 0.0);
   storePair(M + 4, -hz, hy);
@@ -329,24 +358,22 @@ void computeRigidBodyInertia(const Model& model, Data& data, int i) {
   storePair(M + 30, hy, -hx);
   storePair(M + 32, 0.0, 0.0);
   storePair(M + 34, 0.0, mt);
-  double* bias = data.dyn.bias[i].data();
+  double* bias = bias_out.data();
   storePair(bias + 0, nx, ny);
   storePair(bias + 2, nz, fx);
   storePair(bias + 4, fy, fz);
 }
 
-}  // namespace
-
-void computeBodyInertias(const Model& model, Data& data) {
+// computeBodyInertias for virtual body i, into M_J and bias (data.dyn's, or the articulated pass's I^A, below).
+void computeBodyInertia(const Model& model, Data& data, int i, Matrix6d& M_J, Vector6d& bias) {
   const auto& k = data.kin;
-  auto& dy = data.dyn;
-  for (int i = 0; i < model.numVirtualBodies(); ++i) {
+  {
     bool apparent = false;
     for (int b : model.bodies_on[i])
       apparent = apparent || !isZeroTensor(data.body.added_mass[b]) || !isZeroTensor(data.body.added_inertia[b]);
     if (!apparent) {
-      computeRigidBodyInertia(model, data, i);
-      continue;
+      computeRigidBodyInertia(model, data, i, M_J, bias);
+      return;
     }
     const Matrix3d& R = k.R[i];
     const Vector3d& w = k.w[i];
@@ -384,10 +411,16 @@ void computeBodyInertias(const Model& model, Data& data) {
       n += rc.cross(fc);
       f += fc;
     }
-    setInertiaBlocks(dy.M_J[i], Jr + TL_J, TR_J, Mt);
-    dy.bias[i].head<3>() = n;
-    dy.bias[i].tail<3>() = f;
+    setInertiaBlocks(M_J, Jr + TL_J, TR_J, Mt);
+    bias.head<3>() = n;
+    bias.tail<3>() = f;
   }
+}
+
+}  // namespace
+
+void computeBodyInertias(const Model& model, Data& data) {
+  for (int i = 0; i < model.numVirtualBodies(); ++i) computeBodyInertia(model, data, i, data.dyn.M_J[i], data.dyn.bias[i]);
 }
 
 void computeMassMatrixAndBias_Reference(const Model& model, Data& data) {
@@ -451,23 +484,178 @@ void solveAccelerations_Reference(const Model& model, Data& data, double t) {
   dy.qdd = dy.llt.solve(dy.mu);
 }
 
-void computeAccelerations_Articulated(const Model& model, Data& data, double t) {
+namespace {
+
+#if defined(__AVX512F__)
+// Table 7.1 pass 2 for one joint with the 6-vectors (the columns of I^A, U, K, I^a; p^A, p^a) held in 512-bit
+// registers, lanes 6 and 7 zero: Eigen does a Vector6d in three 128-bit packets (it picks the widest packet that
+// divides 6), so the 6 × 6 products took three times the instructions. The same sums as the Eigen loop below
+// (runArticulatedPasses), to round-off (the order of the multiply-adds differs).
+namespace wide {
+
+using V = __m512d;
+inline V load6(const double* p) { return _mm512_maskz_loadu_pd(0x3F, p); }
+inline void store6(double* p, V v) { _mm512_mask_storeu_pd(p, 0x3F, v); }
+inline V broadcast(double a) { return _mm512_set1_pd(a); }
+// p[0..5] += v's lanes 0-5, in the pairs (0, 1), (2, 3), (4, 5): a masked 512-bit store followed by a load of the
+// next column (48 bytes on, inside the store's 64) stalls store forwarding, and siblings add into the same parent.
+inline void addTo(double* p, V v) {
+  _mm_storeu_pd(p, _mm_add_pd(_mm_loadu_pd(p), _mm512_castpd512_pd128(v)));
+  _mm_storeu_pd(p + 2, _mm_add_pd(_mm_loadu_pd(p + 2), _mm512_extractf64x2_pd(v, 1)));
+  _mm_storeu_pd(p + 4, _mm_add_pd(_mm_loadu_pd(p + 4), _mm512_extractf64x2_pd(v, 2)));
+}
+
+// w + (r × f, 0) for w = (n, f): a wrench about the child point moved to the parent point; ra = (r_y, r_z, r_x, 0, …),
+// rb = (r_z, r_x, r_y, 0, …).
+inline V shiftWrench(V w, V ra, V rb) {
+  const __m512i za = _mm512_set_epi64(7, 7, 7, 7, 7, 4, 3, 5);  // (f_z, f_x, f_y, 0, …)
+  const __m512i zb = _mm512_set_epi64(7, 7, 7, 7, 7, 3, 5, 4);  // (f_y, f_z, f_x, 0, …)
+  return _mm512_add_pd(w, _mm512_fmsub_pd(_mm512_permutexvar_pd(za, w), ra, _mm512_mul_pd(_mm512_permutexvar_pd(zb, w), rb)));
+}
+
+// One joint of type T (a template, so that the halves are constants and the columns stay in registers).
+template <VgcType T>
+void articulatedStep(const Model& model, Data& data, int i, double t) {
+  const auto& k = data.kin;
+  auto& dy = data.dyn;
+  const VirtualBody& vb = model.vbodies[i];
+  const Matrix63d& S = k.S_J[i];
+  const double* Ia = dy.Ia[i].data();
+  Vector3d& u = dy.u[i];
+  constexpr int half[3] = {isAngularColumn(T, 0) ? 0 : 3, isAngularColumn(T, 1) ? 0 : 3,
+                           isAngularColumn(T, 2) ? 0 : 3};  // first row of the non-zero half of each column of S_J
+  V I[6];
+  for (int j = 0; j < 6; ++j) I[j] = load6(Ia + 6 * j);
+  V Uz[3];
+  alignas(64) double ub[3][8];   // U's columns, for the scalars
+  for (int c = 0; c < 3; ++c) {  // Table 7.1 pass 2: U_i = I^A_i S_i;  u_i = τ_i − S_iᵀ p^A_i
+    const int h = half[c];
+    Uz[c] = _mm512_fmadd_pd(I[h + 2], broadcast(S(h + 2, c)),
+                            _mm512_fmadd_pd(I[h + 1], broadcast(S(h + 1, c)), _mm512_mul_pd(I[h], broadcast(S(h, c)))));
+    _mm512_store_pd(ub[c], Uz[c]);
+    store6(dy.U[i].col(c).data(), Uz[c]);
+    u(c) = data.forces.tau(3 * i + c) - S.col(c).segment<3>(h).dot(dy.pa[i].segment<3>(h));
+  }
+  Matrix3d D;  // Table 7.1 pass 2: D_i = S_iᵀ U_i
+  for (int c = 0; c < 3; ++c)
+    for (int r = c; r < 3; ++r) {
+      const int h = half[r];
+      D(r, c) = D(c, r) = S(h, r) * ub[c][h] + S(h + 1, r) * ub[c][h + 1] + S(h + 2, r) * ub[c][h + 2];
+    }
+  Matrix3d adj;  // D⁻¹ = s adj
+  double s = 0.0;
+  invertJointInertia(model, i, D, u, adj, s, t);
+  dy.Dinv[i] = s * adj;
+  const int par = vb.parent;
+  if (par < 0) return;
+  // Table 7.1 pass 2, if λ(i) ≠ 0: I^a = I^A_i − U_i D_i⁻¹ U_iᵀ;  p^a = p^A_i + I^a c_i + U_i D_i⁻¹ u_i
+  const V sz = broadcast(s);
+  V Kz[3];  // K = U D⁻¹ = (U adj) s
+  for (int c = 0; c < 3; ++c)
+    Kz[c] =
+        _mm512_mul_pd(_mm512_fmadd_pd(Uz[2], broadcast(adj(2, c)),
+                                      _mm512_fmadd_pd(Uz[1], broadcast(adj(1, c)), _mm512_mul_pd(Uz[0], broadcast(adj(0, c))))),
+                      sz);
+  // A free spherical joint (S_J = [W; 0], W invertible) passes on no moment about J: I^a = [[0, 0], [0, C − Bᵀ A⁻¹ B]]
+  // for I^A = [[A, B], [Bᵀ, C]].
+  const bool spherical = T == VgcType::Euler && !vb.locked[0] && !vb.locked[1] && !vb.locked[2];
+  const int first = spherical ? 3 : 0;
+  V Y[6];  // the columns of I^a
+  V pz = load6(dy.pa[i].data());
+  for (int c = 0; c < 3; ++c) pz = _mm512_fmadd_pd(Kz[c], broadcast(u(c)), pz);
+  const Vector6d& cJ = k.c_J[i];
+  for (int j = 0; j < 6; ++j) {
+    if (j < first) {
+      Y[j] = _mm512_setzero_pd();
+      continue;
+    }
+    V y = _mm512_fnmadd_pd(Kz[0], broadcast(ub[0][j]), I[j]);
+    y = _mm512_fnmadd_pd(Kz[1], broadcast(ub[1][j]), y);
+    y = _mm512_fnmadd_pd(Kz[2], broadcast(ub[2][j]), y);
+    if (spherical) y = _mm512_maskz_mov_pd(0x38, y);
+    Y[j] = y;
+    pz = _mm512_fmadd_pd(y, broadcast(cJ(j)), pz);
+  }
+  // Table 7.1 pass 2: I^A_λ(i) += λX_i* I^a iX_λ(i), p^A_λ(i) += λX_i* p^a (addShiftedInertia, addShiftedWrench)
+  const Vector3d r = k.r_a[i] + k.r_h[par];
+  const V ra = _mm512_set_pd(0.0, 0.0, 0.0, 0.0, 0.0, r.x(), r.z(), r.y());
+  const V rb = _mm512_set_pd(0.0, 0.0, 0.0, 0.0, 0.0, r.y(), r.x(), r.z());
+  double* P = dy.Ia[par].data();
+  const int cols = neededColumns(model, par);
+  if (cols & kLeftColumns) {
+    V col[3];  // the left columns of I^a X
+    col[0] = _mm512_fnmadd_pd(broadcast(r.z()), Y[4], _mm512_fmadd_pd(broadcast(r.y()), Y[5], Y[0]));
+    col[1] = _mm512_fnmadd_pd(broadcast(r.x()), Y[5], _mm512_fmadd_pd(broadcast(r.z()), Y[3], Y[1]));
+    col[2] = _mm512_fnmadd_pd(broadcast(r.y()), Y[3], _mm512_fmadd_pd(broadcast(r.x()), Y[4], Y[2]));
+    for (int j = 0; j < 3; ++j) addTo(P + 6 * j, shiftWrench(col[j], ra, rb));
+  }
+  if (cols & kRightColumns)
+    for (int j = 3; j < 6; ++j) addTo(P + 6 * j, shiftWrench(Y[j], ra, rb));
+  double* pp = dy.pa[par].data();
+  addTo(pp, shiftWrench(pz, ra, rb));
+}
+
+void articulatedStep(const Model& model, Data& data, int i, double t) {
+  switch (model.vbodies[i].type) {
+    case VgcType::Cable:
+      articulatedStep<VgcType::Cable>(model, data, i, t);
+      break;
+    case VgcType::Euler:
+      articulatedStep<VgcType::Euler>(model, data, i, t);
+      break;
+    case VgcType::Cartesian:
+      articulatedStep<VgcType::Cartesian>(model, data, i, t);
+      break;
+  }
+}
+
+// Table 7.1 pass 3 with the 6-vectors in 512-bit registers; the joints' accelerations kept in Aw too (full-width
+// stores, which forward to the children's loads). For up to kMaxBodies virtual bodies.
+constexpr int kMaxBodies = 64;
+void accelerations(const Model& model, Data& data) {
   const auto& k = data.kin;
   auto& dy = data.dyn;
   const int n = model.numVirtualBodies();
-  if (n == 1 && model.vbodies[0].type == VgcType::Cartesian) {  // one translating frame: no recursion to run
-    computeAccelerations_CartesianRoot(model, data, t);
-    return;
+  V Aw[kMaxBodies];
+  const __m512i za = _mm512_set_epi64(7, 7, 0, 2, 1, 7, 7, 7);  // lanes 3-5: (ω̇_y, ω̇_z, ω̇_x)
+  const __m512i zb = _mm512_set_epi64(7, 7, 1, 0, 2, 7, 7, 7);  // lanes 3-5: (ω̇_z, ω̇_x, ω̇_y)
+  for (int i = 0; i < n; ++i) {
+    const int par = model.vbodies[i].parent;
+    V a = load6(k.c_J[i].data());  // Table 7.1 pass 3: a'_i = iX_λ(i) a_λ(i) + c_i (a_0 = 0: gravity is a force here)
+    if (par >= 0) {                // (ω̇, a + ω̇ × r)
+      const Vector3d r = k.r_a[i] + k.r_h[par];
+      const V qa = _mm512_set_pd(0.0, 0.0, r.y(), r.x(), r.z(), 0.0, 0.0, 0.0);
+      const V qb = _mm512_set_pd(0.0, 0.0, r.x(), r.z(), r.y(), 0.0, 0.0, 0.0);
+      const V ap = Aw[par];
+      a = _mm512_add_pd(a, _mm512_add_pd(ap, _mm512_fmsub_pd(_mm512_permutexvar_pd(za, ap), qa,
+                                                             _mm512_mul_pd(_mm512_permutexvar_pd(zb, ap), qb))));
+    }
+    const double* U = dy.U[i].data();
+    Vector3d rhs;
+    for (int c = 0; c < 3; ++c) rhs(c) = dy.u[i](c) - _mm512_reduce_add_pd(_mm512_mul_pd(load6(U + 6 * c), a));
+    const Vector3d qdd = dy.Dinv[i] * rhs;  // Table 7.1 pass 3: q̈_i = D_i⁻¹ (u_i − U_iᵀ a'_i)
+    const double* S = k.S_J[i].data();      // Table 7.1 pass 3: a_i = a'_i + S_i q̈_i
+    for (int c = 0; c < 3; ++c) a = _mm512_fmadd_pd(load6(S + 6 * c), broadcast(qdd(c)), a);
+    Aw[i] = a;
+    store6(dy.A_J[i].data(), a);
+    dy.qdd.segment<3>(3 * i) = qdd;
   }
-  // Everything about the joint points J_i = p_i − r_h, where each column of S_J is purely angular or purely
-  // linear; a child's J is r_a + r_h(parent) from its parent's. Featherstone, Rigid Body Dynamics Algorithms,
-  // §7.3, Table 7.1: pass 1's v_i, c_i are the kinematics' (S_J, c_J); its last two lines are this loop.
-  for (int i = 0; i < n; ++i) {  // initArticulated_BaseToTip (any order: no recursion)
-    // Table 7.1 pass 1: I^A_i = I_i;  p^A_i = v_i ×* I_i v_i − f^x_i (bias − applied, moved to J_i)
-    dy.Ia[i] = dy.M_J[i];
-    setShiftedWrench(dy.pa[i], dy.bias[i] - data.forces.wrench[i], k.r_h[i]);
-  }
+}
+
+}  // namespace wide
+#endif
+
+// Table 7.1 passes 2 and 3, from I^A_i = I_i and p^A_i in dy.Ia, dy.pa (computeAccelerations_Articulated,
+// initArticulatedFromBodies).
+void runArticulatedPasses(const Model& model, Data& data, double t) {
+  const auto& k = data.kin;
+  auto& dy = data.dyn;
+  const int n = model.numVirtualBodies();
   for (int i = n - 1; i >= 0; --i) {  // articulatedInertias_TipToBase: Table 7.1 pass 2
+#if defined(__AVX512F__)
+    wide::articulatedStep(model, data, i, t);
+    continue;
+#endif
     const VirtualBody& vb = model.vbodies[i];
     const Matrix63d& S = k.S_J[i];
     const Matrix6d& Ia = dy.Ia[i];
@@ -496,31 +684,54 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
     // What the subtree passes on through the joint: Iaa = Ia − U D⁻¹ Uᵀ, paa = pa + Iaa c + U D⁻¹ u.
     // Table 7.1 pass 2, if λ(i) ≠ 0: I^a = I^A_i − U_i D_i⁻¹ U_iᵀ;  p^a = p^A_i + I^a c_i + U_i D_i⁻¹ u_i
     const Vector3d r = k.r_a[i] + k.r_h[par];
-    Matrix63d K;  // U D⁻¹ = (U adj) s
-    K.noalias() = U * adj;
-    K *= s;
-    Matrix6d Iaa;
+    const int cols = neededColumns(model, par);  // of I^A_λ(i)
+    Vector6d paa = pa;
     if (vb.type == VgcType::Euler && !vb.locked[0] && !vb.locked[1] && !vb.locked[2]) {
       // A free spherical joint (S_J = [W; 0], W invertible) passes on no moment about J:
-      // Iaa = [[0, 0], [0, C − Bᵀ A⁻¹ B]] for Ia = [[A, B], [Bᵀ, C]].
-      // Its columns stored in the pairs that addShiftedInertia reads back.
-      Iaa.leftCols<3>().setZero();
-      for (int j = 3; j < 6; ++j) {
-        const Vector3d c = Ia.col(j).tail<3>() - K.bottomRows<3>() * U.row(j).transpose();
-        double* col = Iaa.col(j).data();
-        storePair(col, 0.0, 0.0);
-        storePair(col + 2, 0.0, c.x());
-        storePair(col + 4, c.y(), c.z());
+      // Iaa = [[0, 0], [0, C − Bᵀ A⁻¹ B]] for Ia = [[A, B], [Bᵀ, C]], so only K's bottom rows are needed, and
+      // K u = U (D⁻¹ u), Iaa c = (0, C' c_v).
+      Matrix3d Kb;  // the bottom rows of U D⁻¹ = (U adj) s
+      Kb.noalias() = U.bottomRows<3>() * adj;
+      Kb *= s;
+      Vector3d Cc[3];  // the columns of C' = C − Bᵀ A⁻¹ B
+      for (int j = 0; j < 3; ++j) Cc[j] = Ia.col(3 + j).tail<3>() - Kb * U.row(3 + j).transpose();
+      const Vector3d Du = s * (adj * u);
+      paa.noalias() += U * Du;
+      paa.tail<3>() += Cc[0] * k.c_J[i][3] + Cc[1] * k.c_J[i][4] + Cc[2] * k.c_J[i][5];
+      if (cols == kRightColumns) {  // a cartesian root reads I^A's right columns only: (r × C'_j, C'_j)
+        for (int j = 0; j < 3; ++j) addShiftedForce(dy.Ia[par].col(3 + j), Cc[j], r);
+      } else {
+        Matrix6d Iaa;  // its columns stored in the pairs that addShiftedInertia reads back
+        Iaa.leftCols<3>().setZero();
+        for (int j = 0; j < 3; ++j) {
+          double* col = Iaa.col(3 + j).data();
+          storePair(col, 0.0, 0.0);
+          storePair(col + 2, 0.0, Cc[j].x());
+          storePair(col + 4, Cc[j].y(), Cc[j].z());
+        }
+        addShiftedInertia(dy.Ia[par], Iaa, r, cols);
       }
     } else {
+      Matrix63d K;  // U D⁻¹ = (U adj) s
+      K.noalias() = U * adj;
+      K *= s;
+      Matrix6d Iaa;
       for (int j = 0; j < 6; ++j) Iaa.col(j).noalias() = Ia.col(j) - K * U.row(j).transpose();
+      paa.noalias() += K * u;
+      paa.noalias() += Iaa * k.c_J[i];
+      addShiftedInertia(dy.Ia[par], Iaa, r, cols);  // Table 7.1 pass 2: I^A_λ(i) += λX_i* I^a iX_λ(i)
     }
-    Vector6d paa = pa;
-    paa.noalias() += K * u;
-    paa.noalias() += Iaa * k.c_J[i];
-    addShiftedInertia(dy.Ia[par], Iaa, r);  // Table 7.1 pass 2: I^A_λ(i) += λX_i* I^a iX_λ(i)
-    addShiftedWrench(dy.pa[par], paa, r);   // Table 7.1 pass 2: p^A_λ(i) += λX_i* p^a
+    addShiftedWrench(dy.pa[par], paa, r);  // Table 7.1 pass 2: p^A_λ(i) += λX_i* p^a
   }
+#if defined(__AVX512F__)
+  if (n <= wide::kMaxBodies) {
+    wide::accelerations(model, data);
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c)
+        if (model.vbodies[i].locked[c]) dy.qdd(3 * i + c) = 0.0;
+    return;
+  }
+#endif
   for (int i = 0; i < n; ++i) {  // accelerations_BaseToTip: Table 7.1 pass 3
     const int par = model.vbodies[i].parent;
     Vector6d a = k.c_J[i];  // Table 7.1 pass 3: a'_i = iX_λ(i) a_λ(i) + c_i (a_0 = 0: gravity is a force here)
@@ -535,6 +746,39 @@ void computeAccelerations_Articulated(const Model& model, Data& data, double t) 
   for (int i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c)
       if (model.vbodies[i].locked[c]) dy.qdd(3 * i + c) = 0.0;
+}
+
+// Table 7.1 pass 1's last two lines with computeBodyInertias fused in: I^A_i = I_i computed straight into dy.Ia (no
+// copy of dy.M_J, which stays as it was), p^A_i = v_i ×* I_i v_i − f^x_i (bias − applied, moved to J_i).
+void initArticulatedFromBodies(const Model& model, Data& data) {
+  const auto& k = data.kin;
+  auto& dy = data.dyn;
+  for (int i = 0; i < model.numVirtualBodies(); ++i) {
+    Vector6d bias;
+    computeBodyInertia(model, data, i, dy.Ia[i], bias);
+    setShiftedWrench(dy.pa[i], bias - data.forces.wrench[i], k.r_h[i]);
+  }
+}
+
+}  // namespace
+
+void computeAccelerations_Articulated(const Model& model, Data& data, double t) {
+  const auto& k = data.kin;
+  auto& dy = data.dyn;
+  const int n = model.numVirtualBodies();
+  if (n == 1 && model.vbodies[0].type == VgcType::Cartesian) {  // one translating frame: no recursion to run
+    computeAccelerations_CartesianRoot(model, data, t);
+    return;
+  }
+  // Everything about the joint points J_i = p_i − r_h, where each column of S_J is purely angular or purely
+  // linear; a child's J is r_a + r_h(parent) from its parent's. Featherstone, Rigid Body Dynamics Algorithms,
+  // §7.3, Table 7.1: pass 1's v_i, c_i are the kinematics' (S_J, c_J); its last two lines are this loop.
+  for (int i = 0; i < n; ++i) {  // initArticulated_BaseToTip (any order: no recursion)
+    // Table 7.1 pass 1: I^A_i = I_i;  p^A_i = v_i ×* I_i v_i − f^x_i (bias − applied, moved to J_i)
+    dy.Ia[i] = dy.M_J[i];
+    setShiftedWrench(dy.pa[i], dy.bias[i] - data.forces.wrench[i], k.r_h[i]);
+  }
+  runArticulatedPasses(model, data, t);
 }
 
 void checkCoordinateSingularities(const Model& model, const State& state) {
@@ -553,11 +797,17 @@ void evaluate(const Model& model, Data& data, const State& state, Solver solver)
   updateBodyProperties(model, data, state);
   computeForces(model, data, state);
   computeApparentMassTerms(model, data, state);
-  // One cartesian root: the articulated special case sums the translational inertia itself, the reference its λ.
-  if (!(model.numVirtualBodies() == 1 && model.vbodies[0].type == VgcType::Cartesian)) computeBodyInertias(model, data);
   switch (solver) {
     case Solver::Articulated:
-      computeAccelerations_Articulated(model, data, state.t);
+      // One cartesian root: the special case sums the translational inertia itself. Otherwise the inertias go
+      // straight into the recursion's I^A, p^A (data.dyn.M_J, bias are not written: the reference never reads them,
+      // computeInverseDynamics computes them itself).
+      if (model.numVirtualBodies() == 1 && model.vbodies[0].type == VgcType::Cartesian) {
+        computeAccelerations_CartesianRoot(model, data, state.t);
+      } else {
+        initArticulatedFromBodies(model, data);
+        runArticulatedPasses(model, data, state.t);
+      }
       break;
     case Solver::Reference:
       computePartials_BaseToTip(model, data);
