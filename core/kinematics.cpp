@@ -1,7 +1,9 @@
 #include "core/kinematics.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace ppsim {
 
@@ -47,6 +49,51 @@ inline SinCos findSinCos(double a) {
     default:
       return {-c, s};
   }
+}
+
+// findSinCos of m angles, the same numbers, in a loop without branches that the compiler vectorizes: the quadrant is
+// read from the low bits of a · 2/π + kRound (its last mantissa bits are those of k, which is an integer below 2^51),
+// and the sines and cosines are swapped and negated by selects. Angles outside |a| < 1e5 (and NaN) are redone by
+// findSinCos.
+inline void findSinCosMany(const double* a, int m, double* sn, double* cs) {
+  constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
+  constexpr double kPio2Hi = 0x1.921fb544p+0;
+  constexpr double kPio2Lo = 0x1.0b4611a626331p-34;
+  constexpr double kRound = 0x1.8p52;
+  int outside = 0;
+  for (int j = 0; j < m; ++j) {
+    const double x = a[j];
+    const double t = x * kTwoOverPi + kRound;
+    const double k = t - kRound;
+    const std::uint64_t quadrant = std::bit_cast<std::uint64_t>(t);
+    const double r = (x - k * kPio2Hi) - k * kPio2Lo;
+    const double z = r * r;
+    const double s =
+        r + r * z *
+                (-1.0 / 6 +
+                 z * (1.0 / 120 +
+                      z * (-1.0 / 5040 +
+                           z * (1.0 / 362880 + z * (-1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000.0)))))));
+    const double c =
+        1.0 - 0.5 * z +
+        z * z *
+            (1.0 / 24 +
+             z * (-1.0 / 720 +
+                  z * (1.0 / 40320 + z * (-1.0 / 3628800 +
+                                          z * (1.0 / 479001600 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0)))))));
+    const bool odd = (quadrant & 1) != 0;
+    const double s1 = odd ? c : s, c1 = odd ? s : c;
+    sn[j] = (quadrant & 2) != 0 ? -s1 : s1;
+    cs[j] = ((quadrant + 1) & 2) != 0 ? -c1 : c1;
+    outside += std::abs(x) < 1e5 ? 0 : 1;
+  }
+  if (outside)
+    for (int j = 0; j < m; ++j)
+      if (!(std::abs(a[j]) < 1e5)) {
+        const SinCos sc = findSinCos(a[j]);
+        sn[j] = sc.s;
+        cs[j] = sc.c;
+      }
 }
 
 // Exact test: a mount left at its default costs no 3 × 3 product.
@@ -243,9 +290,44 @@ void computeKinematics_BaseToTip(const Model& model, Data& data, const State& st
   constexpr int kBlock = 16;
   JointSinCos jsc[kBlock];
   for (int i = 0; i < n; ++i) {
-    if (i % kBlock == 0)
-      for (int j = i; j < std::min(n, i + kBlock); ++j)
-        jsc[j - i] = findJointSinCos(model.vbodies[j].type, state.q.data() + 3 * j);
+    if (i % kBlock == 0) {  // the block's angles gathered, their sines and cosines at once, then handed out
+      double angle[3 * kBlock], sn[3 * kBlock], cs[3 * kBlock];
+      int m = 0;
+      const int end = std::min(n, i + kBlock);
+      for (int j = i; j < end; ++j) {
+        const double* q = state.q.data() + 3 * j;
+        switch (model.vbodies[j].type) {
+          case VgcType::Cable:
+            angle[m++] = q[0];
+            angle[m++] = q[2];
+            break;
+          case VgcType::Euler:
+            for (int c = 0; c < 3; ++c) angle[m++] = q[c];
+            break;
+          case VgcType::Cartesian:
+            break;
+        }
+      }
+      findSinCosMany(angle, m, sn, cs);
+      m = 0;
+      for (int j = i; j < end; ++j) {
+        JointSinCos& js = jsc[j - i];
+        switch (model.vbodies[j].type) {
+          case VgcType::Cable:
+            js.sc[0] = {sn[m], cs[m]};
+            js.sc[1] = {0.0, 1.0};
+            js.sc[2] = {sn[m + 1], cs[m + 1]};
+            m += 2;
+            break;
+          case VgcType::Euler:
+            for (int c = 0; c < 3; ++c, ++m) js.sc[c] = {sn[m], cs[m]};
+            break;
+          case VgcType::Cartesian:
+            for (int c = 0; c < 3; ++c) js.sc[c] = {0.0, 1.0};
+            break;
+        }
+      }
+    }
     const JointSinCos& sc = jsc[i % kBlock];
     const VirtualBody& vb = model.vbodies[i];
     const int par = vb.parent;
