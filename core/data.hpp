@@ -59,7 +59,7 @@ struct DynamicsData {
   Eigen::LLT<Eigen::MatrixXd> llt;
   // Fast path: articulated-body recursion (Featherstone RBDA ch. 7), run about the joint points
   // J_i = p_i − r_h where the motion subspace S_J is sparse.
-  std::vector<Matrix6d> Ia;    // articulated inertia about J_i, global
+  std::vector<Matrix6d> Ia;    // articulated inertia about J_i, global (a root's: only the columns its S_J reads)
   std::vector<Vector6d> pa;    // articulated bias wrench about J_i
   std::vector<Matrix63d> U;    // Ia S_J
   std::vector<Matrix3d> Dinv;  // (S_Jᵀ Ia S_J)⁻¹
@@ -67,7 +67,8 @@ struct DynamicsData {
   std::vector<Vector6d> A_J;   // spatial acceleration at J_i
   std::vector<Vector6d> A;     // spatial acceleration (ω̇, v̇ of origin), by computeInverseDynamics
   std::vector<Matrix6d> M_J;   // rigid + apparent inertia of the bodies on i, about J_i = p_i − r_h
-  std::vector<Vector6d> bias;  // their velocity-product inertia wrench, about the origin
+  std::vector<Vector6d> bias;  // their velocity-product inertia wrench, about the origin (both by computeBodyInertias;
+                               // evaluate() writes them into Ia, pa directly)
   Eigen::VectorXd qdd;         // result, dim 3n
   DynamicsData(int n);
 };

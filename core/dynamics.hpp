@@ -41,9 +41,10 @@ void checkCoordinateSingularities(const Model& model, const State& state);
 
 // One evaluation, in the only order there is: kinematics → singularity check (from the cosines the
 // kinematics computed) → body properties → forces → apparent-mass velocity terms → inertias →
-// accelerations. The result is data.dyn.qdd. A model of one cartesian root skips computeBodyInertias: the
-// articulated special case sums the translational inertia it needs itself, and the reference path never reads M_J
-// (computeInverseDynamics computes them itself).
+// accelerations. The result is data.dyn.qdd. The articulated path computes the inertias straight into the
+// recursion's I^A and p^A (data.dyn.M_J and bias are not written); a model of one cartesian root skips them (its
+// special case sums the translational inertia it needs itself), and so does the reference path, which never reads
+// them (computeInverseDynamics computes them itself).
 void evaluate(const Model& model, Data& data, const State& state, Solver solver = Solver::Articulated);
 
 // Inverse dynamics (recursive Newton-Euler): the generalized forces Φᵀ(M A + b − W) − τ that the
