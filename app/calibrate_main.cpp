@@ -16,21 +16,16 @@
 
 #include "analysis/calibrate/calibrate.hpp"
 #include "app/calibrate_options.hpp"
+#include "app/parse.hpp"
 #include "app/process.hpp"
 #include "app/table_text.hpp"
 #include "core/errors.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace {
 
 using namespace ppsim;
 using ppsim::cli::pad;
-
-std::string utcNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 // Text written to <path>.partial, then renamed: never half a file under `path`.
 void writeAtomically(const std::string& path, const std::string& text) {
@@ -128,7 +123,7 @@ int run(const ppsim::cli::CalibrateArgs& a) {
   opt.threads = a.threads > 0 ? a.threads : omp_get_max_threads();
   const calib::Calibration c = calib::calibrate(model, spec, tests, cond, opt);
   if (!a.quiet) printCalibration(c);
-  calib::writeCalibration(a.out, c, utcNow());
+  calib::writeCalibration(a.out, c, isoNow());
   if (!a.write_model.empty()) writeAtomically(a.write_model, calib::fittedModelText(c, model));
   if (!a.write_dispersions.empty()) writeAtomically(a.write_dispersions, calib::dispersionText(c));
   if (!a.quiet) {
@@ -148,13 +143,6 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   ppsim::cli::CalibrateArgs args;
   CLI::App* sub = ppsim::cli::addCalibrateOptions(app, args);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (const int code = ppsim::cli::parseCommandLine(app, argc, argv); code >= 0) return code;
   return *sub ? ppsim::cli::runWithExitCodes([&] { return run(args); }) : 2;
 }

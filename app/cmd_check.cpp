@@ -16,17 +16,11 @@
 #include "app/commands.hpp"
 #include "app/table_text.hpp"
 #include "core/errors.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace {
 
 using namespace ppsim;
-
-std::string utcNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 std::string num(const char* f, double v) {
   if (std::isnan(v)) return "-";
@@ -157,7 +151,7 @@ Command addCheckCommand(CLI::App& app) {
                 }
               }
               const std::string text = analysis::formatBaseline(sv, a->outputs, previous.get(),
-                                                                "ppsim " PPSIM_VERSION " check --write-baseline, " + utcNow());
+                                                                "ppsim " PPSIM_VERSION " check --write-baseline, " + isoNow());
               analysis::writeTextAtomically(a->baseline, text);
               const analysis::Baseline written = analysis::parseBaseline(text, a->baseline);
               if (!a->quiet)

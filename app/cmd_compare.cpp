@@ -9,18 +9,12 @@
 #include "analysis/compare.hpp"
 #include "app/commands.hpp"
 #include "app/table_text.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace {
 
 using namespace ppsim;
 using ppsim::cli::pad;
-
-std::string utcNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 void printIllustrative(const std::string& tests) {
   std::printf("  ############################################################################################\n");
@@ -106,7 +100,7 @@ Command addCompareCommand(CLI::App& app) {
             const analysis::StudyView sv = analysis::readStudyView(a->study);
             const analysis::TestData td = analysis::readTestCsv(a->tests);
             const analysis::Comparison c = analysis::compareStudy(sv, td);
-            analysis::writeComparison(a->study, c, utcNow());
+            analysis::writeComparison(a->study, c, isoNow());
             if (a->quiet) {
               for (const std::string& w : c.warnings) std::printf("warning: %s\n", w.c_str());
               if (c.illustrative) printIllustrative(td.path);

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
+#include "app/parse.hpp"
 #include "app/process.hpp"
 
 namespace {
@@ -33,13 +34,6 @@ int main(int argc, char** argv) {
                                                   ppsim::cli::addCompareCommand(app), ppsim::cli::addCheckCommand(app),
                                                   ppsim::cli::addReportCommand(app),  ppsim::cli::addMergeCommand(app),
                                                   ppsim::cli::addViewCommand(app),    ppsim::cli::addCalibrateCommand(app, argv)};
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (const int code = ppsim::cli::parseCommandLine(app, argc, argv); code >= 0) return code;
   return runParsed(commands);
 }

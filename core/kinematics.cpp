@@ -13,18 +13,15 @@ struct SinCos {
   double s, c;
 };
 
-// sin and cos of one angle [rad], as std::sin and std::cos to within an ulp or two: glibc's sincos saves and
-// restores the floating-point environment on every call, and a joint costs two or three of them. Cody-Waite
-// reduction a = k π/2 + r with |r| ≤ π/4, then the Taylor series of sin r and cos r (the first omitted terms,
-// r¹⁷/17! and r¹⁸/18!, are below 5e-17). Large |a| and NaN go to std::sin and std::cos.
-inline SinCos findSinCos(double a) {
-  if (!(std::abs(a) < 1e5)) return {std::sin(a), std::cos(a)};
-  constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
-  constexpr double kPio2Hi = 0x1.921fb544p+0;        // π/2 to 33 bits, so that k · kPio2Hi is exact
-  constexpr double kPio2Lo = 0x1.0b4611a626331p-34;  // π/2 − kPio2Hi
-  constexpr double kRound = 0x1.8p52;                // adding and subtracting it rounds to an integer
-  const double k = (a * kTwoOverPi + kRound) - kRound;
-  const double r = (a - k * kPio2Hi) - k * kPio2Lo;
+// Cody-Waite reduction a = k π/2 + r with |r| ≤ π/4 (findSinCos, findSinCosMany).
+constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
+constexpr double kPio2Hi = 0x1.921fb544p+0;        // π/2 to 33 bits, so that k · kPio2Hi is exact
+constexpr double kPio2Lo = 0x1.0b4611a626331p-34;  // π/2 − kPio2Hi
+constexpr double kRound = 0x1.8p52;                // adding and subtracting it rounds to an integer
+
+// sin r and cos r for |r| ≤ π/4: their Taylor series (the first omitted terms, r¹⁷/17! and r¹⁸/18!, are below
+// 5e-17).
+inline SinCos findReducedSinCos(double r) {
   const double z = r * r;
   const double s =
       r + r * z *
@@ -39,15 +36,25 @@ inline SinCos findSinCos(double a) {
            z * (-1.0 / 720 +
                 z * (1.0 / 40320 +
                      z * (-1.0 / 3628800 + z * (1.0 / 479001600 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0)))))));
+  return {s, c};
+}
+
+// sin and cos of one angle [rad], as std::sin and std::cos to within an ulp or two: glibc's sincos saves and
+// restores the floating-point environment on every call, and a joint costs two or three of them. The reduction
+// above, then findReducedSinCos. Large |a| and NaN go to std::sin and std::cos.
+inline SinCos findSinCos(double a) {
+  if (!(std::abs(a) < 1e5)) return {std::sin(a), std::cos(a)};
+  const double k = (a * kTwoOverPi + kRound) - kRound;
+  const SinCos sc = findReducedSinCos((a - k * kPio2Hi) - k * kPio2Lo);
   switch (static_cast<long long>(k) & 3) {  // the quadrant: sin, cos of a = k π/2 + r
     case 0:
-      return {s, c};
+      return {sc.s, sc.c};
     case 1:
-      return {c, -s};
+      return {sc.c, -sc.s};
     case 2:
-      return {-s, -c};
+      return {-sc.s, -sc.c};
     default:
-      return {-c, s};
+      return {-sc.c, sc.s};
   }
 }
 
@@ -56,33 +63,15 @@ inline SinCos findSinCos(double a) {
 // and the sines and cosines are swapped and negated by selects. Angles outside |a| < 1e5 (and NaN) are redone by
 // findSinCos.
 inline void findSinCosMany(const double* a, int m, double* sn, double* cs) {
-  constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
-  constexpr double kPio2Hi = 0x1.921fb544p+0;
-  constexpr double kPio2Lo = 0x1.0b4611a626331p-34;
-  constexpr double kRound = 0x1.8p52;
   int outside = 0;
   for (int j = 0; j < m; ++j) {
     const double x = a[j];
     const double t = x * kTwoOverPi + kRound;
     const double k = t - kRound;
     const std::uint64_t quadrant = std::bit_cast<std::uint64_t>(t);
-    const double r = (x - k * kPio2Hi) - k * kPio2Lo;
-    const double z = r * r;
-    const double s =
-        r + r * z *
-                (-1.0 / 6 +
-                 z * (1.0 / 120 +
-                      z * (-1.0 / 5040 +
-                           z * (1.0 / 362880 + z * (-1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000.0)))))));
-    const double c =
-        1.0 - 0.5 * z +
-        z * z *
-            (1.0 / 24 +
-             z * (-1.0 / 720 +
-                  z * (1.0 / 40320 + z * (-1.0 / 3628800 +
-                                          z * (1.0 / 479001600 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0)))))));
+    const SinCos sc = findReducedSinCos((x - k * kPio2Hi) - k * kPio2Lo);
     const bool odd = (quadrant & 1) != 0;
-    const double s1 = odd ? c : s, c1 = odd ? s : c;
+    const double s1 = odd ? sc.c : sc.s, c1 = odd ? sc.s : sc.c;
     sn[j] = (quadrant & 2) != 0 ? -s1 : s1;
     cs[j] = ((quadrant + 1) & 2) != 0 ? -c1 : c1;
     outside += std::abs(x) < 1e5 ? 0 : 1;

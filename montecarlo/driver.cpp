@@ -17,6 +17,7 @@
 #include "montecarlo/driver_detail.hpp"
 #include "montecarlo/mpi.hpp"
 #include "montecarlo/study_file.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace ppsim {
 
@@ -79,13 +80,6 @@ double threadCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-std::string isoNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
 }
 
 // The progress line: a bar on a terminal (redrawn in place), plain lines every few seconds otherwise.

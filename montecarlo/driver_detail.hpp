@@ -31,7 +31,6 @@ class SignalGuard {
 };
 
 double threadCpuSeconds();
-std::string isoNow();
 
 struct PreparedStudy {
   h5::FileLock lock;  // held while the file is written (declared first: released after the file is closed)

@@ -15,17 +15,11 @@
 #include "montecarlo/io/h5.hpp"
 #include "montecarlo/study.hpp"
 #include "montecarlo/study_file.hpp"
+#include "montecarlo/io/run_output.hpp"
 
 namespace ppsim {
 
 namespace {
-
-std::string isoNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 // The /meta fields the shards of one study share: the attribute, what to call it, whether its value is
 // short enough to print.

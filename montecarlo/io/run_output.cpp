@@ -14,14 +14,14 @@
 
 namespace ppsim {
 
-namespace {
-
 std::string isoNow() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   return buf;
 }
+
+namespace {
 
 // One dataset of a trajectory: its path (docs/output.md), the trajectory's columns it takes, in order (its
 // second dimension when there are several), and their unit.

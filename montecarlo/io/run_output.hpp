@@ -23,6 +23,8 @@ struct RunRecord {
 // /trajectories/0 (per body: position, velocity, quaternion, attitude,
 // angular_velocity; per line: length, tension; energy; per parachute: drag_area, reef_stage, phase). Atomic: the file appears
 // whole or not at all. phases: the model file's [[phase]] tables; their durations go to /phases (docs/output.md).
+// The time now, UTC, ISO 8601 to the second ("2026-12-25T14:20:00Z"): the files' creation stamps.
+std::string isoNow();
 void writeRunHdf5(const std::string& path, const LoadedModel& lm, const Trajectory& traj, const RunRecord& rec,
                   const std::vector<Phase>& phases = {});
 // The signals of one trajectory under `group` (t; bodies/<body>/position …; lines/<line>/length, tension;

@@ -261,60 +261,6 @@ TEST(Statistics, EnvelopeBySampleIsTheRunMajorKernelToTheBit) {
   }
 }
 
-TEST(Statistics, EnvelopeOfRunsInPlaceIsTheRunMajorKernelToTheBit) {
-  // The study's envelopes read each run's samples where they lie (computeEnvelopeOfRuns: one array per run,
-  // component c of sample i at i·comps + c). Against computeEnvelope on each component laid out run-major (NaN
-  // past a run's end and for a run without the signal): the same n, mean, std and quantiles exactly, for 1, 2, 3
-  // and 4 components (one gather for all: a block of 8 samples, or fewer at the end), runs of different lengths (one
-  // ending inside a sample's components), a run without the signal, NaN, infinities and ties.
-  std::mt19937_64 g(11);
-  const std::size_t L = kQuantileLevels.size();
-  for (std::size_t comps : {1u, 2u, 3u, 4u})
-    for (std::size_t runs : {0u, 1u, 2u, 7u, 150u}) {
-      const std::size_t samples = 23;
-      std::vector<std::vector<double>> run(runs);
-      std::vector<const double*> data(runs, nullptr);
-      std::vector<std::size_t> sizes(runs, 0);
-      for (std::size_t k = 0; k < runs; ++k) {
-        if (runs > 2 && k == 1) continue;  // without the signal
-        std::size_t size = samples * comps;
-        if (k % 3 == 2) size = (g() % samples) * comps;  // stopped early
-        if (k == 4) size = 10 * comps + comps / 2;       // stopped inside a sample
-        run[k].resize(size);
-        for (std::size_t j = 0; j < size; ++j) {
-          double x = static_cast<double>(g() >> 11) * 0x1.0p-53 - 0.5;
-          if (j / comps == 5) x = std::round(4.0 * x);  // ties
-          if (j / comps == 6 && g() % 3 == 0) x = kNaN;
-          if (j / comps == 7 && k % 2 == 1) x = -std::numeric_limits<double>::infinity();
-          run[k][j] = x;
-        }
-        data[k] = run[k].data();
-        sizes[k] = size;
-      }
-      std::vector<double> n(samples, -1.0), mean(samples * comps, -1.0), sd(samples * comps, -1.0), q(samples * comps * L, -1.0);
-      computeEnvelopeOfRuns(data.data(), sizes.data(), runs, samples, comps, n.data(), mean.data(), sd.data(), q.data());
-      const auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
-      for (std::size_t c = 0; c < comps; ++c) {
-        std::vector<double> run_major(runs * samples, kNaN);
-        for (std::size_t k = 0; k < runs; ++k)
-          for (std::size_t i = 0; i < samples; ++i)
-            if (i * comps + c < sizes[k]) run_major[k * samples + i] = run[k][i * comps + c];
-        const Envelope e = computeEnvelope(run_major, runs, samples);
-        for (std::size_t i = 0; i < samples; ++i) {
-          const std::size_t j = i * comps + c;
-          if (c + 1 == comps) {
-            EXPECT_EQ(n[i], e.n[i]) << comps << " components, " << runs << " runs, sample " << i;
-          }
-          EXPECT_TRUE(same(mean[j], e.mean[i])) << comps << " components, " << runs << " runs, sample " << i << ", c " << c;
-          EXPECT_TRUE(same(sd[j], e.std[i])) << comps << " components, " << runs << " runs, sample " << i << ", c " << c;
-          for (std::size_t l = 0; l < L; ++l)
-            EXPECT_TRUE(same(q[j * L + l], e.quantiles[i * L + l]))
-                << comps << " components, " << runs << " runs, sample " << i << ", c " << c << ", level " << l;
-        }
-      }
-    }
-}
-
 namespace {
 
 // computeEnvelopeOfRuns of `run` (component c of sample i at i·comps + c; an empty run: without the signal)
@@ -358,6 +304,36 @@ void expectEnvelopeOfRunsToTheBit(const std::vector<std::vector<double>>& run, s
 }
 
 }  // namespace
+
+TEST(Statistics, EnvelopeOfRunsInPlaceIsTheRunMajorKernelToTheBit) {
+  // The study's envelopes read each run's samples where they lie (computeEnvelopeOfRuns: one array per run,
+  // component c of sample i at i·comps + c). Against computeEnvelope on each component laid out run-major (NaN
+  // past a run's end and for a run without the signal): the same n, mean, std and quantiles exactly, for 1, 2, 3
+  // and 4 components (one gather for all: a block of 8 samples, or fewer at the end), runs of different lengths (one
+  // ending inside a sample's components), a run without the signal, NaN, infinities and ties; to the bit
+  // (expectEnvelopeOfRunsToTheBit).
+  std::mt19937_64 g(11);
+  for (std::size_t comps : {1u, 2u, 3u, 4u})
+    for (std::size_t runs : {0u, 1u, 2u, 7u, 150u}) {
+      const std::size_t samples = 23;
+      std::vector<std::vector<double>> run(runs);
+      for (std::size_t k = 0; k < runs; ++k) {
+        if (runs > 2 && k == 1) continue;  // without the signal
+        std::size_t size = samples * comps;
+        if (k % 3 == 2) size = (g() % samples) * comps;  // stopped early
+        if (k == 4) size = 10 * comps + comps / 2;       // stopped inside a sample
+        run[k].resize(size);
+        for (std::size_t j = 0; j < size; ++j) {
+          double x = static_cast<double>(g() >> 11) * 0x1.0p-53 - 0.5;
+          if (j / comps == 5) x = std::round(4.0 * x);  // ties
+          if (j / comps == 6 && g() % 3 == 0) x = kNaN;
+          if (j / comps == 7 && k % 2 == 1) x = -std::numeric_limits<double>::infinity();
+          run[k][j] = x;
+        }
+      }
+      expectEnvelopeOfRunsToTheBit(run, samples, comps, std::to_string(comps) + " components, " + std::to_string(runs) + " runs");
+    }
+}
 
 TEST(Statistics, EnvelopeOfRunsByThePreviousOrderIsTheSelectionToTheBit) {
   // computeEnvelopeOfRuns sorts each sample's values from the runs' order at the sample before (insertion sort,
