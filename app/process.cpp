@@ -38,6 +38,9 @@ bool configureHeap() {
   // The next extension of the heap reserves kPad more (address space only: pages are touched on use).
   mallopt(M_TOP_PAD, static_cast<int>(kPad));
   void* volatile block = std::malloc(std::size_t{1} << 20);  // volatile: the pair is not elided
+  // Later extensions pad by glibc's default again: the reserved range stays (never trimmed), and a process
+  // under a tight `ulimit -v` is not asked for 256 MiB more address space at every extension.
+  mallopt(M_TOP_PAD, 128 << 10);
   if (block == nullptr) return false;
   const auto start = reinterpret_cast<std::uintptr_t>(block);
   std::free(block);
