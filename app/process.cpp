@@ -12,18 +12,6 @@
 
 namespace ppsim::cli {
 
-namespace {
-
-// A thread that waits for work spins by default (libgomp: ~300 000 polls at every end of a parallel region
-// before it sleeps), through the study's serial parts: the writer's close, the finish step between the
-// statistics' parallel loops. On a shared machine the spin takes a core from the threads that work.
-void preferPassiveWaits(int, char**, char**) { setenv("OMP_WAIT_POLICY", "passive", 0); }
-
-}  // namespace
-
-// ELF: the executable's pre-initializers run before the initializers of the shared libraries it loads.
-__attribute__((section(".preinit_array"), used)) void (*const kPreferPassiveWaits)(int, char**, char**) = preferPassiveWaits;
-
 bool configureHeap() {
 #if defined(__GLIBC__) && defined(__linux__)
   if (const char* v = std::getenv("PPSIM_HEAP"); v != nullptr && std::strcmp(v, "default") == 0) return false;
@@ -37,6 +25,7 @@ bool configureHeap() {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   // The next extension of the heap reserves kPad more (address space only: pages are touched on use).
   mallopt(M_TOP_PAD, static_cast<int>(kPad));
+  const auto brk0 = reinterpret_cast<std::uintptr_t>(sbrk(0));
   void* volatile block = std::malloc(std::size_t{1} << 20);  // volatile: the pair is not elided
   // Later extensions pad by glibc's default again: the reserved range stays (never trimmed), and a process
   // under a tight `ulimit -v` is not asked for 256 MiB more address space at every extension.
@@ -47,7 +36,7 @@ bool configureHeap() {
   const auto top = reinterpret_cast<std::uintptr_t>(sbrk(0));
   // The block must be the start of the heap's new extension (the heap grew by it and the pad); a heap that
   // could not grow by sbrk (glibc then maps memory elsewhere) is left alone.
-  if (top < start + kPad) return false;
+  if (!(top > brk0 && start < brk0 && top >= start + kPad && top - start <= kPad + (std::size_t{4} << 20))) return false;
   const std::uintptr_t lo = (start + kHuge - 1) & ~(kHuge - 1), hi = top & ~(kHuge - 1);
   if (hi <= lo) return false;
   // The extension's head, below its first 2 MiB boundary, can have no huge page: a block that is never

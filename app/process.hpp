@@ -1,11 +1,7 @@
 // What both programs of the command line do around their work: ppsim (app/main.cpp) and ppsim-calibrate, which
 // `ppsim calibrate` runs (app/calibrate_main.cpp). Exit codes (app/main.cpp): a ConfigError (bad input) is 2, any
-// other exception 1. Process-wide settings made before anything runs (app/process.cpp; bench/README.md, "Session
-// 12, the heap on huge pages" and "Session 12, OpenMP's idle threads"):
-// - the heap on transparent huge pages (configureHeap, below);
-// - OpenMP's idle threads sleep instead of spinning: process.cpp sets OMP_WAIT_POLICY=passive, unless the
-//   environment sets it, from the executable's .preinit_array, which the dynamic loader runs before any
-//   shared library's initializer (libgomp reads the variable in its own). Linked into the executables only.
+// other exception 1. The heap on transparent huge pages (configureHeap, below; app/process.cpp; bench/README.md,
+// "Session 12, the heap on huge pages"). Linked into the executables only.
 #pragma once
 #include <csignal>
 #include <exception>

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__)  // _mm512_extractf64x2_pd is AVX-512DQ
 #include <immintrin.h>
 #elif defined(__SSE2__)
 #include <emmintrin.h>
@@ -486,7 +486,7 @@ void solveAccelerations_Reference(const Model& model, Data& data, double t) {
 
 namespace {
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__)  // _mm512_extractf64x2_pd is AVX-512DQ
 // Table 7.1 pass 2 for one joint with the 6-vectors (the columns of I^A, U, K, I^a; p^A, p^a) held in 512-bit
 // registers, lanes 6 and 7 zero: Eigen does a Vector6d in three 128-bit packets (it picks the widest packet that
 // divides 6), so the 6 × 6 products took three times the instructions. The same sums as the Eigen loop below
@@ -651,8 +651,8 @@ void runArticulatedPasses(const Model& model, Data& data, double t) {
   const auto& k = data.kin;
   auto& dy = data.dyn;
   const int n = model.numVirtualBodies();
-  for (int i = n - 1; i >= 0; --i) {  // articulatedInertias_TipToBase: Table 7.1 pass 2
-#if defined(__AVX512F__)
+  for (int i = n - 1; i >= 0; --i) {               // articulatedInertias_TipToBase: Table 7.1 pass 2
+#if defined(__AVX512F__) && defined(__AVX512DQ__)  // _mm512_extractf64x2_pd is AVX-512DQ
     wide::articulatedStep(model, data, i, t);
     continue;
 #endif
@@ -723,7 +723,7 @@ void runArticulatedPasses(const Model& model, Data& data, double t) {
     }
     addShiftedWrench(dy.pa[par], paa, r);  // Table 7.1 pass 2: p^A_λ(i) += λX_i* p^a
   }
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__)  // _mm512_extractf64x2_pd is AVX-512DQ
   if (n <= wide::kMaxBodies) {
     wide::accelerations(model, data);
     for (int i = 0; i < n; ++i)

@@ -12,9 +12,7 @@
 namespace {
 
 using ppsim::test::CliResult;
-using ppsim::test::ppsimPath;
 using ppsim::test::runPpsim;
-using ppsim::test::runShell;
 using ppsim::test::slurp;
 
 const std::string kSrc = PPSIM_SOURCE_DIR;
@@ -140,15 +138,4 @@ TEST(Cli, StagedRunPrintsKeyTimesAndWritesThem) {
   EXPECT_EQ(slurp(out), "['release', 'bob_low'] 0.7345 s (1, 2, 3)\n['release_to_low'] (1, 1) s True\n");
   EXPECT_NE(r.out.find("release_to_low"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("release -> bob_low"), std::string::npos) << r.out;
-}
-
-TEST(Cli, OpenMpThreadsWaitPassivelyUnlessTheEnvironmentSaysOtherwise) {
-  // app/process.cpp sets OMP_WAIT_POLICY before libgomp reads it; OMP_DISPLAY_ENV makes libgomp print what
-  // it read. A policy the user sets wins.
-  const CliResult plain = runShell("env -u OMP_WAIT_POLICY OMP_DISPLAY_ENV=true " + ppsimPath() + " --help");
-  EXPECT_EQ(plain.code, 0) << plain.err;
-  EXPECT_NE(plain.err.find("OMP_WAIT_POLICY = 'PASSIVE'"), std::string::npos) << plain.err;
-  const CliResult user = runShell("OMP_WAIT_POLICY=active OMP_DISPLAY_ENV=true " + ppsimPath() + " --help");
-  EXPECT_EQ(user.code, 0) << user.err;
-  EXPECT_NE(user.err.find("OMP_WAIT_POLICY = 'ACTIVE'"), std::string::npos) << user.err;
 }
